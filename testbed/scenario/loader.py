@@ -1,0 +1,160 @@
+"""Load scenario YAML: includes, command-line overrides, and errors that name the field.
+
+A scenario may start with `include: other.yaml` (a path relative to the including file; a
+list is merged in order); the including file's keys override the included ones key by key,
+which is how the thesis experiments share one base file and differ in a few values.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import ValidationError
+
+from .schema import Scenario, deep_merge
+
+MAX_INCLUDE_DEPTH = 8
+
+
+class ScenarioError(ValueError):
+    """A scenario file or override is invalid; the message names the file, field and problem."""
+
+
+def load_scenario(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Scenario:
+    """Read, merge includes, apply `a.b=v` overrides, and validate a scenario file."""
+    path = Path(path)
+    data = _read_with_includes(path, depth=0, chain=())
+    for text in overrides:
+        data = apply_override(data, text)
+    return validate_scenario(data, source=str(path))
+
+
+def validate_scenario(data: Any, source: str = "<scenario>") -> Scenario:
+    """Validate plain data (as loaded from YAML) into a frozen Scenario."""
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{source}: expected a mapping at the top level, got {type(data).__name__}")
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as exc:
+        lines = [(f"{format_loc(e['loc'])}: " if e["loc"] else "") + _message(e) for e in exc.errors()]
+        raise ScenarioError(f"{source}: invalid scenario\n  " + "\n  ".join(lines)) from None
+
+
+def dump_scenario(scn: Scenario) -> str:
+    """The fully resolved scenario as YAML: loading it back gives the same Scenario."""
+    return yaml.safe_dump(scn.model_dump(mode="json"), sort_keys=False)
+
+
+def format_loc(loc: tuple) -> str:
+    """('robots', 2, 'pose') -> 'robots[2].pose'."""
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += ("." if out else "") + str(part)
+    return out
+
+
+def _message(err: dict) -> str:
+    kind = err["type"]
+    if kind == "extra_forbidden":
+        return "unknown key"
+    if kind == "missing":
+        return "required key is missing"
+    msg = err["msg"].removeprefix("Value error, ")
+    if kind.endswith("_type") or kind.endswith("_parsing") or kind in ("finite_number",):
+        msg += f", got {err.get('input')!r}"
+    return msg
+
+
+def _read_with_includes(path: Path, depth: int, chain: tuple[Path, ...]) -> dict:
+    if depth > MAX_INCLUDE_DEPTH:
+        raise ScenarioError(f"{path}: includes nested deeper than {MAX_INCLUDE_DEPTH}")
+    resolved = path.resolve()
+    if resolved in chain:
+        raise ScenarioError(f"{path}: include cycle: {' -> '.join(str(p) for p in (*chain, resolved))}")
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot read scenario file: {exc.strerror}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ScenarioError(f"{path}: not valid YAML: {exc}") from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
+    includes = data.pop("include", [])
+    if isinstance(includes, str):
+        includes = [includes]
+    if not isinstance(includes, list) or not all(isinstance(i, str) for i in includes):
+        raise ScenarioError(f"{path}: include: expected a file name or a list of file names")
+    merged: dict = {}
+    for inc in includes:
+        merged = deep_merge(merged, _read_with_includes(path.parent / inc, depth + 1, (*chain, resolved)))
+    return deep_merge(merged, data)
+
+
+_STEP = re.compile(r"([^.\[\]]+)|\[(\d+)\]")
+
+
+def apply_override(data: dict, text: str) -> dict:
+    """Apply one `a.b[2].c=value` override (value parsed as YAML) to scenario data.
+
+    A list element can also be addressed by its id: `robots.r1.pose=[1, 2, 0]`.
+    """
+    if "=" not in text:
+        raise ScenarioError(f"--set {text!r}: expected PATH=VALUE, e.g. physics.hz=500")
+    key, _, raw = text.partition("=")
+    try:
+        value = yaml.safe_load(raw)
+    except yaml.YAMLError as exc:
+        raise ScenarioError(f"--set {text!r}: value is not valid YAML: {exc}") from None
+    steps = [m.group(1) if m.group(1) is not None else int(m.group(2)) for m in _STEP.finditer(key.strip())]
+    if not steps:
+        raise ScenarioError(f"--set {text!r}: empty path")
+    data = _copy(data)
+    node: Any = data
+    for k, step in enumerate(steps):
+        last = k == len(steps) - 1
+        where = format_loc(tuple(steps[: k + 1]))
+        if isinstance(node, list):
+            idx = _list_index(node, step, where, text)
+            if last:
+                node[idx] = value
+            else:
+                node = node[idx]
+        elif isinstance(node, dict):
+            if isinstance(step, int):
+                raise ScenarioError(f"--set {text!r}: {where}: not a list")
+            if last:
+                node[step] = value
+            else:
+                node = node.setdefault(step, {})
+        else:
+            raise ScenarioError(f"--set {text!r}: {where}: cannot descend into a {type(node).__name__}")
+    return data
+
+
+def _list_index(node: list, step, where: str, text: str) -> int:
+    if isinstance(step, int):
+        if not 0 <= step < len(node):
+            raise ScenarioError(f"--set {text!r}: {where}: index out of range (list has {len(node)} items)")
+        return step
+    for i, item in enumerate(node):
+        if isinstance(item, dict) and item.get("id") == step:
+            return i
+    raise ScenarioError(f"--set {text!r}: {where}: no item with id {step!r}")
+
+
+def _copy(x):
+    if isinstance(x, dict):
+        return {k: _copy(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_copy(v) for v in x]
+    return x

@@ -1,0 +1,279 @@
+"""The scenario schema: the one place every parameter, its unit and its default live.
+
+A scenario file is plain YAML data validated into frozen pydantic models. Field names carry
+their unit (`_m`, `_s`, `_hz`, `_rad`, `_mps`, `_radps`, `_nm`); each field's description is
+the reference text shown in the README's scenario reference (generated from this module by
+`testbed schema`), so documentation and validation cannot drift apart.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+FOOT_M = 0.3048
+
+
+class _Frozen(BaseModel):
+    # extra="forbid": a misspelt key is an error, never a silently ignored option.
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+
+def _numbers(value, n: int, what: str) -> list[float]:
+    """Accept a YAML list of exactly n numbers; reject with the shape that was expected."""
+    if not isinstance(value, (list, tuple)):
+        raise ValueError(f"expected {what}, got {type(value).__name__} {value!r}")
+    if len(value) != n:
+        raise ValueError(f"expected {what}, got {len(value)} number{'s' if len(value) != 1 else ''}")
+    out = []
+    for v in value:
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise ValueError(f"expected {what}, got non-number {v!r}")
+        if not math.isfinite(v):
+            raise ValueError(f"expected {what}, got non-finite {v!r}")
+        out.append(float(v))
+    return out
+
+
+PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNegFloat = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+
+
+class Physics(_Frozen):
+    """PyBullet world settings."""
+
+    hz: int = Field(1000, ge=60, le=10000, description="Physics rate [Hz]; the firmware (PI loop, motors, encoders, gyro) runs at this rate, like the thesis's 1 kHz F28335 loop. Must be a multiple of control_hz.")
+    control_hz: int = Field(100, ge=1, le=1000, description="Control tick rate [Hz]: commands are taken and state is recorded once per tick (the thesis's 100 Hz motion-capture rate).")
+    solver_iterations: int = Field(10, ge=1, le=200, description="PyBullet constraint-solver iterations per step [-]. About 10 keeps skid-steer turning faithful at ~45 us per robot step.")
+    cone_friction: bool = Field(False, description="PyBullet's cone friction model. Off by default: with it on, skid-steer robots cannot turn in place.")
+    gravity_mps2: PositiveFloat = Field(9.81, description="Gravitational acceleration [m/s^2], pointing down (-z).")
+
+    @model_validator(mode="after")
+    def _rates_divide(self):
+        if self.hz % self.control_hz:
+            raise ValueError(f"physics.hz ({self.hz}) must be a multiple of physics.control_hz ({self.control_hz})")
+        return self
+
+
+class Arena(_Frozen):
+    """The covered area: a rectangle with one corner at the arena-frame origin."""
+
+    size_m: tuple[float, float] = Field((5.0, 5.0), description="Arena extent [m] along x and y, as [width, height]. The thesis arena is 5 m x 5 m.")
+
+    @field_validator("size_m", mode="before")
+    @classmethod
+    def _size(cls, v):
+        w, h = _numbers(v, 2, "[width, height]")
+        if w <= 0 or h <= 0:
+            raise ValueError(f"expected positive [width, height], got {[w, h]}")
+        return (w, h)
+
+
+class Obstacle(_Frozen):
+    """A static cylinder obstacle (assets/urdf/obstacle_cylinder.urdf scaled to radius_m)."""
+
+    id: str = Field(description="Unique obstacle name, used in recordings and metrics.")
+    position_m: tuple[float, float] = Field(description="Centre [x, y] in the arena frame [m].")
+    radius_m: PositiveFloat = Field(0.1, le=5.0, description="Cylinder radius [m]; the height scales with it (0.5 m at 0.1 m radius).")
+
+    @field_validator("position_m", mode="before")
+    @classmethod
+    def _pos(cls, v):
+        return tuple(_numbers(v, 2, "[x, y]"))
+
+
+class Motor(_Frozen):
+    """One DC motor per side, driving the side's two wheels through a 1:1 chain.
+
+    Torque falls linearly with speed: tau = stall_torque * (duty - wheel_speed / no_load_speed),
+    duty in [-1, 1]. The limit is real: PyBullet's velocity motors are disabled and the wheels
+    are driven in torque mode with exactly this torque.
+    """
+
+    stall_torque_nm: PositiveFloat = Field(0.25, le=20.0, description="Motor torque at full duty and zero speed [N m], shared equally by the side's two wheels. 0.25 N m makes the motor, not traction, the limit for a 2 kg robot.")
+    no_load_speed_radps: PositiveFloat = Field(15.0, le=500.0, description="Wheel speed at full duty and zero load [rad/s] (15 rad/s = 0.75 m/s at the 0.05 m wheel radius).")
+
+
+class Firmware(_Frozen):
+    """The robot's own low-level loop, simulated at physics rate (thesis eq. 21-22).
+
+    The (v, omega) reference becomes wheel-speed errors with the turn-coupling term
+    e_s = turn - (v_R - v_L), turn = omega * track_width_eff_m,
+    e_L = v - v_L - k_turn e_s, e_R = v - v_R + k_turn e_s, each fed to a PI controller
+    (duty = kp e + ki * integral(e)). The thesis writes e_s = v_2 - v_1 + turn with its turn
+    positive clockwise; the SI sign here is counter-clockwise positive. At steady state the
+    loop gives v_R - v_L = 2 k_turn / (1 + 2 k_turn) * turn (the thesis structure is
+    proportional in the turn), so a larger k_turn tracks the turn rate more closely.
+    """
+
+    kp: NonNegFloat = Field(1.0, le=1000.0, description="PI proportional gain [duty per m/s of wheel-speed error].")
+    ki: NonNegFloat = Field(30.0, le=100000.0, description="PI integral gain [duty per m of integrated wheel-speed error].")
+    k_turn: NonNegFloat = Field(4.0, le=1000.0, description="Turn-coupling gain K_ip_turn of thesis eq. 21 [-].")
+    track_width_eff_m: PositiveFloat = Field(0.29, le=5.0, description="Effective track width [m] that converts omega into a wheel-speed difference. A skid-steer robot turns as if its track were wider than the geometric 0.25 m; With 0.29 m this model turns in place at 93-97 % of the commanded rate (tools/calibrate_drive.py measures it).")
+    v_max_mps: PositiveFloat = Field(0.5, le=10.0, description="Saturation of the commanded forward speed [m/s].")
+    omega_max_radps: PositiveFloat = Field(3.0, le=50.0, description="Saturation of the commanded turn rate [rad/s].")
+    watchdog_s: PositiveFloat = Field(0.5, le=60.0, description="No fresh command for this long [s] and the firmware stops the motors (the thesis's 500 ms halt rule).")
+    speed_filter_tau_s: PositiveFloat = Field(0.02, le=1.0, description="Time constant [s] of the low-pass filter on the encoder-count wheel speed the PI loop uses.")
+
+
+class Encoder(_Frozen):
+    """Quantised wheel-encoder counts, one encoder per side."""
+
+    counts_per_m: PositiveFloat = Field(193.0 / FOOT_M, description="Encoder resolution [counts per metre of wheel travel]; default 193 counts per foot, the thesis's figure.")
+
+
+class Gyro(_Frozen):
+    """Z-axis rate gyro: truth + bias + white noise, bias drifting as a random walk."""
+
+    bias_radps: float = Field(0.02, ge=-1.0, le=1.0, allow_inf_nan=False, description="Initial bias [rad/s] (the agent calibrates it while standing still).")
+    noise_density_radps_rthz: NonNegFloat = Field(0.005, le=1.0, description="White-noise density [rad/s/sqrt(Hz)]; per-sample sigma is density * sqrt(physics.hz).")
+    bias_walk_radps_rts: NonNegFloat = Field(1e-4, le=1.0, description="Bias random-walk intensity [rad/s/sqrt(s)].")
+
+
+class Traction(_Frozen):
+    """Tyre-ground contact, set on each wheel link."""
+
+    lateral_friction: PositiveFloat = Field(1.0, le=5.0, description="Coulomb friction coefficient of the tyre [-].")
+    anisotropic: tuple[float, float, float] = Field((1.0, 0.3, 1.0), description="Anisotropic friction scale in the wheel frame [rolling x, axle y, z] [-]: the reduced axle component lets a skid-steer robot scrub sideways and turn in place.")
+
+    @field_validator("anisotropic", mode="before")
+    @classmethod
+    def _aniso(cls, v):
+        vals = _numbers(v, 3, "[x, y, z] scale factors")
+        if any(x <= 0 for x in vals):
+            raise ValueError(f"expected positive scale factors, got {vals}")
+        return tuple(vals)
+
+
+class RobotModel(_Frozen):
+    """Model parameters of one robot. Geometry and mass come from the URDF."""
+
+    motor: Motor = Motor()
+    firmware: Firmware = Firmware()
+    encoder: Encoder = Encoder()
+    gyro: Gyro = Gyro()
+    traction: Traction = Traction()
+
+
+class ScriptSegment(_Frozen):
+    """One open-loop segment: hold (v, omega) for duration_s."""
+
+    duration_s: PositiveFloat
+    v_mps: float = Field(allow_inf_nan=False)
+    omega_radps: float = Field(allow_inf_nan=False)
+
+
+class Robot(_Frozen):
+    """One robot in the world."""
+
+    id: str = Field(description="Unique robot name (e.g. r0), used in recordings, metrics and --set paths.")
+    urdf: Literal["robot", "target"] = Field("robot", description="Which model from assets/urdf: 'robot' or 'target' (same dynamics, looks different).")
+    role: Literal["robot", "target", "sensor"] = Field("robot", description="What the robot is for: a plain robot, a tracked target, or a sensor robot.")
+    pose: tuple[float, float, float] = Field(description="Initial pose [x, y, yaw] in the arena frame [m, m, rad].")
+    drive: Literal["script", "idle"] = Field("script", description="What commands the robot: 'script' (open-loop (duration, v, omega) segments, e.g. for calibration runs; zero command after the last) or 'idle' (zero command).")
+    script: tuple[ScriptSegment, ...] = Field((), description="Segments for drive: script, each [duration_s, v_mps, omega_radps] or a mapping with those keys.")
+    model: RobotModel = Field(RobotModel(), description="Model parameters; merged key by key over the scenario's robot_model.")
+
+    @field_validator("pose", mode="before")
+    @classmethod
+    def _pose(cls, v):
+        return tuple(_numbers(v, 3, "[x, y, yaw]"))
+
+    @field_validator("script", mode="before")
+    @classmethod
+    def _script(cls, v):
+        if not isinstance(v, (list, tuple)):
+            raise ValueError(f"expected a list of [duration_s, v_mps, omega_radps] segments, got {type(v).__name__}")
+        out = []
+        for k, seg in enumerate(v):
+            if isinstance(seg, (list, tuple)):
+                try:
+                    d, lin, ang = _numbers(seg, 3, "[duration_s, v_mps, omega_radps]")
+                except ValueError as exc:
+                    raise ValueError(f"segment {k}: {exc}") from None
+                seg = {"duration_s": d, "v_mps": lin, "omega_radps": ang}
+            out.append(seg)
+        return out
+
+
+class Outputs(_Frozen):
+    """What a run writes into its output directory."""
+
+    recording: bool = Field(True, description="Write recording.rrd (Rerun).")
+    record_hz: float = Field(50.0, gt=0, le=1000, allow_inf_nan=False, description="Rate [Hz] at which poses and time series are logged; at most physics.control_hz.")
+    flush_every_s: PositiveFloat = Field(1.0, le=60.0, description="Sim time [s] between batched writes to the recording (each Rerun call is costly; a crash loses at most this much).")
+
+
+class Scenario(_Frozen):
+    """A complete, validated scenario: everything needed to rerun it exactly."""
+
+    name: str = Field("scenario", description="Scenario name, used as the recording's application id.")
+    description: str = Field("", description="Free text.")
+    seed: int = Field(0, ge=0, le=2**63 - 1, description="Seed of every random source (sensor noise, faults); same seed, same run.")
+    duration_s: PositiveFloat = Field(20.0, le=1e6, description="Simulated time to run [s].")
+    physics: Physics = Physics()
+    arena: Arena = Arena()
+    obstacles: tuple[Obstacle, ...] = ()
+    robot_model: RobotModel = Field(RobotModel(), description="Default model parameters for every robot; a robot's own `model` overrides them key by key.")
+    robots: tuple[Robot, ...] = Field(description="The robots (at least one).")
+    outputs: Outputs = Outputs()
+
+    @model_validator(mode="before")
+    @classmethod
+    def _merge_robot_models(cls, data):
+        # A robot's `model` is a partial override of the shared robot_model, merged before
+        # validation so that a robot only states what differs (the thesis gives per-robot gains).
+        if not isinstance(data, dict):
+            return data
+        base = data.get("robot_model", {})
+        robots = data.get("robots")
+        if isinstance(base, dict) and isinstance(robots, list):
+            merged = []
+            for r in robots:
+                if isinstance(r, dict) and isinstance(r.get("model", {}), dict):
+                    r = {**r, "model": deep_merge(base, r.get("model", {}))}
+                merged.append(r)
+            data = {**data, "robots": merged}
+        return data
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        if not self.robots:
+            raise ValueError("robots: expected at least one robot, got an empty list")
+        _unique([r.id for r in self.robots], "robots", "id")
+        _unique([o.id for o in self.obstacles], "obstacles", "id")
+        if self.outputs.record_hz > self.physics.control_hz:
+            raise ValueError(
+                f"outputs.record_hz ({self.outputs.record_hz}) must not exceed physics.control_hz ({self.physics.control_hz})"
+            )
+        return self
+
+    @property
+    def physics_dt_s(self) -> float:
+        return 1.0 / self.physics.hz
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control tick."""
+        return self.physics.hz // self.physics.control_hz
+
+
+def _unique(names: list[str], where: str, key: str) -> None:
+    seen = set()
+    for k, n in enumerate(names):
+        if n in seen:
+            raise ValueError(f"{where}[{k}].{key}: duplicate {key} {n!r}")
+        seen.add(n)
+
+
+def deep_merge(base: dict, override: dict) -> dict:
+    """Return base with override merged in key by key (mappings recursively, the rest replaced)."""
+    out = dict(base)
+    for k, v in override.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = deep_merge(out[k], v)
+        else:
+            out[k] = v
+    return out

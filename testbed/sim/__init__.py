@@ -1,0 +1,1 @@
+"""The PyBullet side: building the world and stepping it with the robots' firmware."""

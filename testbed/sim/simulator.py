@@ -1,0 +1,126 @@
+"""Step a built world: per physics step the firmware of every robot reads its encoders,
+runs its PI loop and drives its wheels in torque mode; per control tick the simulator
+reports the state that the runner records and the agents' sensors see."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..robot.firmware import Firmware, FirmwareParams
+from ..robot.sensors import Gyro, encoder_counts
+from ..scenario.schema import Scenario
+from .contacts import ContactTracker
+from .world import World, build_world, p, yaw_from_quaternion
+
+
+@dataclass
+class TickState:
+    """Everything observable at the end of one control tick. Arrays are per robot (axis 0)."""
+
+    tick: int
+    t_s: float
+    pose: np.ndarray             # (N, 3) true [x, y, yaw] in the arena frame [m, m, rad]
+    velocity: np.ndarray         # (N, 3) true [vx, vy, yaw rate] [m/s, m/s, rad/s]
+    wheel_speed_radps: np.ndarray  # (N, 2) true side wheel speeds [left, right]
+    torque_nm: np.ndarray        # (N, 2) motor torque applied in the last physics step
+    duty: np.ndarray             # (N, 2)
+    at_limit_frac: np.ndarray    # (N,) fraction of this tick's physics steps with a side at its limit
+    counts: np.ndarray           # (N, 2) encoder counts (int64)
+    gyro_radps: np.ndarray       # (N,) mean gyro reading over the tick
+    ref: np.ndarray              # (N, 2) saturated (v, omega) the firmware is tracking
+    watchdog_tripped: np.ndarray  # (N,) bool
+    contacts: list               # ContactEvent objects that began this tick
+
+
+class Simulator:
+    """The PyBullet world with the robots' firmware. Deterministic given the scenario and seed."""
+
+    def __init__(self, scn: Scenario, rng: np.random.Generator | None = None):
+        self.scn = scn
+        self.world: World = build_world(scn)
+        self.cid = self.world.client
+        self.n = len(scn.robots)
+        self.dt = scn.physics_dt_s
+        self.substeps = scn.substeps
+        g = self.world.geometry
+        models = [r.model for r in scn.robots]
+        self.fw = Firmware(FirmwareParams.from_models(models), g.wheel_radius_m, self.dt)
+        rng = rng if rng is not None else np.random.default_rng(np.random.SeedSequence(scn.seed).spawn(1)[0])
+        self.gyro = Gyro(
+            np.array([m.gyro.bias_radps for m in models]),
+            np.array([m.gyro.noise_density_radps_rthz for m in models]),
+            np.array([m.gyro.bias_walk_radps_rts for m in models]),
+            self.dt, rng,
+        )
+        self.contacts = ContactTracker(self.world)
+        self.step_count = 0
+        self.tick = 0
+        self._angles = np.zeros((self.n, 2))
+        self._speeds = np.zeros((self.n, 2))
+        self._torque = np.zeros((self.n, 2))
+        self._read_wheels()
+
+    @property
+    def t_s(self) -> float:
+        return self.step_count * self.dt
+
+    def set_command(self, i: int, v_mps: float, omega_radps: float) -> None:
+        """Deliver a fresh (v, omega) command to robot i's firmware now."""
+        self.fw.set_command(i, float(v_mps), float(omega_radps), self.t_s)
+
+    def step_tick(self) -> TickState:
+        """Advance one control tick (physics.hz / control_hz physics steps)."""
+        cid, robots, wj = self.cid, self.world.robots, self.world.wheel_joints
+        limit_steps = np.zeros(self.n)
+        gyro_sum = np.zeros(self.n)
+        for _ in range(self.substeps):
+            counts = encoder_counts(self._angles, self.fw.r, self.fw.p.counts_per_m)
+            out = self.fw.step(self.t_s, counts, self._speeds)
+            half = out.torque_nm / 2.0  # the side's torque is shared by its two wheels
+            for k, body in enumerate(robots):
+                hl, hr = half[k]
+                p.setJointMotorControlArray(body, wj, p.TORQUE_CONTROL, forces=[hl, hl, hr, hr], physicsClientId=cid)
+            p.stepSimulation(physicsClientId=cid)
+            self.step_count += 1
+            self._read_wheels()
+            rates = np.array([p.getBaseVelocity(b, physicsClientId=cid)[1][2] for b in robots])
+            gyro_sum += self.gyro.sample(rates)
+            limit_steps += out.at_limit.any(axis=1)
+        self._torque = out.torque_nm
+        self.tick += 1
+        pose, vel = self._poses()
+        return TickState(
+            tick=self.tick, t_s=self.t_s, pose=pose, velocity=vel,
+            wheel_speed_radps=self._speeds.copy(), torque_nm=out.torque_nm.copy(), duty=out.duty.copy(),
+            at_limit_frac=limit_steps / self.substeps,
+            counts=encoder_counts(self._angles, self.fw.r, self.fw.p.counts_per_m),
+            gyro_radps=gyro_sum / self.substeps, ref=out.ref_mps, watchdog_tripped=out.watchdog_tripped,
+            contacts=self.contacts.update(self.t_s),
+        )
+
+    def _read_wheels(self) -> None:
+        cid, wj = self.cid, self.world.wheel_joints
+        for k, body in enumerate(self.world.robots):
+            st = p.getJointStates(body, wj, physicsClientId=cid)
+            # The side's motor shaft: mean of its two chained wheels.
+            self._angles[k] = ((st[0][0] + st[1][0]) / 2, (st[2][0] + st[3][0]) / 2)
+            self._speeds[k] = ((st[0][1] + st[1][1]) / 2, (st[2][1] + st[3][1]) / 2)
+
+    def _poses(self) -> tuple[np.ndarray, np.ndarray]:
+        cid = self.cid
+        pose = np.empty((self.n, 3))
+        vel = np.empty((self.n, 3))
+        for k, body in enumerate(self.world.robots):
+            pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=cid)
+            lin, ang = p.getBaseVelocity(body, physicsClientId=cid)
+            pose[k] = (pos[0], pos[1], yaw_from_quaternion(orn))
+            vel[k] = (lin[0], lin[1], ang[2])
+        return pose, vel
+
+    def poses(self) -> np.ndarray:
+        return self._poses()[0]
+
+    def close(self) -> None:
+        self.world.close()

@@ -1,0 +1,152 @@
+"""Build a PyBullet world from a scenario: ground, obstacles, robots with their drive train.
+
+Every PyBullet call names its client, so several worlds can live in one process (tests, the
+benchmark) and none needs a GUI.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..scenario.schema import Scenario
+
+ASSETS = Path(__file__).resolve().parents[2] / "assets" / "urdf"
+URDF_FILES = {"robot": ASSETS / "robot.urdf", "target": ASSETS / "target.urdf"}
+OBSTACLE_URDF = ASSETS / "obstacle_cylinder.urdf"
+OBSTACLE_URDF_RADIUS_M = 0.10
+WHEEL_JOINTS = ("wheel_front_left_joint", "wheel_rear_left_joint", "wheel_front_right_joint", "wheel_rear_right_joint")
+
+
+def import_pybullet():
+    """Import pybullet without its build banner on stdout (it would corrupt JSON output)."""
+    import ctypes
+
+    sys.stdout.flush()
+    with open(os.devnull, "w") as null, contextlib.redirect_stdout(null):
+        fd = os.dup(1)
+        try:
+            os.dup2(null.fileno(), 1)  # the banner is printed by C code, below Python's sys.stdout
+            import pybullet
+            ctypes.CDLL(None).fflush(None)  # C stdio buffers it: flush it into /dev/null
+        finally:
+            os.dup2(fd, 1)
+            os.close(fd)
+    return pybullet
+
+
+p = import_pybullet()
+
+
+@dataclass(frozen=True)
+class RobotGeometry:
+    """Geometry read from the URDF (the one source the simulator and controllers share)."""
+
+    wheel_radius_m: float
+    track_width_m: float        # geometric: distance between left and right wheel centres
+    wheelbase_m: float
+    mass_kg: float
+    footprint_m: tuple[float, float]  # outer extent [length, width] of chassis and wheels
+    plate_corners_body_m: np.ndarray  # (4, 3) fiducial-plate top corners in the base frame
+
+
+@dataclass
+class World:
+    """Handles of one built world."""
+
+    client: int
+    ground: int
+    robots: list[int]
+    obstacles: list[int]
+    wheel_joints: list[int]      # joint indices in WHEEL_JOINTS order (same for every robot)
+    geometry: RobotGeometry
+    body_names: dict[int, str]   # body id -> robot or obstacle id
+
+    def close(self) -> None:
+        if p.isConnected(self.client):
+            p.disconnect(self.client)
+
+
+def build_world(scn: Scenario) -> World:
+    """Create a headless PyBullet world for the scenario."""
+    cid = p.connect(p.DIRECT)
+    ph = scn.physics
+    p.setGravity(0, 0, -ph.gravity_mps2, physicsClientId=cid)
+    p.setPhysicsEngineParameter(
+        fixedTimeStep=1.0 / ph.hz, numSolverIterations=ph.solver_iterations,
+        enableConeFriction=int(ph.cone_friction), deterministicOverlappingPairs=1, physicsClientId=cid,
+    )
+    ground = p.createMultiBody(0, p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid), physicsClientId=cid)
+    p.changeDynamics(ground, -1, lateralFriction=1.0, physicsClientId=cid)
+    names: dict[int, str] = {}
+
+    obstacles = []
+    for ob in scn.obstacles:
+        scale = ob.radius_m / OBSTACLE_URDF_RADIUS_M
+        bid = p.loadURDF(str(OBSTACLE_URDF), [ob.position_m[0], ob.position_m[1], 0.0], useFixedBase=True,
+                         globalScaling=scale, physicsClientId=cid)
+        obstacles.append(bid)
+        names[bid] = ob.id
+
+    robots, wheel_joints = [], None
+    for r in scn.robots:
+        x, y, yaw = r.pose
+        orn = p.getQuaternionFromEuler([0, 0, yaw])
+        bid = p.loadURDF(str(URDF_FILES[r.urdf]), [x, y, 0.0], orn, flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=cid)
+        joints = _joint_indices(bid, cid)
+        wj = [joints[n] for n in WHEEL_JOINTS]
+        wheel_joints = wheel_joints or wj
+        tr = r.model.traction
+        for j in wj:
+            p.changeDynamics(bid, j, lateralFriction=tr.lateral_friction, anisotropicFriction=list(tr.anisotropic),
+                             physicsClientId=cid)
+        # Disable PyBullet's default velocity motors: otherwise they hold the wheels with a
+        # large force and the motor's torque limit would be fiction.
+        p.setJointMotorControlArray(bid, wj, p.VELOCITY_CONTROL, forces=[0.0] * 4, physicsClientId=cid)
+        for a, b in ((wj[0], wj[1]), (wj[2], wj[3])):
+            c = p.createConstraint(bid, a, bid, b, p.JOINT_GEAR, [0, 1, 0], [0, 0, 0], [0, 0, 0], physicsClientId=cid)
+            # gearRatio -1 makes the two wheels turn the same way: the side's chain.
+            p.changeConstraint(c, gearRatio=-1, maxForce=100, erp=0.2, physicsClientId=cid)
+        robots.append(bid)
+        names[bid] = r.id
+
+    geometry = read_geometry(robots[0], wheel_joints, cid)
+    return World(cid, ground, robots, obstacles, wheel_joints, geometry, names)
+
+
+def _joint_indices(body: int, cid: int) -> dict[str, int]:
+    return {p.getJointInfo(body, j, physicsClientId=cid)[1].decode(): j for j in range(p.getNumJoints(body, physicsClientId=cid))}
+
+
+def read_geometry(body: int, wheel_joints: list[int], cid: int) -> RobotGeometry:
+    """Read wheel radius, track, wheelbase, mass, footprint and plate corners from the loaded URDF."""
+    radius = p.getCollisionShapeData(body, wheel_joints[0], physicsClientId=cid)[0][3][0]
+    centres = np.array([p.getJointInfo(body, j, physicsClientId=cid)[14] for j in wheel_joints])
+    track = float(centres[0, 1] - centres[2, 1])
+    wheelbase = float(centres[0, 0] - centres[1, 0])
+    mass = sum(p.getDynamicsInfo(body, link, physicsClientId=cid)[0] for link in range(-1, p.getNumJoints(body, physicsClientId=cid)))
+    chassis = p.getCollisionShapeData(body, -1, physicsClientId=cid)[0][3]
+    length = max(chassis[0], wheelbase + 2 * radius)
+    width = track + 2 * radius * 0.4  # the tyre is 0.04 m wide: 0.4 of its radius
+    joints = _joint_indices(body, cid)
+    plate_link = joints["fiducial_joint"]
+    info = p.getJointInfo(body, plate_link, physicsClientId=cid)
+    # parentFramePos is relative to the parent's inertial frame; add the base COM offset back.
+    com = p.getDynamicsInfo(body, -1, physicsClientId=cid)[3]
+    plate_origin = np.array(info[14]) + np.array(com)
+    size = p.getVisualShapeData(body, physicsClientId=cid)
+    plate_dims = next(v[3] for v in size if v[1] == plate_link)
+    hx, hy, hz = plate_dims[0] / 2, plate_dims[1] / 2, plate_dims[2] / 2
+    corners = np.array([[hx, hy, hz], [-hx, hy, hz], [-hx, -hy, hz], [hx, -hy, hz]]) + plate_origin
+    return RobotGeometry(float(radius), abs(track), abs(wheelbase), float(mass), (float(length), float(width)), corners)
+
+
+def yaw_from_quaternion(q) -> float:
+    x, y, z, w = q
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
