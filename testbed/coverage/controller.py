@@ -1,0 +1,134 @@
+"""One robot's safe coverage controller as a pure object (no sockets, no simulator).
+
+Each :meth:`CoverageController.step`:
+
+1. integrates the robot's own sensing into its own map (trapezoid in time, windowed);
+2. merges, cell-wise by maximum, the maps of the peers given in ``peer_maps`` whose position is
+   within the pair's proximity radius ``R̂_ij`` (thesis §5.2; the DSP code's ``D_temp <= D_PROX``);
+3. computes ``∇v_i`` (avoidance/proximity, δ-norm) and the coverage gradient ``a_i`` on the merged
+   map (the DSP code used the map before that step's merge; the difference is one step);
+4. returns the unicycle command (T 17), (T 20).
+
+The state is the map and the previous footprint; given the same inputs a step is deterministic.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Hashable, Mapping
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .grid import THESIS_GRID, Grid
+from .maps import CoverageMap, SensingTrace
+from .objectives import avoidance_proximity
+from .params import ControllerParams
+from .unicycle import UnicycleCommand, unicycle_command
+
+__all__ = ["ControllerDiagnostics", "CoverageController"]
+
+
+class ControllerDiagnostics(NamedTuple):
+    """What the last step computed.
+
+    Attributes:
+        objective: ``v_i``, the combined avoidance/proximity objective.
+        b_ap: ``(2,)`` ``∇v_i``, 1/m.
+        b_c: ``(2,)`` ``a_i``, the coverage gradient.
+        merged: ids of the peers whose maps were merged this step.
+        command: the command returned.
+    """
+
+    objective: float
+    b_ap: NDArray[np.float64]
+    b_c: NDArray[np.float64]
+    merged: tuple[Hashable, ...]
+    command: UnicycleCommand
+
+
+class CoverageController:
+    """The safe coverage controller of robot ``robot_id``.
+
+    Args:
+        robot_id: this robot's id (must not appear among the peers given to :meth:`step`).
+        params: its parameters (thesis defaults).
+        grid: the coverage grid (thesis 160 × 160, 0.03125 m).
+        preference: optional ``(n_rows, n_cols)`` preference map ``φ >= 0`` for ``a_i``.
+
+    Attributes:
+        map: the robot's own :class:`CoverageMap`.
+        last: :class:`ControllerDiagnostics` of the last step (``None`` before the first).
+    """
+
+    def __init__(
+        self,
+        robot_id: Hashable,
+        params: ControllerParams = ControllerParams(),
+        grid: Grid = THESIS_GRID,
+        preference: ArrayLike | None = None,
+    ):
+        if not isinstance(params, ControllerParams):
+            raise ValueError(f"CoverageController: params must be ControllerParams, got {type(params).__name__}")
+        self.robot_id = robot_id
+        self.params = params
+        self.grid = grid
+        self.map = CoverageMap(grid, params.c_star)
+        self.trace = SensingTrace(grid, params.sensing)
+        if preference is not None:
+            phi = np.array(preference, dtype=float)
+            if phi.shape != grid.shape or not np.all(phi >= 0):
+                raise ValueError(
+                    f"CoverageController: preference must be a {grid.shape} array >= 0, got shape {phi.shape}")
+            preference = phi
+        self.preference = preference
+        self.last: ControllerDiagnostics | None = None
+
+    def step(
+        self,
+        pose: ArrayLike,
+        dt_s: float,
+        robots_m: Mapping[Hashable, ArrayLike] | None = None,
+        obstacles_m: Mapping[Hashable, ArrayLike] | None = None,
+        peer_maps: Mapping[Hashable, CoverageMap] | None = None,
+    ) -> UnicycleCommand:
+        """One control step.
+
+        Args:
+            pose: ``(x, y, θ)`` of this robot, metres and radians.
+            dt_s: seconds since the previous step (>= 0).
+            robots_m: other robot id → ``(2,)`` position, metres.
+            obstacles_m: obstacle id → ``(2,)`` position, metres.
+            peer_maps: peer id → its :class:`CoverageMap` (read, never modified); merged when the
+                peer (whose position must be in ``robots_m``) is within proximity.
+
+        Returns:
+            The :class:`UnicycleCommand` ``(speed_mps, yaw_rate_radps)``.
+        """
+        robots_m = {} if robots_m is None else robots_m
+        obstacles_m = {} if obstacles_m is None else obstacles_m
+        peer_maps = {} if peer_maps is None else peer_maps
+        arr = np.asarray(pose, dtype=float)
+        if arr.shape != (3,) or not np.all(np.isfinite(arr)):
+            raise ValueError(f"CoverageController.step: pose must be a finite (x, y, theta), got {pose!r}")
+        if self.robot_id in robots_m:
+            raise ValueError(
+                f"CoverageController.step: robots_m must hold the other robots, not this one ({self.robot_id!r})")
+        position = arr[:2]
+        increment = self.trace.advance(position, dt_s)
+        self.map.add(increment)
+        merged = []
+        for peer_id, peer_map in peer_maps.items():
+            if peer_id not in robots_m:
+                raise ValueError(
+                    f"CoverageController.step: peer_maps[{peer_id!r}] given without its position in robots_m")
+            offset = position - np.asarray(robots_m[peer_id], dtype=float)
+            if math.hypot(offset[0], offset[1]) <= self.params.pair(peer_id).proximity.radius_m:
+                self.map.merge_max(peer_map)
+                merged.append(peer_id)
+        objective, b_ap = avoidance_proximity(position, robots_m, obstacles_m, self.params)
+        b_c = self.map.gradient(increment.current, self.preference)
+        command = unicycle_command(float(arr[2]), b_ap, b_c, self.params.gains)
+        self.last = ControllerDiagnostics(objective, b_ap, b_c, tuple(merged), command)
+        return command

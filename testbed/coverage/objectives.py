@@ -1,0 +1,224 @@
+"""Avoidance and proximity objectives, their gradients and the δ-norm combination.
+
+Thesis chapter 2 and (T 18), with ``P_ij = I``. Every function is vectorised over ``m`` pairs:
+``d`` is an ``(m, 2)`` array of offsets ``d_ij = x_i − x_j`` in metres (``x_j`` another robot or an
+obstacle), the radii are scalars or ``(m,)`` arrays in metres, and gradients are with respect to
+``x_i``, shape ``(m, 2)``, in (objective units) per metre.
+
+Avoidance, with ``D² = ‖d‖²``::
+
+    v^a = ((D² − R²) / (D² − ρ²))²   for D < R,   0 for D >= R,
+    ∇v^a = 4 (R² − ρ²)(D² − R²) / (D² − ρ²)³ · d,
+
+where ``ρ = r`` for ``r < D < R`` (T 2), (T 4) and ``ρ = k·r`` for ``D <= r`` (T 18). The value
+inside ``r`` is the objective whose gradient (T 18) is, so the δ-norm (T 8) sees the modified
+term; the thesis DSP code evaluated (T 2) there, which is 0, so in its δ-norm the modified gradient
+was multiplied by zero. Both the value and the gradient are singular at ``D = k·r`` and point the
+wrong way below it (with the thesis values ``k·r = 0.1`` m, closer than two robot bodies allow).
+At ``D = r`` the value jumps from +∞ (from above) to a finite value.
+
+Proximity (T 5)–(T 6)::
+
+    v^p = max(0, D² − R̂²)²,   ∇v^p = 4 max(0, D² − R̂²) · d.
+
+Combination (T 7)–(T 8), the δ-norm of the weighted objectives::
+
+    v_i = (Σ_j (γ_ij v_ij)^δ)^(1/δ),   ∇v_i = v_i^(1−δ) Σ_j γ_ij^δ v_ij^(δ−1) ∇v_ij,
+
+which for δ = 2 is ``∇v_i = (1/v_i) Σ_j γ_ij² v_ij ∇v_ij``; zero when ``v_i = 0``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Hashable, Mapping
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .params import ControllerParams
+
+__all__ = [
+    "avoidance_objective",
+    "avoidance_gradient",
+    "proximity_objective",
+    "proximity_gradient",
+    "delta_norm",
+    "avoidance_proximity",
+]
+
+
+def _offsets(d: ArrayLike) -> NDArray[np.float64]:
+    arr = np.asarray(d, dtype=float)
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        raise ValueError(f"objectives: offsets d must have shape (m, 2) or (2,), got {np.shape(d)}")
+    return arr
+
+
+def _radius(name: str, value: ArrayLike, m: int) -> NDArray[np.float64]:
+    arr = np.broadcast_to(np.asarray(value, dtype=float), (m,)) if np.ndim(value) == 0 else \
+        np.asarray(value, dtype=float)
+    if arr.shape != (m,):
+        raise ValueError(f"objectives: {name} must be a scalar or shape ({m},), got {np.shape(value)}")
+    if not np.all(np.isfinite(arr) & (arr > 0)):
+        raise ValueError(f"objectives: {name} must be finite and > 0, got {value!r}")
+    return arr
+
+
+def _avoidance_terms(d, R, r, k):
+    d = _offsets(d)
+    m = d.shape[0]
+    R = _radius("R", R, m)
+    r = _radius("r", r, m)
+    k = _radius("k", k, m)
+    if np.any(r >= R):
+        raise ValueError(f"objectives: need r < R for every pair, got r={r}, R={R}")
+    if np.any(k >= 1):
+        raise ValueError(f"objectives: inner factor k must be in (0, 1), got {k}")
+    D2 = np.einsum("ij,ij->i", d, d)
+    inside = D2 <= r * r
+    rho2 = np.where(inside, (k * r) ** 2, r * r)
+    active = D2 < R * R
+    return d, D2, R * R, rho2, active
+
+
+def avoidance_objective(d: ArrayLike, R: ArrayLike, r: ArrayLike, k: ArrayLike = 0.2) -> NDArray:
+    """Avoidance objective ``v^a`` per pair, dimensionless, shape ``(m,)``.
+
+    Args:
+        d: ``(m, 2)`` offsets ``x_i − x_j``, metres.
+        R: detection radius ``R_ij``, metres (scalar or ``(m,)``).
+        r: safety radius ``r_ij < R_ij``, metres.
+        k: inner factor ``k_ij ∈ (0, 1)`` of (T 18).
+    """
+    d, D2, R2, rho2, active = _avoidance_terms(d, R, r, k)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = (D2 - R2) / (D2 - rho2)
+    return np.where(active, ratio * ratio, 0.0)
+
+
+def avoidance_gradient(d: ArrayLike, R: ArrayLike, r: ArrayLike, k: ArrayLike = 0.2) -> NDArray:
+    """Gradient of :func:`avoidance_objective` w.r.t. ``x_i``, 1/m, shape ``(m, 2)`` ((T 4), (T 18))."""
+    d, D2, R2, rho2, active = _avoidance_terms(d, R, r, k)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        scale = 4.0 * (R2 - rho2) * (D2 - R2) / (D2 - rho2) ** 3
+    scale = np.where(active, scale, 0.0)
+    return scale[:, None] * d
+
+
+def proximity_objective(d: ArrayLike, R_hat: ArrayLike) -> NDArray:
+    """Proximity objective ``v^p = max(0, ‖d‖² − R̂²)²`` per pair, m⁴, shape ``(m,)`` (T 5).
+
+    Args:
+        d: ``(m, 2)`` offsets ``x_i − x_j``, metres.
+        R_hat: proximity radius ``R̂_ij``, metres (scalar or ``(m,)``).
+    """
+    d = _offsets(d)
+    R_hat = _radius("R_hat", R_hat, d.shape[0])
+    excess = np.maximum(0.0, np.einsum("ij,ij->i", d, d) - R_hat * R_hat)
+    return excess * excess
+
+
+def proximity_gradient(d: ArrayLike, R_hat: ArrayLike) -> NDArray:
+    """Gradient of :func:`proximity_objective` w.r.t. ``x_i``, m³, shape ``(m, 2)`` (T 6)."""
+    d = _offsets(d)
+    R_hat = _radius("R_hat", R_hat, d.shape[0])
+    excess = np.maximum(0.0, np.einsum("ij,ij->i", d, d) - R_hat * R_hat)
+    return (4.0 * excess)[:, None] * d
+
+
+def delta_norm(
+    values: ArrayLike, gradients: ArrayLike, gammas: ArrayLike, delta: float = 2.0
+) -> tuple[float, NDArray[np.float64]]:
+    """The δ-norm combination (T 7)–(T 8) and its gradient.
+
+    Args:
+        values: ``(m,)`` objectives ``v_ij >= 0``.
+        gradients: ``(m, 2)`` their gradients ``∇v_ij`` w.r.t. ``x_i``.
+        gammas: ``(m,)`` (or scalar) weights ``γ_ij >= 0``.
+        delta: ``δ >= 1`` (thesis 2).
+
+    Returns:
+        ``(v_i, ∇v_i)``: the combined objective and its ``(2,)`` gradient; ``∇v_i = 0`` where
+        ``v_i = 0`` (also for ``m = 0``).
+    """
+    v = np.asarray(values, dtype=float).reshape(-1)
+    m = v.shape[0]
+    g = np.asarray(gradients, dtype=float)
+    if g.shape != (m, 2) and not (m == 0 and g.size == 0):
+        raise ValueError(f"delta_norm: gradients must have shape ({m}, 2), got {g.shape}")
+    gam = np.broadcast_to(np.asarray(gammas, dtype=float), (m,))
+    if not (np.isfinite(delta) and delta >= 1.0):
+        raise ValueError(f"delta_norm: delta must be finite and >= 1, got {delta!r}")
+    if np.any(v < 0) or np.any(gam < 0):
+        raise ValueError("delta_norm: values and gammas must be >= 0")
+    weighted = gam * v
+    if delta == 2.0:
+        total = float(np.sqrt(np.dot(weighted, weighted)))
+        if total == 0.0:
+            return 0.0, np.zeros(2)
+        return total, (gam * weighted) @ g / total
+    total = float(np.sum(weighted ** delta) ** (1.0 / delta))
+    if total == 0.0:
+        return 0.0, np.zeros(2)
+    coeff = gam ** delta * v ** (delta - 1.0)
+    return total, total ** (1.0 - delta) * (coeff @ g)
+
+
+def avoidance_proximity(
+    position_m: ArrayLike,
+    robots_m: Mapping[Hashable, ArrayLike],
+    obstacles_m: Mapping[Hashable, ArrayLike],
+    params: ControllerParams,
+) -> tuple[float, NDArray[np.float64]]:
+    """Robot ``i``'s combined avoidance/proximity objective ``v_i`` (T 8) and ``∇v_i``, ``(2,)``.
+
+    Args:
+        position_m: ``(2,)`` robot ``i``'s position, metres.
+        robots_m: other robot id → ``(2,)`` position, metres; each pair's parameters from
+            ``params.pair(id)`` (avoidance and proximity, each on or off).
+        obstacles_m: obstacle id → ``(2,)`` position, metres; avoidance only, parameters from
+            ``params.obstacle_pair(id)``.
+        params: the robot's controller parameters (``δ`` from ``params.delta``).
+    """
+    x = np.asarray(position_m, dtype=float)
+    if x.shape != (2,) or not np.all(np.isfinite(x)):
+        raise ValueError(f"avoidance_proximity: position_m must be a finite (2,), got {position_m!r}")
+    av_d, av_R, av_r, av_k, av_g = [], [], [], [], []
+    px_d, px_R, px_g = [], [], []
+    for name, items in (("robots_m", robots_m), ("obstacles_m", obstacles_m)):
+        for key, pos in items.items():
+            other = np.asarray(pos, dtype=float)
+            if other.shape != (2,) or not np.all(np.isfinite(other)):
+                raise ValueError(f"avoidance_proximity: {name}[{key!r}] must be a finite (2,), got {pos!r}")
+            if name == "robots_m":
+                pair = params.pair(key)
+                avoid, prox = pair.avoidance, pair.proximity
+            else:
+                avoid, prox = params.obstacle_pair(key), None
+            if avoid.enabled:
+                av_d.append(x - other)
+                av_R.append(avoid.detection_radius_m)
+                av_r.append(avoid.safety_radius_m)
+                av_k.append(avoid.inner_factor)
+                av_g.append(avoid.gamma)
+            if prox is not None and prox.enabled:
+                px_d.append(x - other)
+                px_R.append(prox.radius_m)
+                px_g.append(prox.gamma)
+    values, grads, gammas = [], [], []
+    if av_d:
+        d = np.array(av_d)
+        values.append(avoidance_objective(d, np.array(av_R), np.array(av_r), np.array(av_k)))
+        grads.append(avoidance_gradient(d, np.array(av_R), np.array(av_r), np.array(av_k)))
+        gammas.append(np.array(av_g))
+    if px_d:
+        d = np.array(px_d)
+        values.append(proximity_objective(d, np.array(px_R)))
+        grads.append(proximity_gradient(d, np.array(px_R)))
+        gammas.append(np.array(px_g))
+    if not values:
+        return 0.0, np.zeros(2)
+    return delta_norm(np.concatenate(values), np.concatenate(grads), np.concatenate(gammas),
+                      params.delta)
