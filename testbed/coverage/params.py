@@ -13,11 +13,10 @@ All checks raise :class:`ValueError` naming the parameter, the bad value and wha
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Hashable, Mapping
 from dataclasses import dataclass, field
 from enum import Enum
 from types import MappingProxyType
-from typing import Hashable
 
 __all__ = [
     "AvoidanceParams",

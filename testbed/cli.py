@@ -1,0 +1,70 @@
+"""The `testbed` command line."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from .scenario import ScenarioError, load_scenario
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="testbed", description="Physics-simulated multi-robot testbed.")
+    sub = ap.add_subparsers(dest="cmd", required=True)
+
+    run = sub.add_parser("run", help="run a scenario headless")
+    run.add_argument("scenario", type=Path)
+    run.add_argument("--out", type=Path, default=None, help="output directory (default: runs/<scenario name>)")
+    run.add_argument("--duration", type=float, default=None, metavar="S", help="override duration_s [s]")
+    run.add_argument("--seed", type=int, default=None, metavar="N", help="override seed")
+    run.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
+                     help="override any scenario value, e.g. --set physics.hz=500 --set robots.r0.pose=[1,1,0]")
+    run.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+    val = sub.add_parser("validate", help="check scenario files and report every problem")
+    val.add_argument("files", type=Path, nargs="+")
+    val.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE")
+
+    sub.add_parser("schema", help="print the scenario reference (every key, unit and default) as Markdown")
+
+    args = ap.parse_args(argv)
+    if args.cmd == "schema":
+        from .scenario.reference import reference_markdown
+        print(reference_markdown())
+        return 0
+    if args.cmd == "validate":
+        bad = 0
+        for f in args.files:
+            try:
+                scn = load_scenario(f, args.overrides)
+                print(f"{f}: ok ({len(scn.robots)} robots, {len(scn.obstacles)} obstacles, {scn.duration_s:g} s)")
+            except ScenarioError as exc:
+                print(exc, file=sys.stderr)
+                bad += 1
+        return 1 if bad else 0
+
+    overrides = list(args.overrides)
+    if args.duration is not None:
+        overrides.append(f"duration_s={args.duration}")
+    if args.seed is not None:
+        overrides.append(f"seed={args.seed}")
+    try:
+        scn = load_scenario(args.scenario, overrides)
+    except ScenarioError as exc:
+        print(exc, file=sys.stderr)
+        return 2
+    from .runner import run_scenario
+    out = args.out or Path("runs") / scn.name
+    result = run_scenario(scn, out, progress=not args.no_progress)
+    brief = {k: result[k] for k in ("scenario", "interrupted", "sim_time_s", "wall_time_s", "real_time_factor")}
+    brief["contact_events"] = len(result["contact_events"])
+    brief["outputs"] = {name: str(out / name) for name in ("recording.rrd", "metrics.json", "scenario.resolved.yaml")
+                        if (out / name).exists()}
+    print(json.dumps(brief, indent=2))
+    return 130 if result["interrupted"] else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,49 @@
+"""Controller registry: scenario name → factory (``'waypoint'``, ``'idle'``).
+
+A factory takes the controller's parameter mapping (plain data from the scenario) and the
+robot's numpy Generator, and returns a ``Controller``. Unknown names and unknown parameters are
+errors.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+
+import numpy as np
+
+from testbed.control.base import Controller
+from testbed.control.idle import IdleController
+from testbed.control.waypoint import waypoint_from_params
+
+Factory = Callable[[Mapping[str, object], "np.random.Generator | None"], Controller]
+
+
+def _idle(params: Mapping[str, object], rng: np.random.Generator | None) -> Controller:
+    if params:
+        raise ValueError(f"idle controller: takes no parameters, got {sorted(params)}")
+    return IdleController()
+
+
+_REGISTRY: dict[str, Factory] = {"waypoint": waypoint_from_params, "idle": _idle}
+
+
+def register(name: str, factory: Factory) -> None:
+    """Add a controller under ``name``; re-registering a name is an error."""
+    if name in _REGISTRY:
+        raise ValueError(f"controller registry: {name!r} is already registered")
+    _REGISTRY[name] = factory
+
+
+def available() -> list[str]:
+    """Registered controller names, sorted."""
+    return sorted(_REGISTRY)
+
+
+def create(name: str, params: Mapping[str, object] | None = None,
+           rng: np.random.Generator | None = None) -> Controller:
+    """Build the controller registered as ``name`` from its parameters."""
+    try:
+        factory = _REGISTRY[name]
+    except KeyError:
+        raise ValueError(f"controller registry: unknown controller {name!r}; available: {available()}") from None
+    return factory(dict(params or {}), rng)

@@ -1,0 +1,144 @@
+"""Write a run to a Rerun .rrd file, headless, in batches.
+
+Each Rerun call costs far more than appending to a numpy buffer, so ticks are buffered and
+sent as columns (`send_columns`) once per `outputs.flush_every_s` of sim time. The file sink
+writes as it goes: an interrupted run keeps everything up to its last flush.
+
+Entity layout (timeline `sim_time`, seconds):
+  world/arena                      arena outline (static)
+  world/obstacles                  cylinders (static)
+  world/robots/<id>                Transform3D: true pose; children body (footprint box) and heading
+  world/trajectories/<id>          Points3D per logged tick (the blueprint shows all past points)
+  world/trajectories/<id>/path     LineStrips3D of the whole path, logged at the end
+  plots/speed/<id>                 forward speed [m/s]
+  plots/yaw_rate/<id>              yaw rate [rad/s]
+  plots/wheel_speed/<id>/{left,right}   side wheel speed [rad/s]
+  plots/torque/<id>/{left,right}        side motor torque [N m]
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+TIMELINE = "sim_time"
+PATH_MAX_POINTS = 5000
+_PALETTE = np.array([[31, 119, 180], [255, 127, 14], [44, 160, 44], [214, 39, 40], [148, 103, 189],
+                     [140, 86, 75], [227, 119, 194], [127, 127, 127], [188, 189, 34], [23, 190, 207]], dtype=np.uint8)
+
+
+def robot_color(i: int) -> np.ndarray:
+    return _PALETTE[i % len(_PALETTE)]
+
+
+class Recorder:
+    """Buffers tick states and writes them to `path` as a Rerun recording."""
+
+    def __init__(self, path: Path, scn, geometry, recording_id: str):
+        self.scn = scn
+        self.ids = [r.id for r in scn.robots]
+        self.rec = rr.RecordingStream(f"testbed_{scn.name}", recording_id=recording_id)
+        self.rec.save(str(path))
+        self.every = max(1, round(scn.physics.control_hz / scn.outputs.record_hz))
+        self.flush_ticks = max(1, round(scn.outputs.flush_every_s * scn.physics.control_hz))
+        self._buf: list = []
+        self._path: list[list[np.ndarray]] = [[] for _ in self.ids]
+        self._pending = 0
+        self._static(geometry)
+        self.rec.send_blueprint(self.blueprint())
+
+    def blueprint(self) -> rrb.Blueprint:
+        trail = rrb.VisibleTimeRange(TIMELINE, start=rrb.TimeRangeBoundary.infinite(), end=rrb.TimeRangeBoundary.cursor_relative())
+        return rrb.Blueprint(
+            rrb.Horizontal(
+                rrb.Spatial3DView(origin="world", name="Arena", time_ranges=[trail]),
+                rrb.Vertical(
+                    rrb.TimeSeriesView(origin="plots/speed", name="Forward speed [m/s]"),
+                    rrb.TimeSeriesView(origin="plots/wheel_speed", name="Wheel speed [rad/s]"),
+                    rrb.TimeSeriesView(origin="plots/torque", name="Motor torque [N m]"),
+                ),
+                column_shares=[3, 2],
+            ),
+            collapse_panels=True,
+        )
+
+    def _static(self, g) -> None:
+        rec = self.rec
+        w, h = self.scn.arena.size_m
+        rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        rec.log("world/arena", rr.LineStrips3D([[[0, 0, 0], [w, 0, 0], [w, h, 0], [0, h, 0], [0, 0, 0]]],
+                                               colors=[[200, 200, 200]], radii=0.01), static=True)
+        obs = self.scn.obstacles
+        if obs:
+            scale = [o.radius_m / 0.1 for o in obs]
+            rec.log("world/obstacles", rr.Cylinders3D(
+                lengths=[0.5 * s for s in scale], radii=[o.radius_m for o in obs],
+                centers=[[o.position_m[0], o.position_m[1], 0.25 * s] for o, s in zip(obs, scale)],
+                colors=[[140, 140, 140]] * len(obs), labels=[o.id for o in obs]), static=True)
+        length, width = g.footprint_m
+        for i, rid in enumerate(self.ids):
+            c = robot_color(i)
+            rec.log(f"world/robots/{rid}/body", rr.Boxes3D(half_sizes=[[length / 2, width / 2, 0.0625]],
+                    centers=[[0, 0, 0.0625]], colors=[c], labels=[rid], fill_mode="solid"), static=True)
+            rec.log(f"world/robots/{rid}/heading", rr.Arrows3D(origins=[[0, 0, 0.13]], vectors=[[0.25, 0, 0]],
+                    colors=[c]), static=True)
+            for series in ("speed", "yaw_rate"):
+                rec.log(f"plots/{series}/{rid}", rr.SeriesLines(colors=[c], names=[rid]), static=True)
+            for side, shade in (("left", 1.0), ("right", 0.6)):
+                for series in ("wheel_speed", "torque"):
+                    rec.log(f"plots/{series}/{rid}/{side}", rr.SeriesLines(colors=[(c * shade).astype(np.uint8)],
+                            names=[f"{rid} {side}"]), static=True)
+
+    def add(self, st) -> None:
+        """Buffer one TickState (every `every`-th tick is logged)."""
+        if st.tick % self.every == 0:
+            self._buf.append((st.t_s, st.pose.copy(), st.velocity.copy(), st.wheel_speed_radps.copy(), st.torque_nm.copy()))
+        self._pending += 1
+        if self._pending >= self.flush_ticks:
+            self.flush()
+
+    def flush(self) -> None:
+        """Send everything buffered as one column batch per entity."""
+        self._pending = 0
+        if not self._buf:
+            return
+        rec = self.rec
+        t = np.array([b[0] for b in self._buf])
+        pose = np.stack([b[1] for b in self._buf])      # (T, N, 3)
+        vel = np.stack([b[2] for b in self._buf])
+        wheel = np.stack([b[3] for b in self._buf])      # (T, N, 2)
+        torque = np.stack([b[4] for b in self._buf])
+        self._buf.clear()
+        idx = [rr.TimeColumn(TIMELINE, duration=t)]
+        half = pose[:, :, 2] / 2
+        for i, rid in enumerate(self.ids):
+            xyz = np.column_stack([pose[:, i, 0], pose[:, i, 1], np.zeros(len(t))])
+            quat = np.column_stack([np.zeros(len(t)), np.zeros(len(t)), np.sin(half[:, i]), np.cos(half[:, i])])
+            rr.send_columns(f"world/robots/{rid}", indexes=idx,
+                            columns=rr.Transform3D.columns(translation=xyz, quaternion=quat), recording=rec)
+            rr.send_columns(f"world/trajectories/{rid}", indexes=idx,
+                            columns=rr.Points3D.columns(positions=xyz + [0, 0, 0.005]).partition(np.ones(len(t), dtype=int)),
+                            recording=rec)
+            self._path[i].append(xyz)
+            fwd = vel[:, i, 0] * np.cos(pose[:, i, 2]) + vel[:, i, 1] * np.sin(pose[:, i, 2])
+            for name, values in (("speed", fwd), ("yaw_rate", vel[:, i, 2]),
+                                 ("wheel_speed/{}/left", wheel[:, i, 0]), ("wheel_speed/{}/right", wheel[:, i, 1]),
+                                 ("torque/{}/left", torque[:, i, 0]), ("torque/{}/right", torque[:, i, 1])):
+                path = f"plots/{name.format(rid)}" if "{}" in name else f"plots/{name}/{rid}"
+                rr.send_columns(path, indexes=idx, columns=rr.Scalars.columns(scalars=values), recording=rec)
+
+    def close(self, t_end_s: float) -> None:
+        """Flush, log each robot's whole path, and close the file so it is complete on disk."""
+        self.flush()
+        self.rec.set_time(TIMELINE, duration=t_end_s)
+        for i, rid in enumerate(self.ids):
+            if self._path[i]:
+                path = np.concatenate(self._path[i])
+                step = max(1, len(path) // PATH_MAX_POINTS)
+                self.rec.log(f"world/trajectories/{rid}/path",
+                             rr.LineStrips3D([path[::step] + [0, 0, 0.005]], colors=[robot_color(i)], radii=0.008))
+        self.rec.flush()
+        self.rec.disconnect()

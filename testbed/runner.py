@@ -1,0 +1,110 @@
+"""Headless run of a scenario: step the simulator, record, and write the outputs.
+
+Outputs in the run directory:
+  scenario.resolved.yaml  the fully resolved scenario (rerun it exactly with `testbed run` on it)
+  recording.rrd           the Rerun recording (if outputs.recording)
+  metrics.json            run and per-robot metrics; written even when the run is interrupted
+"""
+
+from __future__ import annotations
+
+import json
+import signal
+import time
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+
+from .drive.script import make_drive
+from .metrics import RunMetrics
+from .scenario import Scenario, dump_scenario
+from .sim.simulator import Simulator
+
+
+@contextmanager
+def _sigterm_as_interrupt():
+    """SIGTERM ends a run like Ctrl-C does: cleanly, with outputs written."""
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+    try:
+        old = signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not the main thread: leave signals alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
+def run_scenario(scn: Scenario, out_dir: str | Path, progress: bool = True) -> dict:
+    """Run `scn` headless into `out_dir`; return the metrics written to metrics.json."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "scenario.resolved.yaml").write_text(dump_scenario(scn))
+    seeds = np.random.SeedSequence(scn.seed)
+    sim = Simulator(scn, rng=np.random.default_rng(seeds.spawn(1)[0]))
+    recorder = None
+    if scn.outputs.recording:
+        from .recording.recorder import Recorder  # rerun is only imported when recording
+        recorder = Recorder(out / "recording.rrd", scn, sim.world.geometry, recording_id=f"{scn.name}-seed{scn.seed}")
+    metrics = RunMetrics([r.id for r in scn.robots], [o.id for o in scn.obstacles],
+                         np.array([o.position_m for o in scn.obstacles]))
+    drives = [make_drive(r) for r in scn.robots]
+    n_ticks = int(round(scn.duration_s * scn.physics.control_hz))
+    bar = _progress(scn.duration_s, progress)
+    interrupted = False
+    wall0 = time.perf_counter()
+    last_bar = wall0
+    st = None
+    try:
+        with _sigterm_as_interrupt():
+            for _ in range(n_ticks):
+                t = sim.t_s
+                for i, d in enumerate(drives):
+                    v, w = d.command(t)
+                    sim.set_command(i, v, w)
+                st = sim.step_tick()
+                metrics.add(st)
+                if recorder:
+                    recorder.add(st)
+                now = time.perf_counter()
+                if bar is not None and now - last_bar > 0.25:
+                    bar.n = round(st.t_s, 2)
+                    bar.set_postfix_str(f"RTF {st.t_s / (now - wall0):.1f}x", refresh=True)
+                    last_bar = now
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        wall = time.perf_counter() - wall0
+        sim_t = sim.t_s
+        if bar is not None:
+            bar.n = round(sim_t, 2)
+            bar.close()
+        if recorder:
+            recorder.close(sim_t)
+        result = {
+            "scenario": scn.name,
+            "seed": scn.seed,
+            "interrupted": interrupted,
+            "sim_time_s": sim_t,
+            "wall_time_s": wall,
+            "real_time_factor": sim_t / wall if wall > 0 else None,
+            "physics_hz": scn.physics.hz,
+            "control_hz": scn.physics.control_hz,
+            **metrics.summary(),
+        }
+        if st is not None:
+            result["final_poses"] = {r.id: [float(v) for v in st.pose[i]] for i, r in enumerate(scn.robots)}
+        (out / "metrics.json").write_text(json.dumps(result, indent=2))
+        sim.close()
+    return result
+
+
+def _progress(total_s: float, enabled: bool):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+    return tqdm(total=round(total_s, 2), unit="sim s", dynamic_ncols=True, leave=True,
+                bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}<{remaining}{postfix}]")

@@ -1,0 +1,48 @@
+"""The scenario reference, generated from the schema (so the docs cannot drift from it)."""
+
+from __future__ import annotations
+
+import typing
+
+from pydantic import BaseModel
+from pydantic_core import PydanticUndefined
+
+from .schema import Scenario
+
+
+def reference_markdown() -> str:
+    lines = ["| key | type | default | meaning |", "| --- | --- | --- | --- |"]
+    _walk(Scenario, "", lines, seen=set())
+    return "\n".join(lines)
+
+
+def _model_of(annotation):
+    for t in (annotation, *typing.get_args(annotation)):
+        if isinstance(t, type) and issubclass(t, BaseModel):
+            return t
+    return None
+
+
+def _walk(model, prefix, lines, seen):
+    for name, f in model.model_fields.items():
+        key = prefix + name
+        sub = _model_of(f.annotation)
+        is_list = typing.get_origin(f.annotation) is tuple and sub is not None
+        if sub is not None:
+            doc = (f.description or (sub.__doc__ or "").strip().split("\n")[0]).replace("|", "\\|")
+            lines.append(f"| `{key}{'[]' if is_list else ''}` | {'list of ' if is_list else ''}mapping | | {doc} |")
+            if (key, sub) not in seen:
+                seen.add((key, sub))
+                _walk(sub, key + ("[]." if is_list else "."), lines, seen)
+            continue
+        default = "required" if f.default is PydanticUndefined else f"`{_fmt(f.default)}`"
+        tname = getattr(f.annotation, "__name__", str(f.annotation)).replace("typing.", "")
+        lines.append(f"| `{key}` | {tname} | {default} | {(f.description or '').replace('|', chr(92) + '|')} |")
+
+
+def _fmt(v):
+    if isinstance(v, tuple):
+        return "[" + ", ".join(_fmt(x) for x in v) + "]"
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return str(v)
