@@ -4,7 +4,9 @@ Per robot-map update: one :meth:`SensingTrace.advance` (the sensing on the windo
 :meth:`CoverageMap.add` (the time trapezoid and the cap), on the thesis grid (160 × 160 nodes,
 0.03125 m) with the thesis sensing radius (0.25 m), along a random walk over the domain; against
 the whole-grid reference (:func:`sensing_full` + :func:`update_full`). The gradient is
-:func:`coverage_gradient` (windowed) against :func:`coverage_gradient_full`.
+:func:`coverage_gradient` (windowed) against :func:`coverage_gradient_full`. ``controller_step_us``
+is one whole :meth:`CoverageController.step` (map update, one whole-map merge with a peer in
+proximity, avoidance/proximity with two peers and two obstacles, gradient, unicycle law).
 
 Usage: ``python tools/bench_coverage.py [--steps N] [--repeats K] [--seed S]``.
 Figures are the best of ``K`` repeats of the mean over ``N`` steps, in microseconds.
@@ -21,6 +23,8 @@ import numpy as np
 
 from testbed.coverage import (
     THESIS_GRID,
+    THESIS_OBSTACLES_M,
+    CoverageController,
     CoverageMap,
     SensingParams,
     SensingTrace,
@@ -102,6 +106,17 @@ def main(argv: list[str] | None = None) -> None:
             coverage_gradient_full(cmap.values, grid, p, params, c_star)
         return (time.perf_counter() - t0) / full_steps
 
+    def controller_step() -> float:
+        # One robot of the thesis setup: two peers (with maps to merge) and two obstacles.
+        ctl = CoverageController(0)
+        peers = {1: CoverageMap(grid, c_star), 2: CoverageMap(grid, c_star)}
+        obstacles = dict(enumerate(THESIS_OBSTACLES_M))
+        t0 = time.perf_counter()
+        for p in walk:
+            robots = {1: p + (0.8, 0.1), 2: p + (-0.2, 3.5)}   # 1 within R_hat = 3 m, 2 beyond
+            ctl.step((p[0], p[1], 0.3), dt, robots, obstacles, peers)
+        return (time.perf_counter() - t0) / len(walk)
+
     report = {
         "grid": list(grid.shape),
         "spacing_m": grid.spacing_m,
@@ -112,6 +127,7 @@ def main(argv: list[str] | None = None) -> None:
         "update_full_grid_us": round(1e6 * _best(full_update, args.repeats), 2),
         "gradient_windowed_us": round(1e6 * _best(windowed_gradient, args.repeats), 2),
         "gradient_full_grid_us": round(1e6 * _best(full_gradient, args.repeats), 2),
+        "controller_step_us": round(1e6 * _best(controller_step, args.repeats), 2),
         "target_update_us": 100.0,
         "python": platform.python_version(),
         "numpy": np.__version__,

@@ -30,6 +30,7 @@ which for δ = 2 is ``∇v_i = (1/v_i) Σ_j γ_ij² v_ij ∇v_ij``; zero when ``
 
 from __future__ import annotations
 
+import math
 from collections.abc import Hashable, Mapping
 
 import numpy as np
@@ -66,7 +67,7 @@ def _radius(name: str, value: ArrayLike, m: int) -> NDArray[np.float64]:
     return arr
 
 
-def _avoidance_terms(d, R, r, k):
+def _check_avoidance(d, R, r, k):
     d = _offsets(d)
     m = d.shape[0]
     R = _radius("R", R, m)
@@ -76,11 +77,21 @@ def _avoidance_terms(d, R, r, k):
         raise ValueError(f"objectives: need r < R for every pair, got r={r}, R={R}")
     if np.any(k >= 1):
         raise ValueError(f"objectives: inner factor k must be in (0, 1), got {k}")
+    return d, R, r, k
+
+
+def _avoidance(d, R, r, k):
+    """(values (m,), gradients (m, 2)) for checked arrays; the formulas live here only."""
     D2 = np.einsum("ij,ij->i", d, d)
-    inside = D2 <= r * r
-    rho2 = np.where(inside, (k * r) ** 2, r * r)
-    active = D2 < R * R
-    return d, D2, R * R, rho2, active
+    R2 = R * R
+    rho2 = np.where(D2 <= r * r, (k * r) ** 2, r * r)
+    active = D2 < R2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        below = D2 - rho2
+        ratio = (D2 - R2) / below
+        values = np.where(active, ratio * ratio, 0.0)
+        scale = np.where(active, 4.0 * (R2 - rho2) * ratio / (below * below), 0.0)
+    return values, scale[:, None] * d
 
 
 def avoidance_objective(d: ArrayLike, R: ArrayLike, r: ArrayLike, k: ArrayLike = 0.2) -> NDArray:
@@ -92,19 +103,17 @@ def avoidance_objective(d: ArrayLike, R: ArrayLike, r: ArrayLike, k: ArrayLike =
         r: safety radius ``r_ij < R_ij``, metres.
         k: inner factor ``k_ij ∈ (0, 1)`` of (T 18).
     """
-    d, D2, R2, rho2, active = _avoidance_terms(d, R, r, k)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = (D2 - R2) / (D2 - rho2)
-    return np.where(active, ratio * ratio, 0.0)
+    return _avoidance(*_check_avoidance(d, R, r, k))[0]
 
 
 def avoidance_gradient(d: ArrayLike, R: ArrayLike, r: ArrayLike, k: ArrayLike = 0.2) -> NDArray:
     """Gradient of :func:`avoidance_objective` w.r.t. ``x_i``, 1/m, shape ``(m, 2)`` ((T 4), (T 18))."""
-    d, D2, R2, rho2, active = _avoidance_terms(d, R, r, k)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        scale = 4.0 * (R2 - rho2) * (D2 - R2) / (D2 - rho2) ** 3
-    scale = np.where(active, scale, 0.0)
-    return scale[:, None] * d
+    return _avoidance(*_check_avoidance(d, R, r, k))[1]
+
+
+def _proximity(d, R_hat):
+    excess = np.maximum(0.0, np.einsum("ij,ij->i", d, d) - R_hat * R_hat)
+    return excess * excess, (4.0 * excess)[:, None] * d
 
 
 def proximity_objective(d: ArrayLike, R_hat: ArrayLike) -> NDArray:
@@ -115,17 +124,13 @@ def proximity_objective(d: ArrayLike, R_hat: ArrayLike) -> NDArray:
         R_hat: proximity radius ``R̂_ij``, metres (scalar or ``(m,)``).
     """
     d = _offsets(d)
-    R_hat = _radius("R_hat", R_hat, d.shape[0])
-    excess = np.maximum(0.0, np.einsum("ij,ij->i", d, d) - R_hat * R_hat)
-    return excess * excess
+    return _proximity(d, _radius("R_hat", R_hat, d.shape[0]))[0]
 
 
 def proximity_gradient(d: ArrayLike, R_hat: ArrayLike) -> NDArray:
     """Gradient of :func:`proximity_objective` w.r.t. ``x_i``, m³, shape ``(m, 2)`` (T 6)."""
     d = _offsets(d)
-    R_hat = _radius("R_hat", R_hat, d.shape[0])
-    excess = np.maximum(0.0, np.einsum("ij,ij->i", d, d) - R_hat * R_hat)
-    return (4.0 * excess)[:, None] * d
+    return _proximity(d, _radius("R_hat", R_hat, d.shape[0]))[1]
 
 
 def delta_norm(
@@ -153,9 +158,13 @@ def delta_norm(
         raise ValueError(f"delta_norm: delta must be finite and >= 1, got {delta!r}")
     if np.any(v < 0) or np.any(gam < 0):
         raise ValueError("delta_norm: values and gammas must be >= 0")
+    return _delta_norm(v, g, gam, float(delta))
+
+
+def _delta_norm(v, g, gam, delta):
     weighted = gam * v
     if delta == 2.0:
-        total = float(np.sqrt(np.dot(weighted, weighted)))
+        total = math.sqrt(float(np.dot(weighted, weighted)))
         if total == 0.0:
             return 0.0, np.zeros(2)
         return total, (gam * weighted) @ g / total
@@ -185,12 +194,17 @@ def avoidance_proximity(
     x = np.asarray(position_m, dtype=float)
     if x.shape != (2,) or not np.all(np.isfinite(x)):
         raise ValueError(f"avoidance_proximity: position_m must be a finite (2,), got {position_m!r}")
-    av_d, av_R, av_r, av_k, av_g = [], [], [], [], []
-    px_d, px_R, px_g = [], [], []
+    # Rows of (other x, other y, R, r, k, gamma) for avoidance, (other x, other y, R_hat, gamma)
+    # for proximity; the parameters were checked when the dataclasses were made.
+    av, px = [], []
     for name, items in (("robots_m", robots_m), ("obstacles_m", obstacles_m)):
         for key, pos in items.items():
-            other = np.asarray(pos, dtype=float)
-            if other.shape != (2,) or not np.all(np.isfinite(other)):
+            try:
+                ox, oy = pos
+                ox, oy = float(ox), float(oy)
+            except (TypeError, ValueError):
+                ox = oy = math.nan
+            if not (math.isfinite(ox) and math.isfinite(oy)):
                 raise ValueError(f"avoidance_proximity: {name}[{key!r}] must be a finite (2,), got {pos!r}")
             if name == "robots_m":
                 pair = params.pair(key)
@@ -198,27 +212,21 @@ def avoidance_proximity(
             else:
                 avoid, prox = params.obstacle_pair(key), None
             if avoid.enabled:
-                av_d.append(x - other)
-                av_R.append(avoid.detection_radius_m)
-                av_r.append(avoid.safety_radius_m)
-                av_k.append(avoid.inner_factor)
-                av_g.append(avoid.gamma)
+                av.append((ox, oy, avoid.detection_radius_m, avoid.safety_radius_m,
+                           avoid.inner_factor, avoid.gamma))
             if prox is not None and prox.enabled:
-                px_d.append(x - other)
-                px_R.append(prox.radius_m)
-                px_g.append(prox.gamma)
-    values, grads, gammas = [], [], []
-    if av_d:
-        d = np.array(av_d)
-        values.append(avoidance_objective(d, np.array(av_R), np.array(av_r), np.array(av_k)))
-        grads.append(avoidance_gradient(d, np.array(av_R), np.array(av_r), np.array(av_k)))
-        gammas.append(np.array(av_g))
-    if px_d:
-        d = np.array(px_d)
-        values.append(proximity_objective(d, np.array(px_R)))
-        grads.append(proximity_gradient(d, np.array(px_R)))
-        gammas.append(np.array(px_g))
-    if not values:
+                px.append((ox, oy, prox.radius_m, prox.gamma))
+    if not av and not px:
         return 0.0, np.zeros(2)
-    return delta_norm(np.concatenate(values), np.concatenate(grads), np.concatenate(gammas),
-                      params.delta)
+    parts = []
+    if av:
+        rows = np.array(av)
+        parts.append((*_avoidance(x - rows[:, :2], rows[:, 2], rows[:, 3], rows[:, 4]), rows[:, 5]))
+    if px:
+        rows = np.array(px)
+        parts.append((*_proximity(x - rows[:, :2], rows[:, 2]), rows[:, 3]))
+    if len(parts) == 1:
+        values, grads, gammas = parts[0]
+    else:
+        values, grads, gammas = (np.concatenate(z) for z in zip(*parts))
+    return _delta_norm(values, grads, gammas, float(params.delta))
