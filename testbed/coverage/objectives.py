@@ -14,7 +14,8 @@ where ``ρ = r`` for ``r < D < R`` (T 2), (T 4) and ``ρ = k·r`` for ``D <= r``
 inside ``r`` is the objective whose gradient (T 18) is, so the δ-norm (T 8) sees the modified
 term; the thesis DSP code evaluated (T 2) there, which is 0, so in its δ-norm the modified gradient
 was multiplied by zero. Both the value and the gradient are singular at ``D = k·r`` and point the
-wrong way below it (with the thesis values ``k·r = 0.1`` m, closer than two robot bodies allow).
+wrong way below it (with the thesis values ``k·r = 0.1`` m, well inside two robot footprints of
+≈ 0.3 m).
 At ``D = r`` the value jumps from +∞ (from above) to a finite value.
 
 Proximity (T 5)–(T 6)::
