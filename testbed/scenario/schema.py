@@ -108,10 +108,10 @@ class Firmware(_Frozen):
     proportional in the turn), so a larger k_turn tracks the turn rate more closely.
     """
 
-    kp: NonNegFloat = Field(1.0, le=1000.0, description="PI proportional gain [duty per m/s of wheel-speed error].")
-    ki: NonNegFloat = Field(30.0, le=100000.0, description="PI integral gain [duty per m of integrated wheel-speed error].")
-    k_turn: NonNegFloat = Field(4.0, le=1000.0, description="Turn-coupling gain K_ip_turn of thesis eq. 21 [-].")
-    track_width_eff_m: PositiveFloat = Field(0.29, le=5.0, description="Effective track width [m] that converts omega into a wheel-speed difference. A skid-steer robot turns as if its track were wider than the geometric 0.25 m; With 0.29 m this model turns in place at 93-97 % of the commanded rate (tools/calibrate_drive.py measures it).")
+    kp: NonNegFloat = Field(2.0, le=1000.0, description="PI proportional gain [duty per m/s of wheel-speed error].")
+    ki: NonNegFloat = Field(10.0, le=100000.0, description="PI integral gain [duty per m of integrated wheel-speed error].")
+    k_turn: NonNegFloat = Field(3.0, le=1000.0, description="Turn-coupling gain K_ip_turn of thesis eq. 21 [-].")
+    track_width_eff_m: PositiveFloat = Field(0.29, le=5.0, description="Effective track width [m] that converts omega into a wheel-speed difference. A skid-steer robot turns as if its track were wider than the geometric 0.25 m; This model behaves as if its track were about 0.27 m (tools/calibrate_drive.py measures it); the default 0.29 m also makes up part of the loop's proportional turn gain 2 k_turn / (1 + 2 k_turn), giving 85-94 % of the commanded turn rate in place.")
     v_max_mps: PositiveFloat = Field(0.5, le=10.0, description="Saturation of the commanded forward speed [m/s].")
     omega_max_radps: PositiveFloat = Field(3.0, le=50.0, description="Saturation of the commanded turn rate [rad/s].")
     watchdog_s: PositiveFloat = Field(0.5, le=60.0, description="No fresh command for this long [s] and the firmware stops the motors (the thesis's 500 ms halt rule).")

@@ -1,0 +1,101 @@
+"""End to end through the command line: outputs, recording contents, Ctrl-C."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+ROOT = Path(__file__).resolve().parents[2]
+DEMO = ROOT / "scenarios" / "drive_demo.yaml"
+
+
+def testbed(*args, **kw):
+    return subprocess.run([sys.executable, "-m", "testbed.cli", *args], capture_output=True, text=True, cwd=ROOT, **kw)
+
+
+def read_entities(rrd: Path) -> dict[str, int]:
+    """Entity path -> number of rows, read with Rerun's own reader."""
+    from rerun.chunk import RrdReader
+    rows: dict[str, int] = {}
+    for chunk in RrdReader(str(rrd)).stream():
+        rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
+    return rows
+
+
+def test_run_writes_recording_metrics_and_resolved_scenario(tmp_path):
+    out = tmp_path / "run"
+    res = testbed("run", str(DEMO), "--out", str(out), "--duration", "3", "--no-progress", "--set", "robots.r1.pose=[4, 1, 0]")
+    assert res.returncode == 0, res.stderr
+    brief = json.loads(res.stdout)  # stdout is machine-readable: nothing else is printed there
+    assert brief["sim_time_s"] == 3.0 and not brief["interrupted"]
+    m = json.loads((out / "metrics.json").read_text())
+    for key in ("sim_time_s", "wall_time_s", "real_time_factor", "physics_hz"):
+        assert key in m
+    assert m["physics_hz"] == 1000 and m["real_time_factor"] > 0
+    r0 = m["robots"]["r0"]
+    # r0 drives 0.4 m/s for 3 s (minus the spin-up).
+    assert 1.0 < r0["distance_travelled_m"] < 1.25
+    assert 0.38 < r0["peak_speed_mps"] < 0.45
+    assert 0.0 <= r0["torque_limit_fraction"] <= 1.0
+    assert r0["min_distance_to_robot_m"] > 0 and r0["min_distance_to_obstacle_m"] > 0
+    resolved = yaml.safe_load((out / "scenario.resolved.yaml").read_text())
+    assert resolved["duration_s"] == 3.0 and resolved["robots"][1]["pose"] == [4.0, 1.0, 0.0]
+    assert resolved["robots"][0]["model"]["motor"]["stall_torque_nm"] == 0.25  # defaults spelled out
+
+    rows = read_entities(out / "recording.rrd")
+    for ent in ("/world/arena", "/world/obstacles", "/world/robots/r0", "/world/robots/r0/body",
+                "/world/trajectories/r2", "/world/trajectories/r2/path",
+                "/plots/speed/r1", "/plots/wheel_speed/r0/left", "/plots/torque/r2/right"):
+        assert ent in rows, f"{ent} missing from the recording"
+    # 3 s at the default 50 Hz record rate.
+    assert rows["/plots/speed/r1"] >= 150
+
+
+def test_rerunning_the_resolved_scenario_reproduces_the_run(tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert testbed("run", str(DEMO), "--out", str(a), "--duration", "2", "--no-progress").returncode == 0
+    assert testbed("run", str(a / "scenario.resolved.yaml"), "--out", str(b), "--no-progress").returncode == 0
+    ma, mb = (json.loads((d / "metrics.json").read_text()) for d in (a, b))
+    assert ma["final_poses"] == mb["final_poses"]
+    assert ma["robots"] == mb["robots"]
+
+
+def test_ctrl_c_leaves_a_readable_recording_and_metrics(tmp_path):
+    out = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "testbed.cli", "run", str(DEMO), "--out", str(out),
+                             "--duration", "600", "--no-progress"], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        deadline = time.time() + 60
+        while not (out / "recording.rrd").exists() and time.time() < deadline:
+            time.sleep(0.1)
+        time.sleep(2.0)
+        proc.send_signal(signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, stderr
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["interrupted"] is True and 0 < m["sim_time_s"] < 600
+    rows = read_entities(out / "recording.rrd")
+    assert "/world/trajectories/r0/path" in rows and rows.get("/plots/speed/r0", 0) > 0
+    check = subprocess.run([str(Path(sys.executable).parent / "rerun"), "rrd", "verify", str(out / "recording.rrd")],
+                           capture_output=True, text=True, env={**os.environ, "RERUN_ANALYTICS": "0"})
+    assert check.returncode == 0, check.stderr
+
+
+def test_bad_scenario_exits_2_with_the_field_named(tmp_path):
+    f = tmp_path / "bad.yaml"
+    f.write_text("robots: [{id: r0, pose: [1, 2]}]\n")
+    res = testbed("run", str(f), "--out", str(tmp_path / "o"))
+    assert res.returncode == 2
+    assert "robots[0].pose: expected [x, y, yaw], got 2 numbers" in res.stderr
+    assert not (tmp_path / "o").exists(), "nothing is written for a scenario that does not validate"
+    res = testbed("validate", str(DEMO), str(f))
+    assert res.returncode == 1 and "drive_demo.yaml: ok" in res.stdout
