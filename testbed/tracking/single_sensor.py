@@ -39,6 +39,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from scipy.linalg.lapack import dgeev as _dgeev
+
 from ._checks import finite_nonnegative, finite_positive, spd2, vector
 from .errors import TrackingArgumentError
 from .geometry import (
@@ -61,8 +63,6 @@ __all__ = [
 
 # Relative tolerance under which two objective values count as a tie (App. J degenerate cases).
 _TIE_REL = 1e-9
-_K = np.arange(-2, 3)  # Laurent exponents of a degree-2 trigonometric polynomial
-_K3 = np.arange(-3, 4)
 
 
 @dataclass(frozen=True)
@@ -90,51 +90,144 @@ class _Prepared:
     r: float
     rho: float
     case: FeasibleCase
-    step_arcs: tuple[Arc, ...]
-    keepout_arc: Arc | None
-    fixed: np.ndarray  # (k, 2) arc ends and middles
-    # Laurent coefficients (exponents −1..1, padded to −2..2) of w(α) on C_r.
-    w_coef: np.ndarray
+    fixed_x: np.ndarray  # arc ends and middles (A, B, D, E, F, G, …), x and y, m
+    fixed_y: np.ndarray
+    has_step_arc: bool  # whether Θ has a part on C_r
+    # On C_r, β is the angle seen from C measured from the direction towards O, and
+    # t = tan(β/2); the arcs of Θ on C_r are t_lo ≤ |t| ≤ t_hi.
+    t_lo: float
+    t_hi: float
+    shift: np.ndarray  # e^{ik·α_mid}, k = −5..5, α_mid the direction from C towards O
+    has_keepout_arc: bool  # whether Θ has a part on C_ρ (then its half-width is ω about c)
+    cos_omega: float
 
 
 def _prepare(c: np.ndarray, r: float, rho: float) -> _Prepared:
     n = math.hypot(c[0], c[1])
     case = classify(n, r, rho)
     arcs = facing_boundary(c, r, rho)
-    step_arcs = tuple(a for a in arcs if a.on_step_circle and a.length > 0.0)
-    keepout = next((a for a in arcs if not a.on_step_circle), None)
     if arcs:
         fixed = np.vstack([arc.point(np.array([0.0, 0.5, 1.0])) for arc in arcs])
     else:
         fixed = np.empty((0, 2))
-    w1 = r * complex(c[0], -c[1])
-    w_coef = np.array([0.0, w1.conjugate(), n * n + r * r, w1, 0.0], dtype=complex)
-    return _Prepared(c, r, rho, case, step_arcs, keepout, fixed, w_coef)
+    step = [arc for arc in arcs if arc.on_step_circle and arc.length > 0.0]
+    beta = abs(arcs[0].sweep_rad) / 2.0 if case is FeasibleCase.I else 0.0
+    t_lo, t_hi = 0.0, math.tan(beta / 2.0)
+    cos_omega = 1.0
+    if case in (FeasibleCase.II, FeasibleCase.III):
+        keepout = next(arc for arc in arcs if not arc.on_step_circle)
+        cos_omega = math.cos(keepout.sweep_rad / 2.0)
+    if case is FeasibleCase.III and step:
+        # Arcs A→E and F→B: from β_E to β on either side of the direction towards O.
+        beta_far = abs(step[0].sweep_rad) + _beta_e(n, r, rho)
+        t_lo, t_hi = math.tan(_beta_e(n, r, rho) / 2.0), math.tan(beta_far / 2.0)
+    alpha_mid = math.atan2(-c[1], -c[0])
+    return _Prepared(
+        c=c,
+        r=r,
+        rho=rho,
+        case=case,
+        fixed_x=fixed[:, 0].copy(),
+        fixed_y=fixed[:, 1].copy(),
+        has_step_arc=bool(step),
+        t_lo=t_lo,
+        t_hi=t_hi,
+        shift=np.exp(1j * alpha_mid * np.arange(-5, 6)),
+        has_keepout_arc=case in (FeasibleCase.II, FeasibleCase.III),
+        cos_omega=cos_omega,
+    )
 
 
-def _step_circle_critical_angles(prep: _Prepared, A: np.ndarray, a: float, b: float) -> np.ndarray:
-    """Angles α of the zeros of df/dα on C_r: roots of a degree-10 polynomial in e^{iα}."""
-    c, r = prep.c, prep.r
-    T = A[0, 0] + A[1, 1]
-    D = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
-    g = A @ c
-    q1 = r * complex(g[0], -g[1])
-    q2 = 0.25 * r * r * complex(A[0, 0] - A[1, 1], -2.0 * A[0, 1])
-    q0 = float(c @ g) + 0.5 * r * r * T
-    q = np.array([q2.conjugate(), q1.conjugate(), q0, q1, q2])
-    w = prep.w_coef
-    ww = np.convolve(w, w)[2:7]  # degree 2 (w has degree 1): keep exponents −2..2
-    num = (T + a) * ww + b * w  # exponents −2..2
-    den = np.zeros(7, dtype=complex)  # exponents −3..3
-    den[1:6] += (D + a * T) * ww + a * b * w + b * q
-    den -= a * np.convolve(w[1:4], q)
-    dnum = 1j * _K * num
-    dden = 1j * _K3 * den
-    crit = np.convolve(dnum, den) - np.convolve(num, dden)  # exponents −5..5
-    if not np.any(crit):
+def _beta_e(n: float, r: float, rho: float) -> float:
+    """Angle at C between the directions to O and to E (law of cosines in triangle OCE)."""
+    return math.acos(max(-1.0, min(1.0, (n * n + r * r - rho * rho) / (2.0 * n * r))))
+
+
+def _conv(p: list[complex], q: list[complex]) -> list[complex]:
+    # Pure-Python convolution: for these 3–7 term polynomials it beats numpy's call overhead.
+    out = [0j] * (len(p) + len(q) - 1)
+    for i, pi in enumerate(p):
+        if pi:
+            for j, qj in enumerate(q):
+                out[i + j] += pi * qj
+    return out
+
+
+def _step_circle_critical_t(prep: _Prepared, A: np.ndarray, a: float, b: float) -> np.ndarray:
+    """``t = tan(β/2)`` of the zeros of df/dβ on C_r: real roots of a degree-10 polynomial.
+
+    ``w`` and ``q`` on C_r are trigonometric polynomials of degree 1 and 2; their Laurent
+    coefficients in ``z = e^{iα}`` give those of ``crit = N'·Dn − N·Dn'`` (degree 5). The real
+    roots come from the eigenvalues of the companion matrix, each also polished by a Newton step
+    (roots crowd together, and lose accuracy, near the tangent points).
+    """
+    c0, c1 = float(prep.c[0]), float(prep.c[1])
+    r = prep.r
+    a00, a01, a11 = float(A[0, 0]), float(A[0, 1]), float(A[1, 1])
+    T = a00 + a11
+    D = a00 * a11 - a01 * a01
+    g0, g1 = a00 * c0 + a01 * c1, a01 * c0 + a11 * c1
+    q1 = r * complex(g0, -g1)
+    q2 = 0.25 * r * r * complex(a00 - a11, -2.0 * a01)
+    q0 = complex(c0 * g0 + c1 * g1 + 0.5 * r * r * T)
+    q = [q2.conjugate(), q1.conjugate(), q0, q1, q2]  # exponents −2..2
+    w1 = r * complex(c0, -c1)
+    w = [w1.conjugate(), complex(c0 * c0 + c1 * c1 + r * r), w1]  # exponents −1..1
+    ww = _conv(w, w)  # exponents −2..2
+    num = [(T + a) * ww[k] + (b * w[k - 1] if 1 <= k <= 3 else 0j) for k in range(5)]
+    den = [0j] * 7  # exponents −3..3
+    for k in range(5):
+        den[k + 1] += (D + a * T) * ww[k] + b * q[k] + (a * b * w[k - 1] if 1 <= k <= 3 else 0j)
+    for k, wq in enumerate(_conv(w, q)):
+        den[k] -= a * wq
+    dnum = [1j * (k - 2) * v for k, v in enumerate(num)]
+    dden = [1j * (k - 3) * v for k, v in enumerate(den)]
+    crit = [x - y for x, y in zip(_conv(dnum, den), _conv(num, dden))]  # exponents −5..5
+    # Shift to β = α − α_mid (every arc of Θ on C_r has |β| ≤ π/2) and substitute
+    # t = tan(β/2): (1 + t²)⁵·crit becomes a real polynomial of degree ≤ 10 in t.
+    poly = (_TAN_HALF @ (np.array(crit) * prep.shift)).real  # ascending powers of t
+    scale = np.abs(poly).max()
+    if scale == 0.0:
+        return np.empty(0)  # f constant on C_r: only the fixed candidates matter
+    deg = 10
+    while abs(poly[deg]) <= 1e-13 * scale:
+        deg -= 1  # a vanishing top degree only moves roots to t = ∞ (β = π, off the arcs)
+    if deg == 0:
         return np.empty(0)
-    roots = np.roots(crit[::-1])
-    return np.angle(roots)
+    comp = np.zeros((deg, deg))
+    comp[0, :] = -poly[deg - 1 :: -1] / poly[deg]
+    comp[_SUB[deg]] = 1.0
+    wr = _dgeev(comp, compute_vl=0, compute_vr=0)[0]
+    # Real parts of all roots are kept: a spurious one is only one more feasible candidate,
+    # while a real double root perturbed into a complex pair must not be lost.
+    t = wr[np.abs(wr) <= prep.t_hi + 0.05]
+    if t.size == 0:
+        return t
+    # One Newton step; the raw roots are kept too, so a step that goes astray costs nothing.
+    powers = t[:, None] ** _POW[: deg + 1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        polished = t - (powers @ poly[: deg + 1]) / (powers[:, :deg] @ (poly[1 : deg + 1] * _POW[1 : deg + 1]))
+    polished = polished[np.isfinite(polished)]
+    return np.concatenate([t, polished])
+
+
+def _tan_half_matrix() -> np.ndarray:
+    """Column k+5: ascending coefficients in t of (1 + it)^(5+k) (1 − it)^(5−k), k = −5..5."""
+    out = np.zeros((11, 11), dtype=complex)
+    plus = np.polynomial.Polynomial([1.0, 1j])
+    minus = np.polynomial.Polynomial([1.0, -1j])
+    for k in range(-5, 6):
+        coef = (plus ** (5 + k) * minus ** (5 - k)).coef
+        out[: coef.size, k + 5] = coef
+    return out
+
+
+_TAN_HALF = _tan_half_matrix()
+_POW = np.arange(11.0)
+# Index of the sub-diagonal of an n×n companion matrix, per degree.
+_SUB = {n: (np.arange(1, n), np.arange(n - 1)) for n in range(1, 11)}
+# Slack, in t = tan(β/2) and in cos ω, for deciding that a critical point lies on an arc.
+_ARC_TOL = 1e-9
 
 
 def _keepout_critical_angles(A: np.ndarray) -> np.ndarray:
@@ -143,17 +236,28 @@ def _keepout_critical_angles(A: np.ndarray) -> np.ndarray:
     return base + 0.5 * math.pi * np.arange(4)
 
 
-def _pick(cands: np.ndarray, f: np.ndarray, c: np.ndarray) -> int:
+def _trace_at(A: np.ndarray, a: float, b: float, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """:func:`single_sensor_trace` unrolled on coordinate arrays (the solver's inner loop)."""
+    a00, a01, a11 = A[0, 0], A[0, 1], A[1, 1]
+    T = a00 + a11
+    D = a00 * a11 - a01 * a01
+    w = x * x + y * y
+    q = a00 * x * x + 2.0 * a01 * x * y + a11 * y * y
+    return w * ((T + a) * w + b) / (((D + a * T) * w + a * b - a * q) * w + b * q)
+
+
+def _pick(x: np.ndarray, y: np.ndarray, f: np.ndarray, c: np.ndarray) -> int:
     """Index of the best candidate, ties broken towards the target, then towards C."""
-    fmin = f.min()
+    best = int(np.argmin(f))
+    fmin = f[best]
     tie = np.flatnonzero(f <= fmin + _TIE_REL * abs(fmin))
     if tie.size == 1:
-        return int(tie[0])
-    dist = np.linalg.norm(cands[tie], axis=1)
+        return best
+    dist = np.hypot(x[tie], y[tie])
     near = tie[dist <= dist.min() * (1.0 + _TIE_REL) + 1e-12]
     if near.size == 1:
         return int(near[0])
-    move = np.linalg.norm(cands[near] - c, axis=1)
+    move = np.hypot(x[near] - c[0], y[near] - c[1])
     return int(near[np.argmin(move)])
 
 
@@ -161,29 +265,41 @@ def _solve_prepared(
     prep: _Prepared, A: np.ndarray, a: float, b: float
 ) -> tuple[np.ndarray, float, int]:
     """Optimum ``(s, f(s), number of candidates)`` for one prepared geometry and prior ``A``."""
+    c = prep.c
     if prep.case is FeasibleCase.IV:
-        s = case_iv_point(prep.c, prep.r)
+        s = case_iv_point(c, prep.r)
         return s, _objective_at(A, a, b, s), 1
     if a == 0.0 and b == 0.0:
-        s = prep.c * (max(math.hypot(*prep.c) - prep.r, prep.rho) / math.hypot(*prep.c))
+        n = math.hypot(c[0], c[1])
+        s = c * (max(n - prep.r, prep.rho) / n)
         return s, _objective_at(A, a, b, s), 1
-    parts = [prep.fixed]
-    if prep.step_arcs:
-        angles = _step_circle_critical_angles(prep, A, a, b)
-        if angles.size:
-            for arc in prep.step_arcs:
-                on = angles[arc.contains_angle(angles)]
-                if on.size:
-                    parts.append(arc.at_angle(on))
-    if prep.keepout_arc is not None:
-        angles = _keepout_critical_angles(A)
-        on = angles[prep.keepout_arc.contains_angle(angles)]
-        if on.size:
-            parts.append(prep.keepout_arc.at_angle(on))
-    cands = np.vstack(parts) if len(parts) > 1 else parts[0]
-    f = single_sensor_trace(A, a, b, cands)
-    best = _pick(cands, f, prep.c)
-    return cands[best].copy(), float(f[best]), cands.shape[0]
+    xs, ys = [prep.fixed_x], [prep.fixed_y]
+    if prep.has_step_arc:
+        t = _step_circle_critical_t(prep, A, a, b)
+        if t.size:
+            at = np.abs(t)
+            t = t[(at >= prep.t_lo - _ARC_TOL) & (at <= prep.t_hi + _ARC_TOL)]
+        if t.size:
+            # s = c + r(cos β·m + sin β·Jm), m = −c/‖c‖, in rational form of t.
+            n = math.hypot(c[0], c[1])
+            m0, m1 = -c[0] / n, -c[1] / n
+            den = 1.0 + t * t
+            cb, sb = (1.0 - t * t) / den, 2.0 * t / den
+            xs.append(c[0] + prep.r * (cb * m0 - sb * m1))
+            ys.append(c[1] + prep.r * (cb * m1 + sb * m0))
+    if prep.has_keepout_arc:
+        ang = _keepout_critical_angles(A)
+        ex, ey = np.cos(ang), np.sin(ang)
+        n = math.hypot(c[0], c[1])
+        on = (ex * c[0] + ey * c[1]) >= n * (prep.cos_omega - _ARC_TOL)
+        if np.any(on):
+            xs.append(prep.rho * ex[on])
+            ys.append(prep.rho * ey[on])
+    x = np.concatenate(xs)
+    y = np.concatenate(ys)
+    f = _trace_at(A, a, b, x, y)
+    best = _pick(x, y, f, c)
+    return np.array([x[best], y[best]]), float(f[best]), x.size
 
 
 def _objective_at(A: np.ndarray, a: float, b: float, s: np.ndarray) -> float:

@@ -15,7 +15,7 @@ ROOT = Path(__file__).resolve().parents[2]
 DEMO = ROOT / "scenarios" / "drive_demo.yaml"
 
 
-def testbed(*args, **kw):
+def run_cli(*args, **kw):
     return subprocess.run([sys.executable, "-m", "testbed.cli", *args], capture_output=True, text=True, cwd=ROOT, **kw)
 
 
@@ -30,7 +30,7 @@ def read_entities(rrd: Path) -> dict[str, int]:
 
 def test_run_writes_recording_metrics_and_resolved_scenario(tmp_path):
     out = tmp_path / "run"
-    res = testbed("run", str(DEMO), "--out", str(out), "--duration", "3", "--no-progress", "--set", "robots.r1.pose=[4, 1, 0]")
+    res = run_cli("run", str(DEMO), "--out", str(out), "--duration", "3", "--no-progress", "--set", "robots.r1.pose=[4, 1, 0]")
     assert res.returncode == 0, res.stderr
     brief = json.loads(res.stdout)  # stdout is machine-readable: nothing else is printed there
     assert brief["sim_time_s"] == 3.0 and not brief["interrupted"]
@@ -59,8 +59,8 @@ def test_run_writes_recording_metrics_and_resolved_scenario(tmp_path):
 
 def test_rerunning_the_resolved_scenario_reproduces_the_run(tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
-    assert testbed("run", str(DEMO), "--out", str(a), "--duration", "2", "--no-progress").returncode == 0
-    assert testbed("run", str(a / "scenario.resolved.yaml"), "--out", str(b), "--no-progress").returncode == 0
+    assert run_cli("run", str(DEMO), "--out", str(a), "--duration", "2", "--no-progress").returncode == 0
+    assert run_cli("run", str(a / "scenario.resolved.yaml"), "--out", str(b), "--no-progress").returncode == 0
     ma, mb = (json.loads((d / "metrics.json").read_text()) for d in (a, b))
     assert ma["final_poses"] == mb["final_poses"]
     assert ma["robots"] == mb["robots"]
@@ -93,9 +93,9 @@ def test_ctrl_c_leaves_a_readable_recording_and_metrics(tmp_path):
 def test_bad_scenario_exits_2_with_the_field_named(tmp_path):
     f = tmp_path / "bad.yaml"
     f.write_text("robots: [{id: r0, pose: [1, 2]}]\n")
-    res = testbed("run", str(f), "--out", str(tmp_path / "o"))
+    res = run_cli("run", str(f), "--out", str(tmp_path / "o"))
     assert res.returncode == 2
     assert "robots[0].pose: expected [x, y, yaw], got 2 numbers" in res.stderr
     assert not (tmp_path / "o").exists(), "nothing is written for a scenario that does not validate"
-    res = testbed("validate", str(DEMO), str(f))
+    res = run_cli("validate", str(DEMO), str(f))
     assert res.returncode == 1 and "drive_demo.yaml: ok" in res.stdout
