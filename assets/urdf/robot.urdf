@@ -1,7 +1,9 @@
 <?xml version="1.0"?>
 <!--
   Four-wheel, two-motor skid-steer robot, sized like the thesis robots (footprint about
-  0.28 m x 0.29 m, 2.0 kg).
+  0.30 m x 0.29 m, 2.0 kg). The chassis box is 0.30 m long, 2 cm longer than the wheels reach:
+  it is the bumper, so that robots meeting head-on touch chassis to chassis and not spinning
+  tyre to spinning tyre (which would lock both like gears).
 
   Drive train: one DC motor per side. The two wheels of a side are coupled rigidly (a chain:
   the simulator adds a 1:1 gear constraint between front and rear wheel joints), and the
@@ -27,16 +29,16 @@
     <inertial>
       <origin xyz="0 0 0.065"/>
       <mass value="1.55"/>
-      <inertia ixx="0.00482" iyy="0.00937" izz="0.01292" ixy="0" ixz="0" iyz="0"/>
+      <inertia ixx="0.00482" iyy="0.01226" izz="0.01581" ixy="0" ixz="0" iyz="0"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.065"/>
-      <geometry><box size="0.26 0.18 0.07"/></geometry>
+      <geometry><box size="0.30 0.18 0.07"/></geometry>
       <material name="chassis"/>
     </visual>
     <collision>
       <origin xyz="0 0 0.065"/>
-      <geometry><box size="0.26 0.18 0.07"/></geometry>
+      <geometry><box size="0.30 0.18 0.07"/></geometry>
     </collision>
   </link>
 

@@ -72,7 +72,7 @@ class Simulator:
 
     def step_tick(self) -> TickState:
         """Advance one control tick (physics.hz / control_hz physics steps)."""
-        cid, robots, wj = self.cid, self.world.robots, self.world.wheel_joints
+        cid, robots, joints = self.cid, self.world.robots, self.world.wheel_joints
         limit_steps = np.zeros(self.n)
         gyro_sum = np.zeros(self.n)
         for _ in range(self.substeps):
@@ -81,7 +81,7 @@ class Simulator:
             half = out.torque_nm / 2.0  # the side's torque is shared by its two wheels
             for k, body in enumerate(robots):
                 hl, hr = half[k]
-                p.setJointMotorControlArray(body, wj, p.TORQUE_CONTROL, forces=[hl, hl, hr, hr], physicsClientId=cid)
+                p.setJointMotorControlArray(body, joints[k], p.TORQUE_CONTROL, forces=[hl, hl, hr, hr], physicsClientId=cid)
             p.stepSimulation(physicsClientId=cid)
             self.step_count += 1
             self._read_wheels()
@@ -101,9 +101,9 @@ class Simulator:
         )
 
     def _read_wheels(self) -> None:
-        cid, wj = self.cid, self.world.wheel_joints
+        cid = self.cid
         for k, body in enumerate(self.world.robots):
-            st = p.getJointStates(body, wj, physicsClientId=cid)
+            st = p.getJointStates(body, self.world.wheel_joints[k], physicsClientId=cid)
             # The side's motor shaft: mean of its two chained wheels.
             self._angles[k] = ((st[0][0] + st[1][0]) / 2, (st[2][0] + st[3][0]) / 2)
             self._speeds[k] = ((st[0][1] + st[1][1]) / 2, (st[2][1] + st[3][1]) / 2)

@@ -64,7 +64,7 @@ class World:
     ground: int
     robots: list[int]
     obstacles: list[int]
-    wheel_joints: list[int]      # joint indices in WHEEL_JOINTS order (same for every robot)
+    wheel_joints: list[list[int]]  # per robot: joint indices in WHEEL_JOINTS order
     geometry: RobotGeometry
     body_names: dict[int, str]   # body id -> robot or obstacle id
 
@@ -94,14 +94,14 @@ def build_world(scn: Scenario) -> World:
         obstacles.append(bid)
         names[bid] = ob.id
 
-    robots, wheel_joints = [], None
+    robots, wheel_joints = [], []
     for r in scn.robots:
         x, y, yaw = r.pose
         orn = p.getQuaternionFromEuler([0, 0, yaw])
         bid = p.loadURDF(str(URDF_FILES[r.urdf]), [x, y, 0.0], orn, flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=cid)
         joints = _joint_indices(bid, cid)
         wj = [joints[n] for n in WHEEL_JOINTS]
-        wheel_joints = wheel_joints or wj
+        wheel_joints.append(wj)
         tr = r.model.traction
         for j in wj:
             p.changeDynamics(bid, j, lateralFriction=tr.lateral_friction, anisotropicFriction=list(tr.anisotropic),
@@ -116,7 +116,8 @@ def build_world(scn: Scenario) -> World:
         robots.append(bid)
         names[bid] = r.id
 
-    geometry = read_geometry(robots[0], wheel_joints, cid)
+    # Both URDFs share one drive train and chassis; the geometry is read from the first robot.
+    geometry = read_geometry(robots[0], wheel_joints[0], cid)
     return World(cid, ground, robots, obstacles, wheel_joints, geometry, names)
 
 

@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -99,3 +100,30 @@ def test_bad_scenario_exits_2_with_the_field_named(tmp_path):
     assert not (tmp_path / "o").exists(), "nothing is written for a scenario that does not validate"
     res = run_cli("validate", str(DEMO), str(f))
     assert res.returncode == 1 and "drive_demo.yaml: ok" in res.stdout
+
+
+SCENARIOS = sorted((ROOT / "scenarios").rglob("*.yaml"))
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=[str(p.relative_to(ROOT / "scenarios")) for p in SCENARIOS])
+def test_every_shipped_scenario_runs_headless(tmp_path, path):
+    from testbed.runner import run_scenario
+    from testbed.scenario import load_scenario
+    scn = load_scenario(path, ["duration_s=1.0"])
+    m = run_scenario(scn, tmp_path, progress=False)
+    assert m["sim_time_s"] == pytest.approx(1.0) and not m["interrupted"]
+    assert (tmp_path / "recording.rrd").stat().st_size > 0
+
+
+def test_push_contest_the_stronger_motor_wins(tmp_path):
+    from testbed.runner import run_scenario
+    from testbed.scenario import load_scenario
+    m = run_scenario(load_scenario(ROOT / "scenarios" / "push_contest.yaml"), tmp_path, progress=False)
+    events = m["contact_events"]
+    assert events and events[0]["kind"] == "robot-robot"
+    x_strong, x_weak = m["final_poses"]["strong"][0], m["final_poses"]["weak"][0]
+    # They meet near the middle (x = 2.5, at about t = 3 s) and the strong one pushes the weak
+    # one back towards its start, 0.3 m or more in the remaining 5 s.
+    assert 2.9 < events[0]["t_s"] < 3.1
+    assert x_weak > 2.5 + 0.15 + 0.3 and x_strong > 2.5 - 0.15 + 0.3
+    assert m["robots"]["weak"]["torque_limit_fraction"] > 0.3
