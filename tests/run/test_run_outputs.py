@@ -56,6 +56,10 @@ def test_run_writes_recording_metrics_and_resolved_scenario(tmp_path):
         assert ent in rows, f"{ent} missing from the recording"
     # 3 s at the default 50 Hz record rate.
     assert rows["/plots/speed/r1"] >= 150
+    from rerun.chunk import RrdReader
+    reader = RrdReader(str(out / "recording.rrd"))
+    assert [s.application_id for s in reader.recordings()] == ["testbed_drive_demo"]
+    assert reader.blueprints(), "the layout blueprint travels with the recording"
 
 
 def test_rerunning_the_resolved_scenario_reproduces_the_run(tmp_path):
