@@ -27,7 +27,7 @@ at a zero of its derivative, so the candidate set below contains the global mini
 
 When the minimum is attained on a whole arc (``λ₁ = λ₂``, or ``ρ = σ_d/σ_θ`` on C_ρ, App. J, or a
 distance-only sensor whose objective depends only on direction) the ties are broken as the paper
-does: closest to the target first (D in case I), then least motion (G in case II).
+does, towards the point on the straight path to the target (D in case I, G in case II).
 Case IV (empty feasible set) moves straight away from the target by ``r`` (Z 61). A sensor that
 cannot see the target (``a = b = 0``) moves to the feasible point closest to the target.
 """
@@ -247,18 +247,20 @@ def _trace_at(A: np.ndarray, a: float, b: float, x: np.ndarray, y: np.ndarray) -
 
 
 def _pick(x: np.ndarray, y: np.ndarray, f: np.ndarray, c: np.ndarray) -> int:
-    """Index of the best candidate, ties broken towards the target, then towards C."""
+    """Index of the best candidate; ties go to the point nearest the straight path to the target.
+
+    Among candidates within ``_TIE_REL`` of the best value, the one minimising
+    ``‖s‖ + ‖s − c‖`` wins: that sum is ``‖c‖`` exactly on the segment from the sensor to the
+    target and larger elsewhere, so it selects D when the tie is along C_r (case I, App. H) and G
+    when it is along C_ρ (case II, App. J), as the paper does.
+    """
     best = int(np.argmin(f))
     fmin = f[best]
     tie = np.flatnonzero(f <= fmin + _TIE_REL * abs(fmin))
     if tie.size == 1:
         return best
-    dist = np.hypot(x[tie], y[tie])
-    near = tie[dist <= dist.min() * (1.0 + _TIE_REL) + 1e-12]
-    if near.size == 1:
-        return int(near[0])
-    move = np.hypot(x[near] - c[0], y[near] - c[1])
-    return int(near[np.argmin(move)])
+    score = np.hypot(x[tie], y[tie]) + np.hypot(x[tie] - c[0], y[tie] - c[1])
+    return int(tie[np.argmin(score)])
 
 
 def _solve_prepared(

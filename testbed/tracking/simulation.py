@@ -1,0 +1,212 @@
+"""The paper's simulation study (Z §VI) as a pure, seeded loop (no physics, no processes).
+
+One episode: the target moves with the constant-velocity model; every step the EKF predicts,
+the chosen method plans every sensor's next position from the prediction, the sensors move there
+exactly, measure the *true* target with noise, and the EKF updates. Recorded per step: trace of
+the position covariance and the position error.
+
+Choices where the paper is silent (see also SPEC §7):
+- ``P(0|0) = diag(10, 10, 100, 100)`` (m², m²/s²): covers the initial errors (2, −2) m and
+  (−8, 6) m/s at about one standard deviation;
+- the sensors' 5 m disc is centred 20 m from the target's start along +x;
+- sensor headings are 0 (the planner does not depend on them);
+- all sensors always see the target (no sensing range in the study).
+Random streams per run are seeded from ``(seed, run)`` and shared across methods (common random
+numbers), so methods differ only by their decisions.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .ekf import Observation, TargetEKF
+from .errors import TrackingArgumentError
+from .models import SensorModel, constant_velocity_model, simulate_measurement
+from .planner import METHODS, PlannerOptions, plan_sensing_locations
+
+__all__ = [
+    "TrackingSetup",
+    "EpisodeResult",
+    "PAPER_TWO_SENSORS",
+    "PAPER_THREE_SENSORS",
+    "initial_sensor_positions",
+    "run_episode",
+    "monte_carlo",
+]
+
+
+@dataclass(frozen=True)
+class TrackingSetup:
+    """One simulation setup; defaults are the paper's (Z §VI-A).
+
+    Attributes:
+        name: label for reports.
+        sensors: the team's sensor models.
+        dt_s: time step δt, s.
+        q: acceleration noise intensity, m²/s³.
+        steps: number of time steps.
+        x0_true: true initial target state (4,), m and m/s.
+        x0_est: initial estimate ``x̂_T(0|0)``.
+        P0_diag: diagonal of ``P(0|0)``.
+        v_max: sensor speed limit, m/s.
+        rho: minimum distance to the predicted target, m.
+        disc_centre: centre of the disc the sensors start in, m.
+        disc_radius: its radius, m.
+    """
+
+    name: str
+    sensors: tuple[SensorModel, ...]
+    dt_s: float = 0.1
+    q: float = 1.0
+    steps: int = 50
+    x0_true: tuple[float, float, float, float] = (0.0, 0.0, -8.0, 6.0)
+    x0_est: tuple[float, float, float, float] = (2.0, -2.0, 0.0, 0.0)
+    P0_diag: tuple[float, float, float, float] = (10.0, 10.0, 100.0, 100.0)
+    v_max: float = 12.0
+    rho: float = 2.0
+    disc_centre: tuple[float, float] = (20.0, 0.0)
+    disc_radius: float = 5.0
+
+    def with_sensors(self, sensors: tuple[SensorModel, ...], name: str | None = None) -> "TrackingSetup":
+        """A copy with another team (e.g. M identical sensors for the timing study)."""
+        from dataclasses import replace
+
+        return replace(self, sensors=tuple(sensors), name=name or self.name)
+
+
+#: (a) Two identical distance-and-bearing sensors, σ_d² = 4 m², σ_θ² = 0.5 rad².
+PAPER_TWO_SENSORS = TrackingSetup(
+    name="two identical distance+bearing sensors",
+    sensors=(SensorModel.distance_bearing(2.0, 0.5**0.5),) * 2,
+)
+#: (b) Three heterogeneous sensors: distance+bearing (4, 0.5), bearing-only (0.25), distance-only (2).
+PAPER_THREE_SENSORS = TrackingSetup(
+    name="three heterogeneous sensors",
+    sensors=(
+        SensorModel.distance_bearing(2.0, 0.5**0.5),
+        SensorModel.bearing_only(0.25**0.5),
+        SensorModel.distance_only(2.0**0.5),
+    ),
+)
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """One episode's record; index 0 is time step 0 (before any planning).
+
+    Attributes:
+        trace: (steps+1,) trace of the posterior position covariance, m².
+        error: (steps+1,) norm of the position estimation error, m.
+        plan_time_s: (steps,) wall time of each planning call, s.
+        sensor_paths: (steps+1, M, 2) sensor positions, m.
+        target_true: (steps+1, 4) true target states.
+        target_est: (steps+1, 4) posterior estimates.
+    """
+
+    trace: np.ndarray
+    error: np.ndarray
+    plan_time_s: np.ndarray
+    sensor_paths: np.ndarray
+    target_true: np.ndarray
+    target_est: np.ndarray = field(repr=False)
+
+
+def _streams(seed: int, run: int) -> dict[str, np.random.Generator]:
+    names = ("target", "sensors", "measurement", "method")
+    return {n: np.random.default_rng([int(seed), int(run), k]) for k, n in enumerate(names)}
+
+
+def initial_sensor_positions(setup: TrackingSetup, rng: np.random.Generator) -> np.ndarray:
+    """(M, 2) sensor positions drawn uniformly in the setup's disc, m."""
+    m = len(setup.sensors)
+    ang = rng.uniform(0.0, 2.0 * np.pi, m)
+    rad = setup.disc_radius * np.sqrt(rng.uniform(0.0, 1.0, m))
+    return np.asarray(setup.disc_centre) + np.stack([rad * np.cos(ang), rad * np.sin(ang)], axis=1)
+
+
+def run_episode(
+    setup: TrackingSetup,
+    method: str,
+    seed: int = 0,
+    run: int = 0,
+    options: PlannerOptions = PlannerOptions(),
+) -> EpisodeResult:
+    """Simulate one episode of ``setup`` with ``method`` (one of :data:`METHODS`)."""
+    if method not in METHODS:
+        raise TrackingArgumentError(f"run_episode: method must be one of {METHODS}, got {method!r}")
+    rngs = _streams(seed, run)
+    phi, qd = constant_velocity_model(setup.dt_s, setup.q)
+    chol_q = np.linalg.cholesky(qd)
+    ekf = TargetEKF(setup.x0_est, np.diag(setup.P0_diag), setup.dt_s, setup.q)
+    x = np.array(setup.x0_true, dtype=float)
+    sensors_xy = initial_sensor_positions(setup, rngs["sensors"])
+    m = len(setup.sensors)
+    steps = int(setup.steps)
+    trace = np.empty(steps + 1)
+    error = np.empty(steps + 1)
+    plan_time = np.empty(steps)
+    paths = np.empty((steps + 1, m, 2))
+    truth = np.empty((steps + 1, 4))
+    est = np.empty((steps + 1, 4))
+    trace[0] = np.trace(ekf.position_cov)
+    error[0] = np.linalg.norm(ekf.position - x[:2])
+    paths[0], truth[0], est[0] = sensors_xy, x, ekf.x
+    for k in range(steps):
+        ekf.predict()
+        t0 = time.perf_counter()
+        plan = plan_sensing_locations(
+            ekf.position_cov,
+            sensors_xy,
+            ekf.position,
+            setup.v_max * setup.dt_s,
+            setup.rho,
+            setup.sensors,
+            method=method,
+            rng=rngs["method"],
+            options=options,
+        )
+        plan_time[k] = time.perf_counter() - t0
+        sensors_xy = plan.positions
+        x = phi @ x + chol_q @ rngs["target"].standard_normal(4)
+        obs = []
+        for i, model in enumerate(setup.sensors):
+            pose = np.array([sensors_xy[i, 0], sensors_xy[i, 1], 0.0])
+            z = simulate_measurement(model, pose, x[:2], rngs["measurement"])
+            obs.append(Observation(model, pose, z))
+        ekf.update(obs)
+        trace[k + 1] = np.trace(ekf.position_cov)
+        error[k + 1] = np.linalg.norm(ekf.position - x[:2])
+        paths[k + 1], truth[k + 1], est[k + 1] = sensors_xy, x, ekf.x
+    return EpisodeResult(trace, error, plan_time, paths, truth, est)
+
+
+def monte_carlo(
+    setup: TrackingSetup,
+    methods=METHODS,
+    runs: int = 50,
+    seed: int = 0,
+    options: PlannerOptions = PlannerOptions(),
+) -> dict[str, dict[str, np.ndarray]]:
+    """``runs`` seeded episodes per method.
+
+    Returns:
+        ``{method: {"mean_trace": (steps+1,), "rms_error": (steps+1,), "plan_time_s": (runs,
+        steps), "final_trace": (runs,)}}``; ``rms_error`` is ``sqrt(mean over runs of error²)``.
+    """
+    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
+        raise TrackingArgumentError(f"monte_carlo: runs must be an int >= 1, got {runs!r}")
+    out = {}
+    for method in methods:
+        eps = [run_episode(setup, method, seed=seed, run=j, options=options) for j in range(runs)]
+        traces = np.array([e.trace for e in eps])
+        errors = np.array([e.error for e in eps])
+        out[method] = {
+            "mean_trace": traces.mean(axis=0),
+            "rms_error": np.sqrt((errors**2).mean(axis=0)),
+            "plan_time_s": np.array([e.plan_time_s for e in eps]),
+            "final_trace": traces[:, -1],
+        }
+    return out
