@@ -1,0 +1,71 @@
+"""``endpoints.json``: where every process of a run listens (format in ``docs/protocol.md``).
+
+    {"protocol_version": 1,
+     "endpoints": [{"role": "sim", "robot_id": null, "host": "127.0.0.1", "port": 40123},
+                   {"role": "agent", "robot_id": 0, "host": "127.0.0.1", "port": 40125}, ...]}
+
+role is the lower-case name of ``testbed.protocol.Role``; robot_id is the robot index for an
+agent and null otherwise.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+from testbed.protocol.codec import MAX_ROBOTS, PROTOCOL_VERSION, Role
+
+
+@dataclass(frozen=True, slots=True)
+class EndpointInfo:
+    """One process's listening address: role, robot_id (agents only), host, port."""
+
+    role: Role
+    robot_id: int | None
+    host: str
+    port: int
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "role", Role(self.role))
+        if (self.role == Role.AGENT) != (self.robot_id is not None):
+            raise ValueError(f"EndpointInfo: robot_id must be set for agents only, got {self.role.name} "
+                             f"with robot_id={self.robot_id!r}")
+        if self.robot_id is not None and not (isinstance(self.robot_id, int) and 0 <= self.robot_id < MAX_ROBOTS):
+            raise ValueError(f"EndpointInfo: robot_id must be in [0, {MAX_ROBOTS}), got {self.robot_id!r}")
+        if not (isinstance(self.port, int) and 1 <= self.port <= 65535):
+            raise ValueError(f"EndpointInfo: port must be in [1, 65535], got {self.port!r}")
+        if not isinstance(self.host, str) or not self.host:
+            raise ValueError(f"EndpointInfo: host must be a non-empty string, got {self.host!r}")
+
+    @property
+    def address(self) -> tuple[str, int]:
+        return (self.host, self.port)
+
+    def to_json(self) -> dict:
+        return {"role": self.role.name.lower(), "robot_id": self.robot_id, "host": self.host, "port": self.port}
+
+
+def write_endpoints(path: str | Path, endpoints: Iterable[EndpointInfo]) -> None:
+    """Write ``endpoints.json`` (atomically: a reader never sees half a file)."""
+    path = Path(path)
+    doc = {"protocol_version": PROTOCOL_VERSION, "endpoints": [e.to_json() for e in endpoints]}
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(doc, indent=2) + "\n")
+    tmp.replace(path)
+
+
+def read_endpoints(path: str | Path) -> list[EndpointInfo]:
+    """Read and validate ``endpoints.json``; raises ValueError naming the bad entry."""
+    doc = json.loads(Path(path).read_text())
+    if doc.get("protocol_version") != PROTOCOL_VERSION:
+        raise ValueError(f"{path}: protocol_version {doc.get('protocol_version')!r}, expected {PROTOCOL_VERSION}")
+    out = []
+    for i, e in enumerate(doc.get("endpoints", [])):
+        try:
+            role = Role[str(e["role"]).upper()]
+            out.append(EndpointInfo(role, e["robot_id"], e["host"], e["port"]))
+        except (KeyError, TypeError, ValueError) as err:
+            raise ValueError(f"{path}: endpoints[{i}] = {e!r}: {err}") from None
+    return out
