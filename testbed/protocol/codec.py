@@ -811,7 +811,8 @@ def encode_mocap(poses: np.ndarray, frame: int, receiver_id: int) -> bytes:
 def decode_mocap(data: bytes, n_trackables: int | None = None) -> MocapPacket:
     """Decode a thesis mocap packet; raises ``MocapError`` (kind ``"mocap"``)."""
     try:
-        return _mocap.decode(data, n_trackables)
+        with np.errstate(invalid="ignore"):  # a signalling-NaN payload warns in the float32 cast
+            return _mocap.decode(data, n_trackables)
     except _mocap.PacketError as e:
         raise MocapError(str(e)) from e
 
