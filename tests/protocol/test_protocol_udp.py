@@ -165,7 +165,7 @@ def test_fuzz_decoder_never_raises_anything_but_protocol_errors():
         except ProtocolError as e:
             kinds[e.kind] += 1
     assert sum(kinds.values()) + ok == 30000
-    assert all(kinds[k] > 0 for k in ("length", "magic", "version", "value", "mocap")), kinds
+    assert all(kinds[k] > 0 for k in ERROR_KINDS), kinds
     for data in valid:
         decode_datagram(data, accept_mocap=True)
 
