@@ -97,7 +97,9 @@ class _Prepared:
     # t = tan(β/2); the arcs of Θ on C_r are t_lo ≤ |t| ≤ t_hi.
     t_lo: float
     t_hi: float
-    shift: np.ndarray  # e^{ik·α_mid}, k = −5..5, α_mid the direction from C towards O
+    n: float  # ‖c‖
+    cos_phi: float  # direction of c
+    sin_phi: float
     has_keepout_arc: bool  # whether Θ has a part on C_ρ (then its half-width is ω about c)
     cos_omega: float
 
@@ -121,7 +123,6 @@ def _prepare(c: np.ndarray, r: float, rho: float) -> _Prepared:
         # Arcs A→E and F→B: from β_E to β on either side of the direction towards O.
         beta_far = abs(step[0].sweep_rad) + _beta_e(n, r, rho)
         t_lo, t_hi = math.tan(_beta_e(n, r, rho) / 2.0), math.tan(beta_far / 2.0)
-    alpha_mid = math.atan2(-c[1], -c[0])
     return _Prepared(
         c=c,
         r=r,
@@ -132,7 +133,9 @@ def _prepare(c: np.ndarray, r: float, rho: float) -> _Prepared:
         has_step_arc=bool(step),
         t_lo=t_lo,
         t_hi=t_hi,
-        shift=np.exp(1j * alpha_mid * np.arange(-5, 6)),
+        n=n,
+        cos_phi=float(c[0] / n) if n > 0.0 else 1.0,
+        sin_phi=float(c[1] / n) if n > 0.0 else 0.0,
         has_keepout_arc=case in (FeasibleCase.II, FeasibleCase.III),
         cos_omega=cos_omega,
     )
@@ -156,36 +159,46 @@ def _conv(p: list[complex], q: list[complex]) -> list[complex]:
 def _step_circle_critical_t(prep: _Prepared, A: np.ndarray, a: float, b: float) -> np.ndarray:
     """``t = tan(β/2)`` of the zeros of df/dβ on C_r: real roots of a degree-10 polynomial.
 
-    ``w`` and ``q`` on C_r are trigonometric polynomials of degree 1 and 2; their Laurent
-    coefficients in ``z = e^{iα}`` give those of ``crit = N'·Dn − N·Dn'`` (degree 5). The real
-    roots come from the eigenvalues of the companion matrix, each also polished by a Newton step
-    (roots crowd together, and lose accuracy, near the tangent points).
+    Works in a frame turned so that ``c = (‖c‖, 0)``; there ``w`` and ``q`` on C_r are
+    trigonometric polynomials of degree 1 and 2 in the angle α' = π + β, and their Laurent
+    coefficients in ``z = e^{iα'}`` give those of ``num`` and ``den`` (degrees 2 and 3). The
+    numerator of df/dα', ``num'·den − num·den'`` (degree 5), is mapped by one fixed matrix to
+    ``(1 + t²)⁵`` times itself as a real polynomial in t. Its real roots come from the
+    eigenvalues of the companion matrix, each also polished by a Newton step (roots crowd
+    together, and lose accuracy, near the tangent points).
     """
-    c0, c1 = float(prep.c[0]), float(prep.c[1])
+    n, cs, sn = prep.n, prep.cos_phi, prep.sin_phi
     r = prep.r
     a00, a01, a11 = float(A[0, 0]), float(A[0, 1]), float(A[1, 1])
     T = a00 + a11
     D = a00 * a11 - a01 * a01
-    g0, g1 = a00 * c0 + a01 * c1, a01 * c0 + a11 * c1
-    q1 = r * complex(g0, -g1)
-    q2 = 0.25 * r * r * complex(a00 - a11, -2.0 * a01)
-    q0 = complex(c0 * g0 + c1 * g1 + 0.5 * r * r * T)
-    q = [q2.conjugate(), q1.conjugate(), q0, q1, q2]  # exponents −2..2
-    w1 = r * complex(c0, -c1)
-    w = [w1.conjugate(), complex(c0 * c0 + c1 * c1 + r * r), w1]  # exponents −1..1
-    ww = _conv(w, w)  # exponents −2..2
-    num = [(T + a) * ww[k] + (b * w[k - 1] if 1 <= k <= 3 else 0j) for k in range(5)]
-    den = [0j] * 7  # exponents −3..3
-    for k in range(5):
-        den[k + 1] += (D + a * T) * ww[k] + b * q[k] + (a * b * w[k - 1] if 1 <= k <= 3 else 0j)
-    for k, wq in enumerate(_conv(w, q)):
-        den[k] -= a * wq
-    dnum = [1j * (k - 2) * v for k, v in enumerate(num)]
-    dden = [1j * (k - 3) * v for k, v in enumerate(den)]
-    crit = [x - y for x, y in zip(_conv(dnum, den), _conv(num, dden))]  # exponents −5..5
-    # Shift to β = α − α_mid (every arc of Θ on C_r has |β| ≤ π/2) and substitute
-    # t = tan(β/2): (1 + t²)⁵·crit becomes a real polynomial of degree ≤ 10 in t.
-    poly = (_TAN_HALF @ (np.array(crit) * prep.shift)).real  # ascending powers of t
+    # A in the turned frame (only the entries that appear below).
+    b00 = cs * cs * a00 + 2.0 * cs * sn * a01 + sn * sn * a11
+    b01 = cs * sn * (a11 - a00) + (cs * cs - sn * sn) * a01
+    q1 = r * n * complex(b00, -b01)
+    q2 = 0.25 * r * r * complex(2.0 * b00 - T, -2.0 * b01)
+    q = [q2.conjugate(), q1.conjugate(), complex(n * n * b00 + 0.5 * r * r * T), q1, q2]
+    w1 = r * n
+    w0 = n * n + r * r
+    ww = [w1 * w1, 2.0 * w0 * w1, w0 * w0 + 2.0 * w1 * w1, 2.0 * w0 * w1, w1 * w1]  # −2..2
+    ta, dat, ab = T + a, D + a * T, a * b
+    num = np.array(
+        [ta * ww[0], ta * ww[1] + b * w1, ta * ww[2] + b * w0, ta * ww[3] + b * w1, ta * ww[4]],
+        dtype=complex,
+    )
+    wq = _conv([w1, w0, w1], q)  # exponents −3..3
+    den = np.array(
+        [
+            -a * wq[0],
+            dat * ww[0] + b * q[0] - a * wq[1],
+            dat * ww[1] + b * q[1] + ab * w1 - a * wq[2],
+            dat * ww[2] + b * q[2] + ab * w0 - a * wq[3],
+            dat * ww[3] + b * q[3] + ab * w1 - a * wq[4],
+            dat * ww[4] + b * q[4] - a * wq[5],
+            -a * wq[6],
+        ]
+    )
+    poly = (np.outer(num, den).ravel() @ _CRIT_TO_T).real  # ascending powers of t
     scale = np.abs(poly).max()
     if scale == 0.0:
         return np.empty(0)  # f constant on C_r: only the fixed candidates matter
@@ -194,9 +207,8 @@ def _step_circle_critical_t(prep: _Prepared, A: np.ndarray, a: float, b: float) 
         deg -= 1  # a vanishing top degree only moves roots to t = ∞ (β = π, off the arcs)
     if deg == 0:
         return np.empty(0)
-    comp = np.zeros((deg, deg))
-    comp[0, :] = -poly[deg - 1 :: -1] / poly[deg]
-    comp[_SUB[deg]] = 1.0
+    comp = _COMPANION[deg].copy()
+    comp[0, :] = poly[deg - 1 :: -1] / -poly[deg]
     wr = _dgeev(comp, compute_vl=0, compute_vr=0)[0]
     # Real parts of all roots are kept: a spurious one is only one more feasible candidate,
     # while a real double root perturbed into a complex pair must not be lost.
@@ -206,26 +218,39 @@ def _step_circle_critical_t(prep: _Prepared, A: np.ndarray, a: float, b: float) 
     # One Newton step; the raw roots are kept too, so a step that goes astray costs nothing.
     powers = t[:, None] ** _POW[: deg + 1]
     with np.errstate(divide="ignore", invalid="ignore"):
-        polished = t - (powers @ poly[: deg + 1]) / (powers[:, :deg] @ (poly[1 : deg + 1] * _POW[1 : deg + 1]))
+        polished = t - (powers @ poly[: deg + 1]) / (
+            powers[:, :deg] @ (poly[1 : deg + 1] * _POW[1 : deg + 1])
+        )
     polished = polished[np.isfinite(polished)]
     return np.concatenate([t, polished])
 
 
-def _tan_half_matrix() -> np.ndarray:
-    """Column k+5: ascending coefficients in t of (1 + it)^(5+k) (1 − it)^(5−k), k = −5..5."""
-    out = np.zeros((11, 11), dtype=complex)
+def _crit_to_t_matrix() -> np.ndarray:
+    """(35, 11): ``outer(num, den).ravel()`` ↦ ascending t-coefficients of (1 + t²)⁵·crit.
+
+    ``crit = num'·den − num·den'`` has, for the term ``num_j den_k`` (exponents j−2, k−3), the
+    coefficient ``i((j−2) − (k−3))`` at exponent ``j + k − 5``. Then α' = π + β multiplies
+    exponent m by (−1)^m, and ``e^{iβ} = (1 + it)/(1 − it)`` turns ``e^{imβ}(1 + t²)⁵`` into
+    ``(1 + it)^(5+m) (1 − it)^(5−m)``.
+    """
     plus = np.polynomial.Polynomial([1.0, 1j])
     minus = np.polynomial.Polynomial([1.0, -1j])
-    for k in range(-5, 6):
-        coef = (plus ** (5 + k) * minus ** (5 - k)).coef
-        out[: coef.size, k + 5] = coef
-    return out
+    tan_half = np.zeros((11, 11), dtype=complex)  # column m+5: polynomial of exponent m
+    for m in range(-5, 6):
+        coef = (plus ** (5 + m) * minus ** (5 - m)).coef
+        tan_half[: coef.size, m + 5] = coef * (-1.0) ** m
+    out = np.zeros((5, 7, 11), dtype=complex)
+    for j in range(5):
+        for k in range(7):
+            m = (j - 2) + (k - 3)
+            out[j, k] = 1j * ((j - 2) - (k - 3)) * tan_half[:, m + 5]
+    return out.reshape(35, 11)
 
 
-_TAN_HALF = _tan_half_matrix()
+_CRIT_TO_T = _crit_to_t_matrix()
 _POW = np.arange(11.0)
-# Index of the sub-diagonal of an n×n companion matrix, per degree.
-_SUB = {n: (np.arange(1, n), np.arange(n - 1)) for n in range(1, 11)}
+# Companion matrices with their sub-diagonal of ones, per degree; row 0 is filled per solve.
+_COMPANION = {d: np.eye(d, k=-1) for d in range(1, 11)}
 # Slack, in t = tan(β/2) and in cos ω, for deciding that a critical point lies on an arc.
 _ARC_TOL = 1e-9
 
@@ -254,11 +279,12 @@ def _pick(x: np.ndarray, y: np.ndarray, f: np.ndarray, c: np.ndarray) -> int:
     target and larger elsewhere, so it selects D when the tie is along C_r (case I, App. H) and G
     when it is along C_ρ (case II, App. J), as the paper does.
     """
-    best = int(np.argmin(f))
+    best = int(f.argmin())
     fmin = f[best]
-    tie = np.flatnonzero(f <= fmin + _TIE_REL * abs(fmin))
-    if tie.size == 1:
+    near = f <= fmin + _TIE_REL * abs(fmin)
+    if np.count_nonzero(near) == 1:
         return best
+    tie = np.flatnonzero(near)
     score = np.hypot(x[tie], y[tie]) + np.hypot(x[tie] - c[0], y[tie] - c[1])
     return int(tie[np.argmin(score)])
 

@@ -1,0 +1,221 @@
+"""Reproduce the simulation study of Zhou & Roumeliotis (SPEC §7, Z §VI) with testbed.tracking.
+
+Two parts:
+
+1. Monte-Carlo: setups (a) two identical distance+bearing sensors and (b) three heterogeneous
+   sensors, ``--runs`` seeded runs per method (GSR, GBES, GDC, RM). Writes
+   ``tracking_mc.json`` (mean trace of the position covariance and RMS position error per time
+   step, per setup and method) and ``tracking_mc.png`` into ``--out``.
+2. Timing (Table I): seconds per planning step for M = 2, 3, 10, 20, …, 100 identical sensors,
+   GBES only for M ≤ 3; printed next to the paper's MATLAB numbers and written to
+   ``tracking_timing.json``, with a linear fit of GSR's time against M.
+
+Usage::
+
+    python tools/reproduce_tracking.py --out out/tracking            # full: 50 runs
+    python tools/reproduce_tracking.py --out out/tracking --quick    # a minute or so
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from testbed.tracking import METHODS, SensorModel
+from testbed.tracking.simulation import (
+    PAPER_THREE_SENSORS,
+    PAPER_TWO_SENSORS,
+    TrackingSetup,
+    monte_carlo,
+    run_episode,
+)
+
+#: Table I of the paper (MATLAB, 2011 PC), seconds per time step; None where not reported.
+PAPER_TABLE_I = {
+    2: {"gbes": 0.1539, "gdc": 0.0002489, "gsr": 0.0011, "rm": 0.00007053},
+    3: {"gbes": 8.9945, "gdc": 0.0002947, "gsr": 0.0014, "rm": 0.00007106},
+    10: {"gbes": None, "gdc": 0.0008, "gsr": 0.0047, "rm": 0.0001263},
+    20: {"gbes": None, "gdc": 0.0018, "gsr": 0.0109, "rm": 0.0004553},
+    30: {"gbes": None, "gdc": 0.0024, "gsr": 0.0153, "rm": 0.0004853},
+    40: {"gbes": None, "gdc": 0.0027, "gsr": 0.0185, "rm": 0.0003653},
+    50: {"gbes": None, "gdc": 0.0033, "gsr": 0.0227, "rm": 0.0004121},
+    60: {"gbes": None, "gdc": 0.0040, "gsr": 0.0274, "rm": 0.0005056},
+    70: {"gbes": None, "gdc": 0.0045, "gsr": 0.0315, "rm": 0.0005477},
+    80: {"gbes": None, "gdc": 0.0052, "gsr": 0.0362, "rm": 0.0006736},
+    90: {"gbes": None, "gdc": 0.0059, "gsr": 0.0406, "rm": 0.0007331},
+    100: {"gbes": None, "gdc": 0.0066, "gsr": 0.0450, "rm": 0.0008845},
+}
+GBES_MAX_SENSORS = 3
+
+
+def run_mc(runs: int, seed: int, steps: int | None) -> dict:
+    out = {}
+    for key, setup in (("a_two_sensors", PAPER_TWO_SENSORS), ("b_three_sensors", PAPER_THREE_SENSORS)):
+        if steps is not None:
+            setup = replace(setup, steps=steps)
+        t0 = time.perf_counter()
+        res = monte_carlo(setup, methods=METHODS, runs=runs, seed=seed)
+        elapsed = time.perf_counter() - t0
+        out[key] = {
+            "setup": setup.name,
+            "runs": runs,
+            "seed": seed,
+            "dt_s": setup.dt_s,
+            "time_s": (np.arange(setup.steps + 1) * setup.dt_s).tolist(),
+            "wall_time_s": elapsed,
+            "methods": {
+                m: {
+                    "mean_trace_m2": r["mean_trace"].tolist(),
+                    "rms_error_m": r["rms_error"].tolist(),
+                    "final_mean_trace_m2": float(r["final_trace"].mean()),
+                    "time_averaged_trace_m2": float(r["mean_trace"][1:].mean()),
+                    "time_averaged_rms_error_m": float(r["rms_error"][1:].mean()),
+                    "mean_plan_time_s": float(r["plan_time_s"].mean()),
+                }
+                for m, r in res.items()
+            },
+        }
+    return out
+
+
+def print_mc(mc: dict) -> None:
+    for key, block in mc.items():
+        print(f"\n{block['setup']} ({block['runs']} runs, {block['wall_time_s']:.1f} s)")
+        print(f"  {'method':6s} {'final tr(P) m²':>15s} {'mean tr(P) m²':>14s} {'mean RMS err m':>15s}")
+        for m, r in block["methods"].items():
+            print(
+                f"  {m:6s} {r['final_mean_trace_m2']:15.3f} {r['time_averaged_trace_m2']:14.3f} "
+                f"{r['time_averaged_rms_error_m']:15.3f}"
+            )
+
+
+def plot_mc(mc: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(len(mc), 2, figsize=(11, 4 * len(mc)), squeeze=False)
+    for row, block in enumerate(mc.values()):
+        t = np.asarray(block["time_s"])
+        for m, r in block["methods"].items():
+            axes[row, 0].plot(t, r["mean_trace_m2"], label=m.upper())
+            axes[row, 1].plot(t, r["rms_error_m"], label=m.upper())
+        label = f"({'ab'[row]}) {block['setup']}"
+        axes[row, 0].set_title(f"{label}\nmean trace of the position covariance", fontsize=10)
+        axes[row, 0].set_ylabel("tr(P_pp) [m²]")
+        axes[row, 1].set_title(f"{label}\nRMS position error", fontsize=10)
+        axes[row, 1].set_ylabel("‖error‖ RMS [m]")
+        for ax in axes[row]:
+            ax.set_xlabel("time [s]")
+            ax.grid(True, alpha=0.3)
+            ax.legend()
+        axes[row, 0].set_yscale("log")
+    fig.suptitle(f"Zhou & Roumeliotis §VI reproduction, {block['runs']} Monte-Carlo runs")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def run_timing(sizes: list[int], steps: int, seed: int) -> dict:
+    sensor = SensorModel.distance_bearing(2.0, 0.5**0.5)
+    rows = {}
+    for m in sizes:
+        setup: TrackingSetup = replace(
+            PAPER_TWO_SENSORS, sensors=(sensor,) * m, steps=steps, name=f"{m} identical sensors"
+        )
+        row = {}
+        for method in METHODS:
+            if method == "gbes" and m > GBES_MAX_SENSORS:
+                row[method] = None
+                continue
+            ep = run_episode(setup, method, seed=seed)
+            row[method] = {
+                "mean_s": float(ep.plan_time_s.mean()),
+                "median_s": float(np.median(ep.plan_time_s)),
+                "max_s": float(ep.plan_time_s.max()),
+            }
+        rows[m] = row
+    gsr = np.array([[m, rows[m]["gsr"]["mean_s"]] for m in sizes])
+    fit = None
+    if len(sizes) >= 3:
+        slope, intercept = np.polyfit(gsr[:, 0], gsr[:, 1], 1)
+        pred = slope * gsr[:, 0] + intercept
+        ss_res = float(np.sum((gsr[:, 1] - pred) ** 2))
+        ss_tot = float(np.sum((gsr[:, 1] - gsr[:, 1].mean()) ** 2))
+        fit = {
+            "slope_s_per_sensor": float(slope),
+            "intercept_s": float(intercept),
+            "r_squared": 1.0 - ss_res / ss_tot if ss_tot > 0 else 1.0,
+        }
+    return {
+        "steps_per_size": steps,
+        "machine": f"{platform.processor() or platform.machine()} / Python {platform.python_version()}",
+        "rows": {str(m): r for m, r in rows.items()},
+        "gsr_linear_fit": fit,
+        "paper_table_i": {str(m): v for m, v in PAPER_TABLE_I.items()},
+    }
+
+
+def print_timing(timing: dict) -> None:
+    print(f"\nTable I: seconds per planning step (mean over {timing['steps_per_size']} steps)")
+    print("  ours on this machine | paper (MATLAB, 2011)")
+    head = "  ".join(f"{m.upper():>9s}" for m in METHODS)
+    print(f"  {'M':>4s}  {head}  |  {head}")
+    for m, row in timing["rows"].items():
+        ours = "  ".join(
+            f"{row[k]['mean_s']:9.5f}" if row[k] is not None else f"{'n/a':>9s}" for k in METHODS
+        )
+        ref = PAPER_TABLE_I.get(int(m), {})
+        theirs = "  ".join(
+            f"{ref[k]:9.5f}" if ref.get(k) is not None else f"{'n/a':>9s}" for k in METHODS
+        )
+        print(f"  {m:>4s}  {ours}  |  {theirs}")
+    fit = timing["gsr_linear_fit"]
+    if fit is not None:
+        print(
+            f"  GSR linear fit: {fit['slope_s_per_sensor'] * 1e3:.3f} ms per sensor "
+            f"+ {fit['intercept_s'] * 1e3:.3f} ms, R² = {fit['r_squared']:.4f}"
+        )
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--out", type=Path, required=True, help="output directory")
+    parser.add_argument("--runs", type=int, default=50, help="Monte-Carlo runs per method (50)")
+    parser.add_argument("--seed", type=int, default=0, help="base seed (0)")
+    parser.add_argument("--timing-steps", type=int, default=20, help="steps per timing episode (20)")
+    parser.add_argument("--quick", action="store_true", help="5 runs, fewer timing sizes")
+    parser.add_argument("--skip-mc", action="store_true", help="only the timing study")
+    parser.add_argument("--skip-timing", action="store_true", help="only the Monte-Carlo study")
+    args = parser.parse_args(argv)
+    if args.runs < 1 or args.timing_steps < 1:
+        parser.error("--runs and --timing-steps must be >= 1")
+    runs = min(args.runs, 5) if args.quick else args.runs
+    sizes = [2, 3, 10, 50, 100] if args.quick else [2, 3, *range(10, 101, 10)]
+    timing_steps = min(args.timing_steps, 10) if args.quick else args.timing_steps
+    args.out.mkdir(parents=True, exist_ok=True)
+
+    if not args.skip_mc:
+        mc = run_mc(runs, args.seed, steps=None)
+        print_mc(mc)
+        (args.out / "tracking_mc.json").write_text(json.dumps(mc, indent=1))
+        plot_mc(mc, args.out / "tracking_mc.png")
+        print(f"\nwrote {args.out / 'tracking_mc.json'} and {args.out / 'tracking_mc.png'}")
+    if not args.skip_timing:
+        timing = run_timing(sizes, timing_steps, args.seed)
+        print_timing(timing)
+        (args.out / "tracking_timing.json").write_text(json.dumps(timing, indent=1))
+        print(f"\nwrote {args.out / 'tracking_timing.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
