@@ -16,14 +16,16 @@ two circles. A continuous function on a closed arc attains its minimum at an end
 at a zero of its derivative, so the candidate set below contains the global minimiser:
 
 - on C_r, ``s = c + r(cos α, sin α)``: ``w`` is a trigonometric polynomial of degree 1 and ``q``
-  of degree 2, so ``N'·Dn − N·Dn'`` (numerator of ``df/dα``) has degree 5. In ``z = e^{iα}`` it is
-  a degree-10 polynomial (the paper's 10th-order resultant); its roots are the eigenvalues of its
-  companion matrix (``numpy.roots``). Every root's angle that falls on the arc is a candidate
-  (angles of roots off the unit circle are harmless extra feasible candidates);
+  of degree 2, so ``N'·Dn − N·Dn'`` (numerator of ``df/dα``) has degree 5. With
+  ``t = tan(β/2)``, β the angle from the direction towards the target (|β| ≤ π/2 on Θ), it
+  becomes a real polynomial of degree 10 in t (the paper's 10th-order resultant); its roots are
+  the eigenvalues of its companion matrix (LAPACK ``dgeev``). Every real root on the arc is a
+  candidate; the real parts of complex roots are kept as well (a double root perturbed off the
+  real axis must not be lost, and an extra feasible candidate cannot make the answer worse);
 - on C_ρ, ``w = ρ²`` is constant and ``f = K₁/(K₂ − (aρ² − b) q)`` is monotone in ``q``, so its
   interior critical points are the extrema of ``q = ρ² eᵀAe``: the four eigen-directions of ``A``
   (the paper's ``xy = 0`` in rotated coordinates, Z 58);
-- the ends of every arc (tangent points A, B; intersections E, F) and their middles (D, G).
+- the ends of every arc (tangent points A, B; intersections E, F) and D, G (where ties go).
 
 When the minimum is attained on a whole arc (``λ₁ = λ₂``, or ``ρ = σ_d/σ_θ`` on C_ρ, App. J, or a
 distance-only sensor whose objective depends only on direction) the ties are broken as the paper
@@ -38,18 +40,15 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-
 from scipy.linalg.lapack import dgeev as _dgeev
 
 from ._checks import finite_nonnegative, finite_positive, spd2, vector
 from .errors import TrackingArgumentError
 from .geometry import (
-    Arc,
     FeasibleCase,
     case_iv_point,
     classify,
     closest_point_to_target,
-    facing_boundary,
     step_radius,
 )
 from .models import SensorModel
@@ -105,37 +104,53 @@ class _Prepared:
 
 
 def _prepare(c: np.ndarray, r: float, rho: float) -> _Prepared:
+    """Closed-form geometry of Θ (same arcs as :func:`facing_boundary`, without the objects)."""
     n = math.hypot(c[0], c[1])
     case = classify(n, r, rho)
-    arcs = facing_boundary(c, r, rho)
-    if arcs:
-        fixed = np.vstack([arc.point(np.array([0.0, 0.5, 1.0])) for arc in arcs])
-    else:
-        fixed = np.empty((0, 2))
-    step = [arc for arc in arcs if arc.on_step_circle and arc.length > 0.0]
-    beta = abs(arcs[0].sweep_rad) / 2.0 if case is FeasibleCase.I else 0.0
-    t_lo, t_hi = 0.0, math.tan(beta / 2.0)
+    cs, sn = (c[0] / n, c[1] / n) if n > 0.0 else (1.0, 0.0)
+    t_lo = t_hi = 0.0
     cos_omega = 1.0
-    if case in (FeasibleCase.II, FeasibleCase.III):
-        keepout = next(arc for arc in arcs if not arc.on_step_circle)
-        cos_omega = math.cos(keepout.sweep_rad / 2.0)
-    if case is FeasibleCase.III and step:
-        # Arcs A→E and F→B: from β_E to β on either side of the direction towards O.
-        beta_far = abs(step[0].sweep_rad) + _beta_e(n, r, rho)
-        t_lo, t_hi = math.tan(_beta_e(n, r, rho) / 2.0), math.tan(beta_far / 2.0)
+    xs: list[float] = []
+    ys: list[float] = []
+
+    def on_step(beta: float) -> None:
+        # Point of C_r at angle β from the direction m = −ĉ (towards O), seen from C.
+        cb, sb = math.cos(beta), math.sin(beta)
+        xs.append(c[0] + r * (-cb * cs + sb * sn))
+        ys.append(c[1] + r * (-cb * sn - sb * cs))
+
+    if case is FeasibleCase.I:
+        beta = math.acos(min(1.0, r / n)) if n > 0.0 else 0.0
+        t_hi = math.tan(beta / 2.0)
+        for angle in (-beta, 0.0, beta):  # A, D, B
+            on_step(angle)
+    elif case in (FeasibleCase.II, FeasibleCase.III):
+        cos_omega = max(-1.0, min(1.0, (rho * rho + n * n - r * r) / (2.0 * rho * n)))
+        so = math.sqrt(max(0.0, 1.0 - cos_omega * cos_omega))
+        for sgn in (-1.0, 0.0, 1.0):  # E, G, F
+            cw, sw = (cos_omega, sgn * so) if sgn else (1.0, 0.0)
+            xs.append(rho * (cw * cs - sw * sn))
+            ys.append(rho * (cw * sn + sw * cs))
+        if case is FeasibleCase.III:
+            beta = math.acos(min(1.0, r / n))
+            beta_e = _beta_e(n, r, rho)
+            if beta > beta_e:
+                t_lo, t_hi = math.tan(beta_e / 2.0), math.tan(beta / 2.0)
+                for angle in (-beta, beta):  # A, B (E, F are already in)
+                    on_step(angle)
     return _Prepared(
         c=c,
         r=r,
         rho=rho,
         case=case,
-        fixed_x=fixed[:, 0].copy(),
-        fixed_y=fixed[:, 1].copy(),
-        has_step_arc=bool(step),
+        fixed_x=np.array(xs),
+        fixed_y=np.array(ys),
+        has_step_arc=t_hi > 0.0 and r > 0.0,
         t_lo=t_lo,
         t_hi=t_hi,
         n=n,
-        cos_phi=float(c[0] / n) if n > 0.0 else 1.0,
-        sin_phi=float(c[1] / n) if n > 0.0 else 0.0,
+        cos_phi=cs,
+        sin_phi=sn,
         has_keepout_arc=case in (FeasibleCase.II, FeasibleCase.III),
         cos_omega=cos_omega,
     )
