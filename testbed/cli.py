@@ -56,10 +56,17 @@ def main(argv: list[str] | None = None) -> int:
         print(exc, file=sys.stderr)
         return 2
     from .runner import run_scenario
+    from .runtime.sim_node import RunError
     out = args.out or Path("runs") / scn.name
-    result = run_scenario(scn, out, progress=not args.no_progress)
+    try:
+        result = run_scenario(scn, out, progress=not args.no_progress)
+    except RunError as exc:
+        print(f"run failed: {exc}", file=sys.stderr)
+        return 3
     brief = {k: result[k] for k in ("scenario", "interrupted", "sim_time_s", "wall_time_s", "real_time_factor")}
     brief["contact_events"] = len(result["contact_events"])
+    if result.get("error"):
+        brief["error"] = result["error"]
     brief["outputs"] = {name: str(out / name) for name in ("recording.rrd", "metrics.json", "scenario.resolved.yaml")
                         if (out / name).exists()}
     print(json.dumps(brief, indent=2))

@@ -20,6 +20,7 @@ class RunMetrics:
         self.obstacle_xy = np.asarray(obstacle_xy, dtype=float).reshape(-1, 2)
         self.distance = np.zeros(n)
         self.peak_speed = np.zeros(n)
+        self.speed = np.zeros(n)
         self.limit_sum = np.zeros(n)
         self.ticks = 0
         self.min_robot = np.full(n, np.inf)
@@ -37,7 +38,8 @@ class RunMetrics:
         if self._prev_xy is not None:
             self.distance += np.linalg.norm(xy - self._prev_xy, axis=1)
         self._prev_xy = xy.copy()
-        self.peak_speed = np.maximum(self.peak_speed, np.linalg.norm(st.velocity[:, :2], axis=1))
+        self.speed = np.linalg.norm(st.velocity[:, :2], axis=1)
+        self.peak_speed = np.maximum(self.peak_speed, self.speed)
         self.limit_sum += st.at_limit_frac
         self.ticks += 1
         self.watchdog_trips += st.watchdog_tripped & ~self._tripped
@@ -69,6 +71,7 @@ class RunMetrics:
             robots[rid] = {
                 "distance_travelled_m": float(self.distance[i]),
                 "peak_speed_mps": float(self.peak_speed[i]),
+                "final_speed_mps": float(self.speed[i]),
                 "torque_limit_fraction": float(self.limit_sum[i] / max(self.ticks, 1)),
                 "watchdog_trips": int(self.watchdog_trips[i]),
                 "contacts": [c for c in self.contacts if rid in (c["a"], c["b"])],

@@ -9,37 +9,27 @@ Outputs in the run directory:
 from __future__ import annotations
 
 import json
-import signal
 import time
-from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 
+from ._signals import sigterm_as_interrupt
 from .drive.script import make_drive
 from .metrics import RunMetrics
 from .scenario import Scenario, dump_scenario
 from .sim.simulator import Simulator
 
 
-@contextmanager
-def _sigterm_as_interrupt():
-    """SIGTERM ends a run like Ctrl-C does: cleanly, with outputs written."""
-    def handler(signum, frame):
-        raise KeyboardInterrupt
-    try:
-        old = signal.signal(signal.SIGTERM, handler)
-    except ValueError:  # not the main thread: leave signals alone
-        yield
-        return
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, old)
-
-
 def run_scenario(scn: Scenario, out_dir: str | Path, progress: bool = True) -> dict:
-    """Run `scn` headless into `out_dir`; return the metrics written to metrics.json."""
+    """Run `scn` headless into `out_dir`; return the metrics written to metrics.json.
+
+    A scenario whose robots are all scripted or idle runs in this process; one with agents
+    runs the full stack (simulator, mocap and agent processes over UDP, see runtime.sim_node).
+    """
+    if scn.distributed:
+        from .runtime.sim_node import run_distributed
+        return run_distributed(scn, out_dir, progress)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     (out / "scenario.resolved.yaml").write_text(dump_scenario(scn))
@@ -59,7 +49,7 @@ def run_scenario(scn: Scenario, out_dir: str | Path, progress: bool = True) -> d
     last_bar = wall0
     st = None
     try:
-        with _sigterm_as_interrupt():
+        with sigterm_as_interrupt():
             for _ in range(n_ticks):
                 t = sim.t_s
                 for i, d in enumerate(drives):

@@ -14,6 +14,11 @@ Entity layout (timeline `sim_time`, seconds):
   plots/yaw_rate/<id>              yaw rate [rad/s]
   plots/wheel_speed/<id>/{left,right}   side wheel speed [rad/s]
   plots/torque/<id>/{left,right}        side motor torque [N m]
+With agents (the full stack), from their TELEMETRY:
+  world/estimates/<id>             Kalman estimate (point) and its 3-sigma covariance ellipse
+  world/mocap/<id>                 the pose the mocap reported and the agent accepted
+  plots/command/<id>/{v,omega}     the command the agent sent [m/s, rad/s]
+  plots/est_error/<id>             |estimate - truth| [m]
 """
 
 from __future__ import annotations
@@ -45,6 +50,7 @@ class Recorder:
         self.every = max(1, round(scn.physics.control_hz / scn.outputs.record_hz))
         self.flush_ticks = max(1, round(scn.outputs.flush_every_s * scn.physics.control_hz))
         self._buf: list = []
+        self._tel: dict[int, list] = {}
         self._path: list[list[np.ndarray]] = [[] for _ in self.ids]
         self._pending = 0
         self._static(geometry)
@@ -100,9 +106,49 @@ class Recorder:
         if self._pending >= self.flush_ticks:
             self.flush()
 
+    def add_telemetry(self, index: int, t_s: float, est: np.ndarray, cov: np.ndarray, mocap: np.ndarray,
+                      command: tuple[float, float], error_m: float) -> None:
+        """Buffer one agent TELEMETRY (estimate (3,), covariance (3, 3), accepted mocap pose (3,))."""
+        self._tel.setdefault(index, []).append((t_s, est, cov, mocap, command, error_m))
+
+    def _flush_telemetry(self) -> None:
+        rec = self.rec
+        for i, rows in self._tel.items():
+            if not rows:
+                continue
+            rid = self.ids[i]
+            t = np.array([r[0] for r in rows])
+            est = np.array([r[1] for r in rows])
+            cov = np.array([r[2] for r in rows])
+            mz = np.array([r[3] for r in rows])
+            cmd = np.array([r[4] for r in rows])
+            err = np.array([r[5] for r in rows])
+            rows.clear()
+            idx = [rr.TimeColumn(TIMELINE, duration=t)]
+            ones = np.ones(len(t), dtype=int)
+            xyz = np.column_stack([est[:, 0], est[:, 1], np.full(len(t), 0.01)])
+            # 3-sigma ellipse of the position covariance, drawn as a flat ellipsoid.
+            vals, vecs = np.linalg.eigh(cov[:, :2, :2])
+            half = np.column_stack([3 * np.sqrt(np.maximum(vals[:, 1], 0)), 3 * np.sqrt(np.maximum(vals[:, 0], 0)),
+                                    np.full(len(t), 1e-3)])
+            ang = np.arctan2(vecs[:, 1, 1], vecs[:, 0, 1]) / 2
+            quat = np.column_stack([np.zeros(len(t)), np.zeros(len(t)), np.sin(ang), np.cos(ang)])
+            rr.send_columns(f"world/estimates/{rid}", indexes=idx, recording=rec,
+                            columns=rr.Points3D.columns(positions=xyz).partition(ones))
+            rr.send_columns(f"world/estimates/{rid}/ellipse", indexes=idx, recording=rec,
+                            columns=rr.Ellipsoids3D.columns(centers=xyz, half_sizes=half, quaternions=quat).partition(ones))
+            ok = np.all(np.isfinite(mz), axis=1)
+            if ok.any():
+                rr.send_columns(f"world/mocap/{rid}", indexes=[rr.TimeColumn(TIMELINE, duration=t[ok])], recording=rec,
+                                columns=rr.Points3D.columns(positions=np.column_stack([mz[ok, 0], mz[ok, 1], np.full(ok.sum(), 0.02)])).partition(np.ones(ok.sum(), dtype=int)))
+            for name, values in (("command/{}/v", cmd[:, 0]), ("command/{}/omega", cmd[:, 1]), ("est_error/{}", err)):
+                rr.send_columns(f"plots/{name.format(rid)}", indexes=idx, recording=rec,
+                                columns=rr.Scalars.columns(scalars=values))
+
     def flush(self) -> None:
         """Send everything buffered as one column batch per entity."""
         self._pending = 0
+        self._flush_telemetry()
         if not self._buf:
             return
         rec = self.rec

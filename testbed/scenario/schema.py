@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from typing import Annotated, Literal
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 FOOT_M = 0.3048
@@ -157,6 +158,111 @@ class RobotModel(_Frozen):
     traction: Traction = Traction()
 
 
+class Kalman(_Frozen):
+    """The agent's thesis Kalman filter (SPEC section 5): Q per 1 ms step, R per mocap update."""
+
+    q_diag: tuple[float, float, float] = Field((1e-4, 1e-4, 1e-4), description="Process noise diagonal per 1 ms of prediction [m^2, m^2, rad^2] (the thesis's Q, off-diagonals 0.1 of it).")
+    r_diag: tuple[float, float, float] = Field((1.0, 1.0, 1.0), description="Mocap measurement noise diagonal [m^2, m^2, rad^2] (the thesis's R, off-diagonals 0.1 of it): dead reckoning is trusted far more than the camera.")
+
+    @field_validator("q_diag", "r_diag", mode="before")
+    @classmethod
+    def _diag(cls, v):
+        vals = _numbers(v, 3, "[x, y, yaw] variances")
+        if any(x <= 0 for x in vals):
+            raise ValueError(f"expected positive variances, got {vals}")
+        return tuple(vals)
+
+
+class Agent(_Frozen):
+    """The controller process of a robot (drive: agent or external)."""
+
+    controller: Literal["waypoint", "idle"] = Field("idle", description="Controller plug-in: 'waypoint' (PI go-to-point, thesis xy_control) or 'idle'.")
+    params: dict = Field(default_factory=dict, description="Controller parameters. waypoint: exactly one of `waypoints` [[x, y], ...] [m] (with `cycle`) or `region` [x_min, x_max, y_min, y_max] [m] (random waypoints), plus gains (`v_max_mps`, `k_p_per_s`, ...).")
+    host: str = Field("127.0.0.1", description="Address the agent listens on (for external: where the outside program listens).")
+    port: int = Field(0, ge=0, le=65535, description="UDP port the agent listens on; 0 picks a free one (external agents need a fixed port).")
+    settle_s: float = Field(2.0, ge=0, le=60, allow_inf_nan=False, description="Gyro-zero calibration at the start [s]: the robot stands still and the estimate follows the mocap (thesis: 6 s).")
+    halt_after_s: PositiveFloat = Field(0.5, le=10, description="Halt when the newest usable mocap pose is older than this [s] (thesis: 500 ms).")
+    yaw_gate_rad: PositiveFloat = Field(0.25, le=3.2, description="Reject (and count) a mocap yaw further than this from the estimate [rad].")
+    kalman: Kalman = Kalman()
+
+    @model_validator(mode="after")
+    def _controller_params(self):
+        from ..control.registry import create  # validate now, so a typo fails at load, not mid-run
+        try:
+            create(self.controller, self.params, np.random.default_rng(0))
+        except (ValueError, TypeError) as exc:
+            raise ValueError(f"controller {self.controller!r}: {exc}") from None
+        return self
+
+
+class LinkFaultCfg(_Frozen):
+    """From start_s the robot's mocap packets stop arriving (the thesis's Experiment 5)."""
+
+    robot: str = Field(description="Robot id whose mocap link breaks.")
+    start_s: NonNegFloat
+    end_s: float = Field(math.inf, description="When the link comes back [s]; default never.")
+
+
+class StallCfg(_Frozen):
+    """The whole mocap stream stops between start_s and end_s."""
+
+    start_s: NonNegFloat
+    end_s: PositiveFloat
+
+
+class Camera(_Frozen):
+    """Overhead pinhole camera looking straight down at the arena centre."""
+
+    height_m: PositiveFloat = Field(4.0, le=100, description="Camera height above the ground [m].")
+    hfov_deg: float = Field(80.0, gt=1, lt=179, description="Horizontal (and vertical) field of view [deg]; with the height it sets the tracking area.")
+    resolution_px: int = Field(2048, ge=64, le=16384, description="Image width and height [px].")
+    pixel_noise_px: NonNegFloat = Field(0.3, le=50, description="Gaussian corner-detection noise [px].")
+    quantisation_px: NonNegFloat = Field(1.0, le=50, description="Corner positions are rounded to this grid [px]; 0 disables.")
+
+
+class Mocap(_Frozen):
+    """The simulated motion-capture system: one frame per control tick (physics.control_hz)."""
+
+    camera: Camera = Camera()
+    origin_in_arena_m: tuple[float, float] | None = Field(None, description="Where the mocap frame's origin lies in the arena frame [m]; default the arena centre.")
+    rotation_rad: float = Field(0.0, ge=-math.pi, le=math.pi, description="Rotation of the mocap frame in the arena frame [rad].")
+    flip_y: bool = Field(False, description="Mocap y axis flipped relative to the arena's (the thesis's OptiTrack setup).")
+    latency_frames: int = Field(0, ge=0, le=100, description="Whole frames between capture and publication.")
+    frame_dropout_prob: float = Field(0.0, ge=0, le=1, description="Probability a whole frame is lost.")
+    trackable_dropout_prob: float = Field(0.0, ge=0, le=1, description="Probability one robot is missing (NaN) from a frame.")
+    link_faults: tuple[LinkFaultCfg, ...] = ()
+    stalls: tuple[StallCfg, ...] = ()
+    extra_destinations: tuple[str, ...] = Field((), description="Extra 'host:port' listeners that receive every robot's packets.")
+    port: int = Field(0, ge=0, le=65535, description="UDP port of the mocap process; 0 picks a free one.")
+
+    @field_validator("origin_in_arena_m", mode="before")
+    @classmethod
+    def _origin(cls, v):
+        return None if v is None else tuple(_numbers(v, 2, "[x, y]"))
+
+    @field_validator("extra_destinations")
+    @classmethod
+    def _dest(cls, v):
+        for d in v:
+            host, _, port = d.rpartition(":")
+            if not host or not port.isdigit() or not 0 < int(port) < 65536:
+                raise ValueError(f"expected 'host:port', got {d!r}")
+        return v
+
+
+class Runtime(_Frozen):
+    """How the processes run and talk (used when any robot has drive: agent or external)."""
+
+    clock: Literal["lockstep", "realtime"] = Field("lockstep", description="lockstep: the simulator is the master clock and waits (bounded) for every command, reproducible and faster than real time; realtime: every process paces itself on the wall clock.")
+    host: str = Field("127.0.0.1", description="Address the simulator, mocap and recorder bind (loopback unless you mean otherwise).")
+    sim_port: int = Field(0, ge=0, le=65535, description="UDP port of the simulator; 0 picks a free one.")
+    recorder_port: int = Field(0, ge=0, le=65535, description="UDP port of the recorder; 0 picks a free one.")
+    tick_timeout_s: PositiveFloat = Field(1.0, le=60, description="Lockstep: longest wall-clock wait for a tick's mocap frame and commands [s]; a missing command is a deadline miss.")
+    silent_after_misses: int = Field(20, ge=1, le=100000, description="Lockstep: after this many consecutive deadline misses a process is treated as silent and no longer waited for (it is waited for again once it answers).")
+    startup_timeout_s: PositiveFloat = Field(30.0, le=600, description="Longest wait for spawned processes to say HELLO [s].")
+    external_wait_s: PositiveFloat = Field(60.0, le=3600, description="Longest wait for external agents to say HELLO [s].")
+
+
 class ScriptSegment(_Frozen):
     """One open-loop segment: hold (v, omega) for duration_s."""
 
@@ -172,9 +278,10 @@ class Robot(_Frozen):
     urdf: Literal["robot", "target"] = Field("robot", description="Which model from assets/urdf: 'robot' or 'target' (same dynamics, looks different).")
     role: Literal["robot", "target", "sensor"] = Field("robot", description="What the robot is for: a plain robot, a tracked target, or a sensor robot.")
     pose: tuple[float, float, float] = Field(description="Initial pose [x, y, yaw] in the arena frame [m, m, rad].")
-    drive: Literal["script", "idle"] = Field("script", description="What commands the robot: 'script' (open-loop (duration, v, omega) segments, e.g. for calibration runs; zero command after the last) or 'idle' (zero command).")
+    drive: Literal["script", "idle", "agent", "external"] = Field("script", description="What commands the robot: 'script' (open-loop (duration, v, omega) segments inside the simulator, e.g. for calibration runs; zero command after the last), 'idle' (zero command), 'agent' (a spawned agent process: Kalman fusion + controller over UDP) or 'external' (an outside program speaking docs/protocol.md).")
     script: tuple[ScriptSegment, ...] = Field((), description="Segments for drive: script, each [duration_s, v_mps, omega_radps] or a mapping with those keys.")
     model: RobotModel = Field(RobotModel(), description="Model parameters; merged key by key over the scenario's robot_model.")
+    agent: Agent = Field(Agent(), description="The agent process, for drive: agent or external.")
 
     @field_validator("pose", mode="before")
     @classmethod
@@ -218,6 +325,8 @@ class Scenario(_Frozen):
     obstacles: tuple[Obstacle, ...] = ()
     robot_model: RobotModel = Field(RobotModel(), description="Default model parameters for every robot; a robot's own `model` overrides them key by key.")
     robots: tuple[Robot, ...] = Field(description="The robots (at least one).")
+    runtime: Runtime = Runtime()
+    mocap: Mocap = Mocap()
     outputs: Outputs = Outputs()
 
     @model_validator(mode="before")
@@ -244,11 +353,25 @@ class Scenario(_Frozen):
             raise ValueError("robots: expected at least one robot, got an empty list")
         _unique([r.id for r in self.robots], "robots", "id")
         _unique([o.id for o in self.obstacles], "obstacles", "id")
+        ids = {r.id for r in self.robots}
+        for k, f in enumerate(self.mocap.link_faults):
+            if f.robot not in ids:
+                raise ValueError(f"mocap.link_faults[{k}].robot: no robot {f.robot!r}")
+        for k, r in enumerate(self.robots):
+            if r.drive == "external" and r.agent.port == 0:
+                raise ValueError(f"robots[{k}].agent.port: an external agent needs a fixed port, got 0")
+        if len(self.robots) > 256:
+            raise ValueError(f"robots: at most 256 robots, got {len(self.robots)}")
         if self.outputs.record_hz > self.physics.control_hz:
             raise ValueError(
                 f"outputs.record_hz ({self.outputs.record_hz}) must not exceed physics.control_hz ({self.physics.control_hz})"
             )
         return self
+
+    @property
+    def distributed(self) -> bool:
+        """True when some robot is driven by an agent process: the run is then the full stack."""
+        return any(r.drive in ("agent", "external") for r in self.robots)
 
     @property
     def physics_dt_s(self) -> float:

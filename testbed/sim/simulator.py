@@ -29,6 +29,7 @@ class TickState:
     at_limit_frac: np.ndarray    # (N,) fraction of this tick's physics steps with a side at its limit
     counts: np.ndarray           # (N, 2) encoder counts (int64)
     gyro_radps: np.ndarray       # (N,) mean gyro reading over the tick
+    gyro_samples: np.ndarray     # (N, substeps) every gyro reading of the tick [rad/s]
     ref: np.ndarray              # (N, 2) saturated (v, omega) the firmware is tracking
     watchdog_tripped: np.ndarray  # (N,) bool
     contacts: list               # ContactEvent objects that began this tick
@@ -74,8 +75,8 @@ class Simulator:
         """Advance one control tick (physics.hz / control_hz physics steps)."""
         cid, robots, joints = self.cid, self.world.robots, self.world.wheel_joints
         limit_steps = np.zeros(self.n)
-        gyro_sum = np.zeros(self.n)
-        for _ in range(self.substeps):
+        gyro = np.empty((self.n, self.substeps))
+        for k_step in range(self.substeps):
             counts = encoder_counts(self._angles, self.fw.r, self.fw.p.counts_per_m)
             out = self.fw.step(self.t_s, counts, self._speeds)
             half = out.torque_nm / 2.0  # the side's torque is shared by its two wheels
@@ -86,7 +87,7 @@ class Simulator:
             self.step_count += 1
             self._read_wheels()
             rates = np.array([p.getBaseVelocity(b, physicsClientId=cid)[1][2] for b in robots])
-            gyro_sum += self.gyro.sample(rates)
+            gyro[:, k_step] = self.gyro.sample(rates)
             limit_steps += out.at_limit.any(axis=1)
         self._torque = out.torque_nm
         self.tick += 1
@@ -96,7 +97,7 @@ class Simulator:
             wheel_speed_radps=self._speeds.copy(), torque_nm=out.torque_nm.copy(), duty=out.duty.copy(),
             at_limit_frac=limit_steps / self.substeps,
             counts=encoder_counts(self._angles, self.fw.r, self.fw.p.counts_per_m),
-            gyro_radps=gyro_sum / self.substeps, ref=out.ref_mps, watchdog_tripped=out.watchdog_tripped,
+            gyro_radps=gyro.mean(axis=1), gyro_samples=gyro, ref=out.ref_mps, watchdog_tripped=out.watchdog_tripped,
             contacts=self.contacts.update(self.t_s),
         )
 

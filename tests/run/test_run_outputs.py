@@ -106,7 +106,8 @@ def test_bad_scenario_exits_2_with_the_field_named(tmp_path):
     assert res.returncode == 1 and "drive_demo.yaml: ok" in res.stdout
 
 
-SCENARIOS = sorted((ROOT / "scenarios").rglob("*.yaml"))
+# Scenarios with an external robot need an outside program: tests/runtime drives those.
+SCENARIOS = sorted(p for p in (ROOT / "scenarios").rglob("*.yaml") if "drive: external" not in p.read_text())
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=[str(p.relative_to(ROOT / "scenarios")) for p in SCENARIOS])

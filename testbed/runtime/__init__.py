@@ -1,0 +1,1 @@
+"""The distributed runtime: simulator, mocap and agent processes talking UDP (docs/protocol.md)."""

@@ -1,0 +1,81 @@
+"""The agent process of one robot: `python -m testbed.runtime.agent_node RUN_DIR ROBOT_INDEX PARENT_PID`.
+
+It listens on its endpoint (endpoints.json), says HELLO to the simulator, and then answers every
+SENSOR with a COMMAND, shares its estimate with its peers (STATE) and reports to the recorder
+(TELEMETRY). It only ever acts on validated datagrams from the run's own addresses.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..control.registry import create
+from ..mocap.packet import MocapPacket
+from ..protocol.codec import (CommandMsg, HelloMsg, Role, SensorMsg, ShutdownMsg, StartMsg, StateMsg)
+from ..transport.endpoints import read_endpoints
+from ..transport.udp import Endpoint
+from .agent_core import AgentCore
+from .config import fusion_config, mocap_transform, seeds
+from .process import become_child, load_run
+
+SIM_SILENT_S = 30.0  # no datagram from the simulator for this long (wall) and the agent exits
+
+
+def main(argv=None) -> int:
+    run_dir, index, parent = argv or sys.argv[1:]
+    index, parent = int(index), int(parent)
+    become_child(parent)
+    run_dir = Path(run_dir)
+    scn = load_run(run_dir / "scenario.resolved.yaml")
+    robot = scn.robots[index]
+    eps = read_endpoints(run_dir / "endpoints.json")
+    me = next(e for e in eps if e.role == Role.AGENT and e.robot_id == index)
+    sim = next(e for e in eps if e.role == Role.SIM).address
+    recorder = next(e for e in eps if e.role == Role.RECORDER).address
+    peers = [e.address for e in eps if e.role == Role.AGENT and e.robot_id != index]
+    n = len(scn.robots)
+    rng = np.random.default_rng(seeds(scn)[f"agent{index}"])
+    core = AgentCore(index, fusion_config(scn, robot), create(robot.agent.controller, robot.agent.params, rng),
+                     mocap_transform(scn))
+    with Endpoint(me.host, me.port, allow=[e.address for e in eps], accept_mocap=True, n_robots=n, n_trackables=n) as ep:
+        started = False
+        last_heard = time.monotonic()
+        next_hello = 0.0
+        while True:
+            now = time.monotonic()
+            if not started and now >= next_hello:
+                ep.send(HelloMsg(Role.AGENT, index, ep.port), sim)
+                next_hello = now + 0.2
+            if now - last_heard > SIM_SILENT_S:
+                return 3
+            for d in ep.poll(0.2):
+                msg = d.message
+                if d.addr == sim:
+                    last_heard = time.monotonic()
+                if isinstance(msg, StartMsg):
+                    started = True
+                elif isinstance(msg, ShutdownMsg):
+                    return 0
+                elif isinstance(msg, SensorMsg):
+                    if msg.robot_index != index:
+                        continue
+                    started = True
+                    command, state, telemetry = core.on_sensor(msg)
+                    ep.send(command, sim)
+                    for p in peers:
+                        ep.send(state, p)
+                    ep.send(telemetry, recorder)
+                elif isinstance(msg, StateMsg):
+                    core.on_state(msg)
+                elif isinstance(msg, CommandMsg):
+                    continue
+                elif isinstance(msg, MocapPacket):
+                    core.on_mocap(msg)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

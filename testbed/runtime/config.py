@@ -1,0 +1,59 @@
+"""Turn scenario sections into the pure components' configuration objects (one place)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..estimation.fusion import FusionConfig
+from ..estimation.kalman import KalmanConfig
+from ..mocap.camera import CameraConfig, OverheadCamera
+from ..mocap.faults import FaultConfig, LinkFault, StallWindow
+from ..mocap.frames import MocapTransform
+from ..mocap.system import MocapSystem
+
+# The thesis's Q and R share one correlation pattern: 0.1 between each position axis and yaw.
+_CORRELATION = np.array([[1.0, 0.0, 0.1], [0.0, 1.0, 0.1], [0.1, 0.1, 1.0]])
+
+
+def _covariance(diag) -> tuple:
+    s = np.sqrt(np.asarray(diag, dtype=float))
+    return tuple(map(tuple, _CORRELATION * np.outer(s, s)))
+
+
+def fusion_config(scn, robot) -> FusionConfig:
+    a = robot.agent
+    return FusionConfig(
+        kalman=KalmanConfig(q=_covariance(a.kalman.q_diag), r=_covariance(a.kalman.r_diag)),
+        counts_per_m=robot.model.encoder.counts_per_m,
+        settle_s=a.settle_s, yaw_gate_rad=a.yaw_gate_rad, halt_after_s=a.halt_after_s,
+    )
+
+
+def mocap_transform(scn) -> MocapTransform:
+    m = scn.mocap
+    origin = m.origin_in_arena_m or (scn.arena.size_m[0] / 2, scn.arena.size_m[1] / 2)
+    return MocapTransform(offset_m=tuple(origin), rotation_rad=m.rotation_rad, flip_y=m.flip_y)
+
+
+def mocap_system(scn, rng: np.random.Generator) -> MocapSystem:
+    m = scn.mocap
+    cam = m.camera
+    camera = OverheadCamera(CameraConfig(width_px=cam.resolution_px, height_px=cam.resolution_px, hfov_deg=cam.hfov_deg,
+                                         height_m=cam.height_m, pixel_noise_px=cam.pixel_noise_px,
+                                         quantisation_px=cam.quantisation_px))
+    index = {r.id: i for i, r in enumerate(scn.robots)}
+    faults = FaultConfig(
+        latency_frames=m.latency_frames, frame_dropout_prob=m.frame_dropout_prob,
+        trackable_dropout_prob=m.trackable_dropout_prob,
+        link_faults=tuple(LinkFault(index[f.robot], f.start_s, f.end_s) for f in m.link_faults),
+        stalls=tuple(StallWindow(s.start_s, s.end_s) for s in m.stalls),
+    )
+    return MocapSystem(len(scn.robots), rng, camera=camera, transform=mocap_transform(scn), faults=faults,
+                       rate_hz=float(scn.physics.control_hz))
+
+
+def seeds(scn) -> dict[str, np.random.SeedSequence]:
+    """Independent seed streams per process, all derived from the scenario seed."""
+    root = np.random.SeedSequence(scn.seed)
+    sim, mocap, *agents = root.spawn(2 + len(scn.robots))
+    return {"sim": sim, "mocap": mocap, **{f"agent{i}": s for i, s in enumerate(agents)}}

@@ -1,0 +1,84 @@
+"""The mocap process: `python -m testbed.runtime.mocap_node RUN_DIR PARENT_PID`.
+
+It receives TRUTH from the simulator, measures the robots with the overhead-camera model
+(noise, quantisation, field of view, faults) and publishes one thesis-format packet per robot
+per frame to that robot's agent (and every packet to each extra destination).
+lockstep: one frame per TRUTH, then TICK_DONE to the simulator.
+realtime: frames on its own wall-clock deadline loop at the control rate, from the latest TRUTH.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..protocol.codec import Role, ShutdownMsg, StartMsg, TickDoneMsg, TruthMsg, HelloMsg, NO_ROBOT
+from ..transport.endpoints import read_endpoints
+from ..transport.udp import Endpoint
+from .clock import DeadlineClock
+from .config import mocap_system, seeds
+from .process import become_child, load_run
+
+SIM_SILENT_S = 30.0
+
+
+def main(argv=None) -> int:
+    run_dir, parent = argv or sys.argv[1:]
+    become_child(int(parent))
+    run_dir = Path(run_dir)
+    scn = load_run(run_dir / "scenario.resolved.yaml")
+    eps = read_endpoints(run_dir / "endpoints.json")
+    me = next(e for e in eps if e.role == Role.MOCAP)
+    sim = next(e for e in eps if e.role == Role.SIM).address
+    agents = {e.robot_id: e.address for e in eps if e.role == Role.AGENT}
+    extras = [(h, int(p)) for h, _, p in (d.rpartition(":") for d in scn.mocap.extra_destinations)]
+    system = mocap_system(scn, np.random.default_rng(seeds(scn)["mocap"]))
+    realtime = scn.runtime.clock == "realtime"
+    with Endpoint(me.host, me.port, allow=[e.address for e in eps], n_robots=len(scn.robots)) as ep:
+
+        def publish(truth: np.ndarray) -> None:
+            pub = system.step(truth)
+            if pub is None:
+                return
+            for rid, data in pub.datagrams.items():
+                if rid in agents:
+                    ep.send(data, agents[rid])
+                for x in extras:
+                    ep.send(data, x)
+
+        started, latest, last_heard, next_hello = False, None, time.monotonic(), 0.0
+        clock = None
+        while True:
+            now = time.monotonic()
+            if not started and now >= next_hello:
+                ep.send(HelloMsg(Role.MOCAP, NO_ROBOT, ep.port), sim)
+                next_hello = now + 0.2
+            if now - last_heard > SIM_SILENT_S:
+                return 3
+            wait = 0.2 if clock is None else max(0.0, clock.t0 + (clock.k + 1) * clock.period - now)
+            for d in ep.poll(wait):
+                msg = d.message
+                last_heard = time.monotonic()
+                if isinstance(msg, StartMsg):
+                    started = True
+                    if realtime and clock is None:
+                        clock = DeadlineClock(1.0 / scn.physics.control_hz)
+                elif isinstance(msg, ShutdownMsg):
+                    return 0
+                elif isinstance(msg, TruthMsg):
+                    started = True
+                    latest = msg.as_array()
+                    if not realtime:
+                        publish(latest)
+                        ep.send(TickDoneMsg(Role.MOCAP, NO_ROBOT, msg.tick), sim)
+            if clock is not None and time.monotonic() >= clock.t0 + (clock.k + 1) * clock.period:
+                clock.wait_next()
+                if latest is not None:
+                    publish(latest)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,425 @@
+"""The simulator process of a distributed run, and the launcher of the others.
+
+`testbed run` on a scenario with agents runs this in its own process: it picks the ports,
+writes endpoints.json, spawns the mocap and one agent process per `drive: agent` robot, waits
+(bounded) for every process's HELLO (outside programs for `drive: external` robots included),
+sends START, and is then the master clock:
+
+lockstep, per control tick k:  TRUTH(k) -> mocap; wait for mocap TICK_DONE(k);
+    SENSOR(k) -> every agent; wait for every live agent's COMMAND(k) (a missing one is a deadline
+    miss: the firmware keeps the last command until its watchdog stops the robot); step physics.
+realtime: the same messages, paced by a deadline loop at the control rate; commands are applied
+    as they arrive and never waited for.
+
+The recorder runs in this process too (its own UDP endpoint for TELEMETRY): logging is batched,
+so it costs the loop little, and the recording shares the simulator's clock exactly.
+At the end, or on Ctrl-C / SIGTERM, every process gets SHUTDOWN, stragglers are terminated,
+and the recording and metrics.json are written.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .._signals import sigterm_as_interrupt
+from ..drive.script import make_drive
+from ..metrics import RunMetrics
+from ..protocol.codec import (ClockMode, CommandMsg, HelloMsg, Role, SensorMsg, ShutdownMsg, ShutdownReason,
+                              StartMsg, TelemetryMsg, TickDoneMsg, TruthMsg, covariance_matrix, MAX_GYRO_SAMPLES)
+from ..scenario import Scenario, dump_scenario
+from ..sim.simulator import Simulator
+from ..transport.endpoints import EndpointInfo, write_endpoints
+from ..transport.udp import Endpoint
+from .clock import DeadlineClock
+from .config import seeds
+from .ports import resolve
+
+
+class RunError(RuntimeError):
+    """The run could not start (a process did not come up) or lost a vital process."""
+
+
+class _Robot:
+    """Per-robot bookkeeping of the simulator for agent-driven robots."""
+
+    def __init__(self, index: int, rid: str, drive: str):
+        self.index, self.id, self.drive = index, rid, drive
+        self.proc: subprocess.Popen | None = None
+        self.alive = True
+        self.silent = False
+        self.consecutive_misses = 0
+        self.deadline_misses = 0
+        self.commands = 0
+        self.telemetry: TelemetryMsg | None = None
+        self.err_sq_pos = 0.0
+        self.err_sq_yaw = 0.0
+        self.err_n = 0
+        self.events: list[dict] = []
+
+
+def _gyro_for_packet(samples: np.ndarray) -> tuple:
+    """At most MAX_GYRO_SAMPLES per SENSOR: average consecutive blocks when there are more."""
+    n = len(samples)
+    if n <= MAX_GYRO_SAMPLES:
+        return tuple(float(x) for x in samples)
+    k = -(-n // MAX_GYRO_SAMPLES)
+    return tuple(float(x) for x in np.add.reduceat(samples, np.arange(0, n, k)) / np.diff(np.append(np.arange(0, n, k), n)))
+
+
+def run_distributed(scn: Scenario, out_dir: str | Path, progress: bool = True) -> dict:
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "scenario.resolved.yaml").write_text(dump_scenario(scn))
+    rt = scn.runtime
+    taken: set = set()
+    sim_addr = (rt.host, resolve(rt.host, rt.sim_port, taken))
+    rec_addr = (rt.host, resolve(rt.host, rt.recorder_port, taken))
+    mocap_addr = (rt.host, resolve(rt.host, scn.mocap.port, taken))
+    infos = [EndpointInfo(Role.SIM, None, *sim_addr), EndpointInfo(Role.MOCAP, None, *mocap_addr),
+             EndpointInfo(Role.RECORDER, None, *rec_addr)]
+    robots = [_Robot(i, r.id, r.drive) for i, r in enumerate(scn.robots)]
+    agent_addr: dict[int, tuple[str, int]] = {}
+    for r, spec in zip(robots, scn.robots):
+        if r.drive in ("agent", "external"):
+            agent_addr[r.index] = (spec.agent.host, resolve(spec.agent.host, spec.agent.port, taken))
+            infos.append(EndpointInfo(Role.AGENT, r.index, *agent_addr[r.index]))
+    write_endpoints(out / "endpoints.json", infos)
+    allow = [i.address for i in infos]
+    n = len(scn.robots)
+    run = _Run(scn, out, robots, agent_addr, mocap_addr, progress)
+    with Endpoint(*sim_addr, allow=allow, n_robots=n) as ep, Endpoint(*rec_addr, allow=allow, n_robots=n) as rec_ep:
+        run.ep, run.rec_ep = ep, rec_ep
+        return run.execute()
+
+
+class _Run:
+    def __init__(self, scn, out, robots, agent_addr, mocap_addr, progress):
+        self.scn, self.out, self.robots = scn, out, robots
+        self.agent_addr, self.mocap_addr = agent_addr, mocap_addr
+        self.progress = progress
+        self.procs: list[tuple[str, subprocess.Popen]] = []
+        self.mocap_alive = True
+        self.mocap_proc: subprocess.Popen | None = None
+        self.mocap_misses = 0
+        self.events: list[dict] = []
+        self.truth_ring: dict[int, np.ndarray] = {}
+
+    # ------------------------------------------------------------------ start-up
+    def _spawn(self, module: str, *args) -> subprocess.Popen:
+        cmd = [sys.executable, "-m", f"testbed.runtime.{module}", str(self.out), *map(str, args), str(os.getpid())]
+        log = open(self.out / f"{module}{'-' + str(args[0]) if args else ''}.log", "wb")
+        return subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT)
+
+    def _start_processes(self) -> None:
+        self.mocap_proc = self._spawn("mocap_node")
+        self.procs.append(("mocap", self.mocap_proc))
+        for r in self.robots:
+            if r.drive == "agent":
+                r.proc = self._spawn("agent_node", r.index)
+                self.procs.append((f"agent {r.id}", r.proc))
+
+    def _await_hellos(self) -> None:
+        rt = self.scn.runtime
+        need_spawned = {("mocap", None)} | {("agent", r.index) for r in self.robots if r.drive == "agent"}
+        need_external = {("agent", r.index) for r in self.robots if r.drive == "external"}
+        t0 = time.monotonic()
+        while need_spawned or need_external:
+            for name, proc in self.procs:
+                if proc.poll() is not None:
+                    raise RunError(f"{name} process exited with code {proc.returncode} during start-up "
+                                   f"(see its log in {self.out})")
+            elapsed = time.monotonic() - t0
+            if need_spawned and elapsed > rt.startup_timeout_s:
+                raise RunError(f"no HELLO from {sorted(map(str, need_spawned))} within {rt.startup_timeout_s} s")
+            if need_external and elapsed > rt.external_wait_s:
+                missing = [self.robots[i].id for _, i in need_external]
+                raise RunError(f"external agent(s) {missing} did not say HELLO within {rt.external_wait_s} s "
+                               f"(they must listen where endpoints.json says and send HELLO to the sim)")
+            for d in self.ep.poll(0.1):
+                if isinstance(d.message, HelloMsg):
+                    m = d.message
+                    key = ("mocap", None) if m.role == Role.MOCAP else ("agent", m.robot_index)
+                    need_spawned.discard(key)
+                    need_external.discard(key)
+
+    def _broadcast(self, msg) -> None:
+        self.ep.send(msg, self.mocap_addr)
+        for addr in self.agent_addr.values():
+            self.ep.send(msg, addr)
+
+    # ------------------------------------------------------------------ main loop
+    def execute(self) -> dict:
+        scn = self.scn
+        sim = Simulator(scn, rng=np.random.default_rng(seeds(scn)["sim"]))
+        from ..recording.recorder import Recorder
+        recorder = Recorder(self.out / "recording.rrd", scn, sim.world.geometry,
+                            recording_id=f"{scn.name}-seed{scn.seed}") if scn.outputs.recording else None
+        metrics = RunMetrics([r.id for r in scn.robots], [o.id for o in scn.obstacles],
+                             np.array([o.position_m for o in scn.obstacles]))
+        drives = {i: make_drive(r) for i, r in enumerate(scn.robots) if r.drive in ("script", "idle")}
+        n_ticks = int(round(scn.duration_s * scn.physics.control_hz))
+        lockstep = scn.runtime.clock == "lockstep"
+        interrupted, error, reason = False, None, ShutdownReason.END_OF_RUN
+        wall0 = time.perf_counter()
+        bar = _progress(scn.duration_s, self.progress)
+        last_bar = wall0
+        try:
+            with sigterm_as_interrupt():
+                self._start_processes()
+                self._await_hellos()
+                self._broadcast(StartMsg(scn.seed & 0xFFFFFFFF, ClockMode.LOCKSTEP if lockstep else ClockMode.REALTIME,
+                                         len(scn.robots), 0, 0.0, float(scn.physics.control_hz), float(scn.physics.hz),
+                                         float(scn.physics.control_hz), scn.runtime.tick_timeout_s))
+                wall0 = time.perf_counter()
+                clock = None if lockstep else DeadlineClock(1.0 / scn.physics.control_hz)
+                state = sim.poses()
+                for k in range(n_ticks):
+                    t = sim.t_s
+                    self._watch_processes(t)
+                    self.truth_ring[k] = state.copy()
+                    self.truth_ring.pop(k - 200, None)
+                    self.ep.send(TruthMsg(k, t, state), self.mocap_addr)
+                    if lockstep:
+                        self._await_mocap(k)
+                    for i, d in drives.items():
+                        sim.set_command(i, *d.command(t))
+                    gyro = self._last_gyro if k else np.zeros((len(scn.robots), 0))
+                    counts = sim_counts(sim)
+                    for i, addr in self.agent_addr.items():
+                        self.ep.send(SensorMsg(i, k, t, int(counts[i, 0]), int(counts[i, 1]),
+                                               _gyro_for_packet(gyro[i])), addr)
+                    if lockstep:
+                        self._await_commands(sim, k)
+                    else:
+                        self._drain_commands(sim, k)
+                    self._drain_telemetry(recorder)
+                    st = sim.step_tick()
+                    self._last_gyro = st.gyro_samples
+                    state = st.pose
+                    metrics.add(st)
+                    if recorder:
+                        recorder.add(st)
+                    if clock is not None:
+                        clock.wait_next()
+                    now = time.perf_counter()
+                    if bar is not None and now - last_bar > 0.25:
+                        bar.n = round(st.t_s, 2)
+                        bar.set_postfix_str(f"RTF {st.t_s / (now - wall0):.1f}x", refresh=True)
+                        last_bar = now
+                self._drain_telemetry(recorder, wait_s=0.2)
+        except KeyboardInterrupt:
+            interrupted, reason = True, ShutdownReason.INTERRUPTED
+        except RunError as exc:
+            error, reason = str(exc), ShutdownReason.ERROR
+        finally:
+            wall = time.perf_counter() - wall0
+            sim_t = sim.t_s
+            self._shutdown(reason, int(round(sim_t * scn.physics.control_hz)))
+            if bar is not None:
+                bar.n = round(sim_t, 2)
+                bar.close()
+            if recorder:
+                recorder.close(sim_t)
+            result = self._result(metrics, sim, sim_t, wall, interrupted, error)
+            (self.out / "metrics.json").write_text(json.dumps(result, indent=2))
+            sim.close()
+        if error and sim_t == 0:
+            raise RunError(error)
+        return result
+
+    _last_gyro = None
+
+    def _watch_processes(self, t: float) -> None:
+        for r in self.robots:
+            if r.proc is not None and r.alive and r.proc.poll() is not None:
+                r.alive = False
+                ev = {"t_s": round(t, 6), "process": f"agent {r.id}", "event": f"exited with code {r.proc.returncode}"}
+                r.events.append(ev)
+                self.events.append(ev)
+        if self.mocap_proc is not None and self.mocap_alive and self.mocap_proc.poll() is not None:
+            self.mocap_alive = False
+            self.events.append({"t_s": round(t, 6), "process": "mocap",
+                                "event": f"exited with code {self.mocap_proc.returncode}"})
+
+    def _await_mocap(self, k: int) -> None:
+        if not self.mocap_alive or self.mocap_misses >= self.scn.runtime.silent_after_misses:
+            # A dead or silent mocap is not waited for; one TICK_DONE makes it waited for again.
+            for d in self.ep.recv_all():
+                self._handle_early(d, k)
+            return
+        deadline = time.monotonic() + self.scn.runtime.tick_timeout_s
+        while True:
+            for d in self.ep.poll(max(0.0, deadline - time.monotonic())):
+                if isinstance(d.message, TickDoneMsg) and d.addr == self.mocap_addr and d.message.tick == k:
+                    self.mocap_misses = 0
+                    return
+                self._handle_early(d, k)
+            if time.monotonic() >= deadline:
+                self.mocap_misses += 1
+                return
+
+    def _handle_early(self, d, k):
+        if isinstance(d.message, CommandMsg):
+            self._pending_commands.append(d)
+
+    _pending_commands: list = []
+
+    stale_commands = 0
+
+    def _apply(self, sim, msg: CommandMsg, k: int, lockstep: bool = True) -> bool:
+        """Deliver a command to the firmware; True if it answers tick k. In lockstep a command
+        for another tick is dropped (counted): applying it would make the run depend on timing."""
+        i = msg.robot_index
+        if i not in self.agent_addr:
+            return False
+        if lockstep and msg.tick != k:
+            self.stale_commands += 1
+            return False
+        r = self.robots[i]
+        sim.set_command(i, msg.v_mps, msg.omega_radps)
+        r.commands += 1
+        if r.silent:
+            r.silent = False
+        return msg.tick == k
+
+    def _await_commands(self, sim, k: int) -> None:
+        waiting = {i for i in self.agent_addr if self.robots[i].alive and not self.robots[i].silent}
+        got = set()
+        for d in self._pending_commands:
+            if d.addr == self.agent_addr.get(d.message.robot_index) and self._apply(sim, d.message, k):
+                got.add(d.message.robot_index)
+        self._pending_commands = []
+        deadline = time.monotonic() + self.scn.runtime.tick_timeout_s
+        while waiting - got and time.monotonic() < deadline:
+            for d in self.ep.poll(max(0.0, deadline - time.monotonic())):
+                m = d.message
+                if isinstance(m, CommandMsg) and d.addr == self.agent_addr.get(m.robot_index):
+                    if self._apply(sim, m, k):
+                        got.add(m.robot_index)
+            self._watch_dead(waiting)
+        self._count_misses(got, k)
+
+    def _drain_commands(self, sim, k: int) -> None:
+        got = set()
+        for d in self._pending_commands + self.ep.recv_all():
+            m = d.message
+            if isinstance(m, CommandMsg) and d.addr == self.agent_addr.get(m.robot_index):
+                if self._apply(sim, m, k, lockstep=False) or m.tick == k - 1:
+                    got.add(m.robot_index)
+        self._pending_commands = []
+        self._count_misses(got, k)
+
+    def _watch_dead(self, waiting: set) -> None:
+        for i in list(waiting):
+            r = self.robots[i]
+            if r.proc is not None and r.proc.poll() is not None:
+                waiting.discard(i)
+
+    def _count_misses(self, got: set, k: int) -> None:
+        limit = self.scn.runtime.silent_after_misses
+        for i in self.agent_addr:
+            r = self.robots[i]
+            if i in got:
+                r.consecutive_misses = 0
+                continue
+            r.deadline_misses += 1
+            r.consecutive_misses += 1
+            if r.consecutive_misses == limit and not r.silent:
+                r.silent = True
+                ev = {"t_s": round(k / self.scn.physics.control_hz, 6), "process": f"agent {r.id}",
+                      "event": f"silent: {limit} consecutive deadline misses"}
+                r.events.append(ev)
+                self.events.append(ev)
+
+    def _drain_telemetry(self, recorder, wait_s: float = 0.0) -> None:
+        datagrams = self.rec_ep.poll(wait_s) if wait_s else self.rec_ep.recv_all()
+        for d in datagrams:
+            m = d.message
+            if not isinstance(m, TelemetryMsg) or d.addr != self.agent_addr.get(m.robot_index):
+                continue
+            r = self.robots[m.robot_index]
+            r.telemetry = m
+            truth = self.truth_ring.get(m.tick)
+            err = float("nan")
+            if truth is not None and not m.calibrating:
+                dx, dy = m.x_m - truth[m.robot_index, 0], m.y_m - truth[m.robot_index, 1]
+                dyaw = (m.yaw_rad - truth[m.robot_index, 2] + np.pi) % (2 * np.pi) - np.pi
+                err = float(np.hypot(dx, dy))
+                r.err_sq_pos += dx * dx + dy * dy
+                r.err_sq_yaw += dyaw * dyaw
+                r.err_n += 1
+            if recorder:
+                recorder.add_telemetry(m.robot_index, m.time_s, np.array([m.x_m, m.y_m, m.yaw_rad]),
+                                       covariance_matrix(m.covariance),
+                                       np.array([m.mocap_x_m, m.mocap_y_m, m.mocap_yaw_rad]), (m.v_mps, m.omega_radps), err)
+
+    def _shutdown(self, reason, tick: int) -> None:
+        for _ in range(3):
+            self._broadcast(ShutdownMsg(reason, tick))
+            time.sleep(0.05)
+        deadline = time.monotonic() + 5.0
+        for name, proc in self.procs:
+            try:
+                proc.wait(timeout=max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                proc.terminate()
+                try:
+                    proc.wait(timeout=2.0)
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+                    proc.wait()
+
+    def _result(self, metrics, sim, sim_t, wall, interrupted, error) -> dict:
+        scn = self.scn
+        summary = metrics.summary()
+        ticks = int(round(sim_t * scn.physics.control_hz))
+        for r in self.robots:
+            entry = summary["robots"][r.id]
+            entry["drive"] = r.drive
+            if r.index not in self.agent_addr:
+                continue
+            tel = r.telemetry
+            entry["agent"] = {
+                "estimation_rms_position_m": float(np.sqrt(r.err_sq_pos / r.err_n)) if r.err_n else None,
+                "estimation_rms_yaw_rad": float(np.sqrt(r.err_sq_yaw / r.err_n)) if r.err_n else None,
+                "mocap_packets_received": tel.mocap_received if tel else 0,
+                "mocap_packets_expected": ticks,
+                "yaw_rejections": tel.yaw_rejections if tel else 0,
+                "deadline_misses": r.deadline_misses,
+                "commands_received": r.commands,
+                "halts": tel.halts if tel else 0,
+                "halted_at_end": bool(tel.halted) if tel else None,
+                "halt_reason_at_end": tel.halt_reason.name.lower() if tel else None,
+                "process_events": r.events,
+            }
+        return {
+            "scenario": scn.name, "seed": scn.seed, "clock": scn.runtime.clock,
+            "interrupted": interrupted, "error": error,
+            "sim_time_s": sim_t, "wall_time_s": wall, "real_time_factor": sim_t / wall if wall > 0 else None,
+            "physics_hz": scn.physics.hz, "control_hz": scn.physics.control_hz,
+            "process_events": self.events,
+            "stale_commands_dropped": self.stale_commands,
+            "datagrams_dropped": {"sim": self.ep.counters, "recorder": self.rec_ep.counters},
+            "final_poses": {r.id: [float(v) for v in sim.poses()[i]] for i, r in enumerate(scn.robots)},
+            **summary,
+        }
+
+
+def sim_counts(sim) -> np.ndarray:
+    from ..robot.sensors import encoder_counts
+    return encoder_counts(sim._angles, sim.fw.r, sim.fw.p.counts_per_m)
+
+
+def _progress(total_s, enabled):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+    return tqdm(total=round(total_s, 2), unit="sim s", dynamic_ncols=True,
+                bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}<{remaining}{postfix}]")
