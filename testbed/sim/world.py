@@ -104,8 +104,12 @@ def build_world(scn: Scenario) -> World:
         wheel_joints.append(wj)
         tr = r.model.traction
         for j in wj:
+            # frictionAnchor: without it Bullet builds a rolling wheel's friction constraints
+            # along the world x and y axes, solved independently (a pyramid); for a robot not
+            # aligned with the world axes that pulls it sideways and turns it (4 cm over 1.2 m at
+            # yaw 0.3 rad). Anchored contacts keep their friction frame and drive straight at any yaw.
             p.changeDynamics(bid, j, lateralFriction=tr.lateral_friction, anisotropicFriction=list(tr.anisotropic),
-                             physicsClientId=cid)
+                             frictionAnchor=1, physicsClientId=cid)
         # Disable PyBullet's default velocity motors: otherwise they hold the wheels with a
         # large force and the motor's torque limit would be fiction.
         p.setJointMotorControlArray(bid, wj, p.VELOCITY_CONTROL, forces=[0.0] * 4, physicsClientId=cid)

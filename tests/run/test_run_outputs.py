@@ -20,13 +20,7 @@ def run_cli(*args, **kw):
     return subprocess.run([sys.executable, "-m", "testbed.cli", *args], capture_output=True, text=True, cwd=ROOT, **kw)
 
 
-def read_entities(rrd: Path) -> dict[str, int]:
-    """Entity path -> number of rows, read with Rerun's own reader."""
-    from rerun.chunk import RrdReader
-    rows: dict[str, int] = {}
-    for chunk in RrdReader(str(rrd)).stream():
-        rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
-    return rows
+from testbed.recording.readback import entity_rows as read_entities
 
 
 def test_run_writes_recording_metrics_and_resolved_scenario(tmp_path):

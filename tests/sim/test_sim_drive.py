@@ -1,28 +1,38 @@
 """Drive-train behaviour of the simulated robot at the default settings."""
 
 import numpy as np
+import pytest
 
 from conftest import coast, drive, forward_speed, one_robot
 
 
-def test_straight_drive_drifts_under_1cm_over_2m(make_sim):
-    sim = make_sim(one_robot())
+@pytest.mark.parametrize("heading", [0.0, 0.3, np.pi / 4, 2.0, -2.5])
+def test_straight_drive_drifts_under_1cm_over_2m(make_sim, heading):
+    """At any heading: the contact friction frame must not prefer the world axes."""
+    sim = make_sim(one_robot(pose=(0.0, 0.0, heading)))
     states = drive(sim, 0.3, 0.0, 2.0 / 0.3 + 0.5)
     x, y, yaw = states[-1].pose[0]
-    assert x > 2.0, "did not cover 2 m"
-    assert abs(y) < 0.01, f"lateral drift {y:.4f} m"
+    c, s = np.cos(heading), np.sin(heading)
+    along, across = c * x + s * y, -s * x + c * y
+    assert along > 2.0, "did not cover 2 m"
+    assert abs(across) < 0.01, f"lateral drift {across:.4f} m at heading {heading}"
+    assert abs((yaw - heading + np.pi) % (2 * np.pi) - np.pi) < 0.01
     # Steady forward speed: the PI loop's integral removes the error.
     v = np.mean([forward_speed(s) for s in states[-100:]])
     assert abs(v - 0.3) / 0.3 < 0.02, f"forward speed {v:.3f} m/s for 0.3 commanded"
 
 
-def test_turn_in_place_reaches_80_percent_of_commanded_rate(make_sim):
-    sim = make_sim(one_robot())
+@pytest.mark.parametrize("heading", [0.0, 0.7])
+def test_turn_in_place_reaches_80_percent_of_commanded_rate(make_sim, heading):
+    sim = make_sim(one_robot(pose=(0.0, 0.0, heading)))
     for w_cmd in (0.5, 1.0, -1.0):
         states = drive(sim, 0.0, w_cmd, 4.0)
         w = np.mean([s.velocity[0, 2] for s in states[200:]])
         assert w / w_cmd >= 0.8, f"turn rate {w:.3f} rad/s for {w_cmd} commanded"
         assert w / w_cmd <= 1.1
+    # A robot left alone stays where it is.
+    still = coast(sim, 2.0)
+    assert np.hypot(*(still[-1].pose[0, :2] - still[50].pose[0, :2])) < 0.002
     # Turning in place: the centre stays put (a few cm of scrub wander at most).
     assert np.hypot(*states[-1].pose[0, :2]) < 0.1
 
@@ -75,9 +85,13 @@ def test_watchdog_stops_a_robot_whose_commands_stop(make_sim):
     # The firmware holds the last command until the watchdog fires ...
     assert forward_speed(before[-1]) > 0.25
     assert not before[-1].watchdog_tripped[0]
-    after = coast(sim, 1.0)
+    after = coast(sim, 1.5)
     assert after[-1].watchdog_tripped[0]
-    assert abs(forward_speed(after[-1])) < 0.01, "robot still moving after the watchdog"
+    # Stopped: it goes nowhere. (The PI loop holding zero speed on a 193 counts/ft encoder
+    # hunts by about a count, a few mm, as such firmware does.)
+    moved = np.hypot(*(after[-1].pose[0, :2] - after[-50].pose[0, :2]))
+    assert moved < 0.005, f"still moving: {moved * 1000:.1f} mm in the last 0.5 s"
+    assert abs(np.mean([forward_speed(s) for s in after[-50:]])) < 0.005
     assert sim.fw.trips[0] == 1
     # ... and a fresh command revives it.
     states = drive(sim, 0.3, 0.0, 1.0)

@@ -1,0 +1,188 @@
+"""Hardware-in-the-loop style: outside programs written from docs/protocol.md alone.
+
+These tests deliberately do not import the project's codec: they pack and unpack bytes with
+`struct` exactly as the protocol document specifies, like an outside engineer would.
+"""
+
+import json
+import math
+import os
+import random
+import socket
+import struct
+import time
+
+import numpy as np
+
+from conftest import SCENARIOS, processes_mentioning, wait_for
+
+HEADER = struct.Struct("<4sHBBI")          # magic, version, type, reserved, seq
+SENSOR = struct.Struct("<HQdqqH")          # robot, tick, time_s, left, right, n gyro
+COMMAND = struct.Struct("<HQddBB")         # robot, tick, v, omega, flags, halt reason
+HELLO = struct.Struct("<BHH")              # role, robot, listen port
+T_SENSOR, T_COMMAND, T_HELLO, T_START, T_SHUTDOWN = 1, 3, 16, 17, 19
+ROLE_AGENT = 2
+
+
+def read_endpoints(run_dir):
+    eps = json.loads((run_dir / "endpoints.json").read_text())["endpoints"]
+    return {(e["role"], e["robot_id"]): (e["host"], e["port"]) for e in eps}
+
+
+def decode_thesis_packet(data):
+    vals = struct.unpack(f"<{len(data) // 4}f", data)
+    n = (len(vals) - 2) // 3
+    return [vals[3 * k:3 * k + 3] for k in range(n)], int(vals[3 * n]), int(vals[3 * n + 1])
+
+
+def test_external_agent_drives_its_robot_to_a_goal(launch):
+    proc, out = launch(SCENARIOS / "external_robot.yaml", "--duration", "25")
+    wait_for(lambda: (out / "endpoints.json").exists(), 60, "endpoints.json")
+    eps = read_endpoints(out)
+    sim = eps[("sim", None)]
+    me = eps[("agent", 0)]
+    goal_arena = (3.0, 1.6)
+    goal = (goal_arena[0] - 2.5, goal_arena[1] - 2.5)  # mocap frame: origin at the arena centre
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(me)
+    sock.settimeout(0.2)
+    seq = 0
+    pose = None
+    frames = []
+    started = False
+    commands = 0
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline:
+            if not started:
+                sock.sendto(HEADER.pack(b"TBED", 1, T_HELLO, 0, seq) + HELLO.pack(ROLE_AGENT, 0, me[1]), sim)
+                seq += 1
+            try:
+                data, addr = sock.recvfrom(65536)
+            except socket.timeout:
+                continue
+            if data[:4] != b"TBED":
+                entries, frame, receiver = decode_thesis_packet(data)
+                assert receiver == 0
+                x, y, yaw_deg = entries[0]
+                if not math.isnan(x) and x != 0 and y != 0 and yaw_deg != 0:  # the thesis receiver rule
+                    pose = (x, y, math.radians(yaw_deg))
+                frames.append(frame)
+                continue
+            _, version, mtype, _, _ = HEADER.unpack_from(data)
+            assert version == 1
+            if mtype == T_START:
+                started = True
+            elif mtype == T_SHUTDOWN:
+                break
+            elif mtype == T_SENSOR:
+                started = True
+                robot, tick, t, left, right, n = SENSOR.unpack_from(data, HEADER.size)
+                v = w = 0.0
+                if pose is not None:
+                    dx, dy = goal[0] - pose[0], goal[1] - pose[1]
+                    dist = math.hypot(dx, dy)
+                    err = (math.atan2(dy, dx) - pose[2] + math.pi) % (2 * math.pi) - math.pi
+                    if dist > 0.05:
+                        w = max(-1.5, min(1.5, 2.5 * err))
+                        v = 0.25 * min(1.0, dist / 0.3) if abs(err) < 0.6 else 0.0
+                sock.sendto(HEADER.pack(b"TBED", 1, T_COMMAND, 0, seq) + COMMAND.pack(0, tick, v, w, 0, 0), sim)
+                seq += 1
+                commands += 1
+    finally:
+        sock.close()
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 0, stderr.decode()[-2000:]
+    m = json.loads((out / "metrics.json").read_text())
+    x, y, _ = m["final_poses"]["r0"]
+    assert math.hypot(x - goal_arena[0], y - goal_arena[1]) < 0.1, (x, y)
+    assert commands == 2500
+    assert m["robots"]["r0"]["agent"]["deadline_misses"] == 0
+    assert m["robots"]["r0"]["agent"]["commands_received"] == 2500
+    # The frame counter counts up by one per frame: no frame lost on loopback.
+    assert np.all(np.diff(frames) == 1) and len(frames) == 2500
+    assert processes_mentioning(str(out)) == []
+
+
+def test_realtime_mocap_stream_is_100hz_and_accurate(launch, tmp_path):
+    listener = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    listener.bind(("127.0.0.1", 0))
+    listener.settimeout(0.5)
+    port = listener.getsockname()[1]
+    idle = [f"--set=robots.{r}.agent.controller=idle" for r in ("r0", "r1", "r2")]
+    idle += [f"--set=robots.{r}.agent.params={{}}" for r in ("r0", "r1", "r2")]
+    proc, out = launch(SCENARIOS / "realtime.yaml", "--duration", "8", f"--set=mocap.extra_destinations=['127.0.0.1:{port}']", *idle)
+    arrivals, frames, poses = [], [], []
+    try:
+        deadline = time.time() + 90
+        while time.time() < deadline and proc.poll() is None:
+            try:
+                data, _ = listener.recvfrom(65536)
+            except socket.timeout:
+                continue
+            entries, frame, receiver = decode_thesis_packet(data)
+            if receiver == 0:
+                arrivals.append(time.monotonic())
+                frames.append(frame)
+                poses.append(entries)
+    finally:
+        listener.close()
+    proc.communicate(timeout=60)
+    assert proc.returncode == 0
+    arrivals = np.array(arrivals)
+    assert len(arrivals) > 500
+    # Skip the first second (processes warming up), then measure the rate on wall time.
+    keep = arrivals > arrivals[0] + 1.0
+    a, f = arrivals[keep], np.array(frames)[keep]
+    rate = (len(a) - 1) / (a[-1] - a[0])
+    assert abs(rate - 100.0) / 100.0 < 0.01, f"mocap rate {rate:.2f} Hz"
+    assert np.all(np.diff(f) == 1), "frame counter must count up by one per frame"
+    # Accuracy against the truth: the robots stand still, their true poses are in metrics.json.
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["clock"] == "realtime"
+    for k, rid in enumerate(("r0", "r1", "r2")):
+        tx, ty, tyaw = m["final_poses"][rid]
+        meas = np.array([p[k] for p in poses])
+        err = np.hypot(meas[:, 0] + 2.5 - tx, meas[:, 1] + 2.5 - ty)
+        assert np.mean(err) < 0.003, f"{rid}: mean mocap error {np.mean(err) * 1000:.1f} mm"
+        dyaw = (np.radians(meas[:, 2]) - tyaw + np.pi) % (2 * np.pi) - np.pi
+        assert np.mean(np.abs(dyaw)) < 0.02
+
+
+def test_hostile_datagrams_at_every_port_are_dropped(launch):
+    proc, out = launch(SCENARIOS / "waypoints3.yaml", "--duration", "8")
+    wait_for(lambda: (out / "endpoints.json").exists(), 60, "endpoints.json")
+    wait_for(lambda: len(processes_mentioning(str(out))) >= 5, 60, "all processes")
+    targets = list(read_endpoints(out).values())
+    rng = random.Random(1)
+    valid_cmd = HEADER.pack(b"TBED", 1, T_COMMAND, 0, 0) + COMMAND.pack(0, 5, 9.0, 9.0, 0, 0)
+    samples = [
+        lambda: bytes(rng.getrandbits(8) for _ in range(rng.randrange(0, 200))),
+        lambda: valid_cmd[: rng.randrange(0, len(valid_cmd))],                        # truncated
+        lambda: b"TBEX" + valid_cmd[4:],                                                # wrong magic
+        lambda: valid_cmd[:4] + struct.pack("<H", 9) + valid_cmd[6:],                  # wrong version
+        lambda: HEADER.pack(b"TBED", 1, T_COMMAND, 0, 0) + COMMAND.pack(0, 5, float("nan"), 0.0, 0, 0),
+        lambda: struct.pack("<11f", *([float("inf")] * 11)),                             # mocap-sized junk
+        lambda: valid_cmd,                                                               # well formed, foreign sender
+    ]
+    sent = 0
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        t_end = time.time() + 3.0
+        while time.time() < t_end and sent < 20000:
+            for addr in targets:
+                s.sendto(samples[rng.randrange(len(samples))](), addr)
+                sent += 1
+            if sent % 200 == 0:
+                time.sleep(0.005)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 0, stderr.decode()[-2000:]
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["process_events"] == [], "a process died"
+    dropped = m["datagrams_dropped"]["sim"]
+    assert dropped["foreign"] > 0 and dropped["accepted"] + dropped["foreign"] <= dropped["received"]
+    for rid, r in m["robots"].items():
+        # The foreign COMMAND (9 m/s) never reached robot 0's firmware, and nobody missed a tick.
+        assert r["peak_speed_mps"] < 0.5, rid
+        assert r["agent"]["deadline_misses"] == 0, rid
+        assert r["agent"]["mocap_packets_received"] == 800
+    assert processes_mentioning(str(out)) == []

@@ -1,0 +1,131 @@
+"""The full stack in lockstep: real processes, real UDP, deterministic, faults handled."""
+
+import json
+import os
+import signal
+import time
+
+import numpy as np
+import pytest
+
+from conftest import SCENARIOS, processes_mentioning, wait_for
+from testbed.recording.readback import scalar_series
+from testbed.runner import run_scenario
+from testbed.scenario import load_scenario
+from testbed.transport.endpoints import read_endpoints
+
+
+def run(tmp_path, name, *overrides, sub="run"):
+    scn = load_scenario(SCENARIOS / name, list(overrides))
+    out = tmp_path / sub
+    return run_scenario(scn, out, progress=False), out
+
+
+def test_waypoint_robots_on_the_full_stack(tmp_path):
+    m, out = run(tmp_path, "waypoints3.yaml", "duration_s=6")
+    assert m["error"] is None and not m["interrupted"]
+    roles = sorted({e.role.name.lower() for e in read_endpoints(out / "endpoints.json")})
+    assert roles == ["agent", "mocap", "recorder", "sim"]
+    for rid, r in m["robots"].items():
+        a = r["agent"]
+        assert a["mocap_packets_received"] == a["mocap_packets_expected"] == 600, rid
+        assert a["deadline_misses"] == 0 and a["commands_received"] == 600
+        assert a["halts"] == 0 and a["yaw_rejections"] == 0
+        # Kalman fusion of odometry, gyro and a millimetre-accurate camera.
+        assert a["estimation_rms_position_m"] < 0.01 and a["estimation_rms_yaw_rad"] < 0.02
+        # After the 2 s calibration the waypoint controller drives the robot.
+        assert r["distance_travelled_m"] > 0.5, rid
+    assert m["datagrams_dropped"]["sim"]["accepted"] == m["datagrams_dropped"]["sim"]["received"]
+    assert processes_mentioning(str(out)) == [], "a process outlived the run"
+    from rerun.chunk import RrdReader
+    ents = {c.entity_path for c in RrdReader(str(out / "recording.rrd")).stream()}
+    for e in ("/world/estimates/r0", "/world/estimates/r0/ellipse", "/world/mocap/r1", "/plots/command/r2/v",
+              "/plots/est_error/r0", "/world/robots/r2"):
+        assert e in ents
+
+
+def test_lockstep_is_reproducible_from_the_seed(tmp_path):
+    a, _ = run(tmp_path, "waypoints3.yaml", "duration_s=4", sub="a")
+    b, _ = run(tmp_path, "waypoints3.yaml", "duration_s=4", sub="b")
+    c, _ = run(tmp_path, "waypoints3.yaml", "duration_s=4", "seed=8", sub="c")
+    assert a["final_poses"] == b["final_poses"]
+    for rid in a["robots"]:
+        assert a["robots"][rid]["agent"]["estimation_rms_position_m"] == b["robots"][rid]["agent"]["estimation_rms_position_m"]
+    assert a["final_poses"] != c["final_poses"]
+
+
+def test_mocap_link_fault_halts_that_robot_only(tmp_path):
+    m, _ = run(tmp_path, "mocap_link_fault.yaml", "duration_s=10")
+    r1 = m["robots"]["r1"]["agent"]
+    assert r1["halts"] == 1 and r1["halt_reason_at_end"] == "mocap_stale"
+    assert r1["mocap_packets_received"] == 800  # 8 s at 100 Hz, then nothing
+    assert m["robots"]["r1"]["final_speed_mps"] < 0.01
+    for rid in ("r0", "r2"):
+        assert m["robots"][rid]["agent"]["halts"] == 0
+        assert m["robots"][rid]["agent"]["mocap_packets_received"] == 1000
+
+
+def test_mocap_stall_halts_every_robot_within_500ms(tmp_path):
+    m, out = run(tmp_path, "waypoints3.yaml", "duration_s=6", "mocap.stalls=[{start_s: 4.0, end_s: 100}]")
+    for rid, r in m["robots"].items():
+        a = r["agent"]
+        assert a["halts"] == 1 and a["halt_reason_at_end"] == "mocap_stale", rid
+        assert a["mocap_packets_received"] == 400
+        assert r["final_speed_mps"] < 0.01, rid
+    # When did they stop? Each agent's command drops to zero within 500 ms of its last packet
+    # (the last frame is published at 3.99 s) and stays there; before the stall it was driving.
+    for rid in m["robots"]:
+        t, v = scalar_series(out / "recording.rrd", f"/plots/command/{rid}/v")
+        assert np.any(np.abs(v[(t > 2.5) & (t < 3.99)]) > 0.05), rid
+        assert np.all(v[t >= 3.99 + 0.5 + 0.011] == 0.0), rid
+
+
+def test_killed_agent_stops_its_robot_and_the_run_goes_on(tmp_path, launch):
+    proc, out = launch(SCENARIOS / "waypoints3.yaml", "--duration", "12")
+    wait_for(lambda: (out / "endpoints.json").exists(), 60, "endpoints.json")
+    agent = wait_for(lambda: [p for p in processes_mentioning(str(out)) if b"agent_node" in open(f"/proc/{p}/cmdline", "rb").read()
+                              and open(f"/proc/{p}/cmdline", "rb").read().split(b"\0")[-3:-2] == [b"0"]], 60, "agent 0")
+    time.sleep(3.0)  # past calibration, r0 is driving
+    os.kill(agent[0], signal.SIGKILL)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 0, stderr.decode()[-2000:]
+    m = json.loads((out / "metrics.json").read_text())
+    r0 = m["robots"]["r0"]
+    events = r0["agent"]["process_events"]
+    assert events and "exited with code -9" in events[0]["event"]
+    t_kill = events[0]["t_s"]
+    assert t_kill < 11.0
+    # Its robot: no more commands, the firmware watchdog stopped it.
+    assert r0["watchdog_trips"] == 1 and r0["final_speed_mps"] < 0.01
+    assert r0["agent"]["deadline_misses"] > 0
+    for rid in ("r1", "r2"):  # the others carried on
+        assert m["robots"][rid]["agent"]["deadline_misses"] == 0
+        assert m["robots"][rid]["watchdog_trips"] == 0
+    assert processes_mentioning(str(out)) == []
+
+
+def test_ctrl_c_ends_every_process_and_leaves_outputs(tmp_path, launch):
+    proc, out = launch(SCENARIOS / "waypoints3.yaml", "--duration", "600")
+    wait_for(lambda: (out / "endpoints.json").exists(), 60, "endpoints.json")
+    wait_for(lambda: len(processes_mentioning(str(out))) >= 5, 60, "all processes")  # launcher, mocap, 3 agents
+    time.sleep(3.0)
+    # A terminal's Ctrl-C reaches the whole process group; here it reaches the launcher only,
+    # the harder case: the children must be shut down by it.
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr.decode()[-2000:]
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["interrupted"] and 0 < m["sim_time_s"] < 600
+    from rerun.chunk import RrdReader
+    assert any(c.entity_path == "/world/estimates/r1" for c in RrdReader(str(out / "recording.rrd")).stream())
+    wait_for(lambda: processes_mentioning(str(out)) == [] or None, 10, "children to exit") if processes_mentioning(str(out)) else None
+    assert processes_mentioning(str(out)) == []
+
+
+def test_launcher_killed_outright_leaves_no_orphans(tmp_path, launch):
+    proc, out = launch(SCENARIOS / "waypoints3.yaml", "--duration", "600")
+    wait_for(lambda: len(processes_mentioning(str(out))) >= 5, 60, "all processes")
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    # The children learn from the kernel (parent-death signal) and exit.
+    wait_for(lambda: processes_mentioning(str(out)) == [] or None, 10, "orphans to exit")
