@@ -30,7 +30,8 @@ class RunMetrics:
         self.contacts: list[dict] = []
         self.watchdog_trips = np.zeros(n, dtype=int)
         self._prev_xy: np.ndarray | None = None
-        self._tripped = np.zeros(n, dtype=bool)
+        # A robot that was never commanded is stopped, not tripped: count transitions only.
+        self._tripped = np.ones(n, dtype=bool)
 
     def add(self, st) -> None:
         """Account for one TickState."""

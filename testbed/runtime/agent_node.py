@@ -41,8 +41,13 @@ def main(argv=None) -> int:
     rng = np.random.default_rng(seeds(scn)[f"agent{index}"])
     core = AgentCore(index, fusion_config(scn, robot), create(robot.agent.controller, robot.agent.params, rng),
                      mocap_transform(scn))
+    hz = scn.physics.control_hz
+    share_every = max(1, round(hz / robot.agent.share_hz))
+    telemetry_every = max(1, round(hz / scn.outputs.record_hz))
+    last_tick = int(round(scn.duration_s * hz)) - 1  # its counters are the run's final figures
     with Endpoint(me.host, me.port, allow=[e.address for e in eps], accept_mocap=True, n_robots=n, n_trackables=n) as ep:
         started = False
+        cpu_at_start = time.process_time()
         last_heard = time.monotonic()
         next_hello = 0.0
         while True:
@@ -57,8 +62,13 @@ def main(argv=None) -> int:
                 if d.addr == sim:
                     last_heard = time.monotonic()
                 if isinstance(msg, StartMsg):
+                    if not started:
+                        cpu_at_start = time.process_time()
                     started = True
                 elif isinstance(msg, ShutdownMsg):
+                    cpu = time.process_time()
+                    print(f"agent {index}: {core.est.mocap_received} mocap packets, cpu {cpu:.2f} s "
+                          f"({cpu - cpu_at_start:.2f} s after START)", flush=True)
                     return 0
                 elif isinstance(msg, SensorMsg):
                     if msg.robot_index != index:
@@ -66,9 +76,12 @@ def main(argv=None) -> int:
                     started = True
                     command, state, telemetry = core.on_sensor(msg)
                     ep.send(command, sim)
-                    for p in peers:
-                        ep.send(state, p)
-                    ep.send(telemetry, recorder)
+                    # Each datagram wakes its receiver: share and report at their own rates.
+                    if msg.tick % share_every == 0:
+                        for p in peers:
+                            ep.send(state, p)
+                    if msg.tick % telemetry_every == 0 or msg.tick == last_tick:
+                        ep.send(telemetry, recorder)
                 elif isinstance(msg, StateMsg):
                     core.on_state(msg)
                 elif isinstance(msg, CommandMsg):

@@ -67,6 +67,7 @@ def main(argv=None) -> int:
                     if realtime and clock is None:
                         clock = DeadlineClock(1.0 / scn.physics.control_hz)
                 elif isinstance(msg, ShutdownMsg):
+                    print(f"mocap: {system.next_frame} frames, cpu {time.process_time():.2f} s", flush=True)
                     return 0
                 elif isinstance(msg, TruthMsg):
                     started = True

@@ -180,14 +180,17 @@ class _Run:
                 wall0 = time.perf_counter()
                 clock = None if lockstep else DeadlineClock(1.0 / scn.physics.control_hz)
                 state = sim.poses()
+                if lockstep and n_ticks:
+                    self.ep.send(TruthMsg(0, sim.t_s, state), self.mocap_addr)
                 for k in range(n_ticks):
                     t = sim.t_s
                     self._watch_processes(t)
                     self.truth_ring[k] = state.copy()
                     self.truth_ring.pop(k - 200, None)
-                    self.ep.send(TruthMsg(k, t, state), self.mocap_addr)
                     if lockstep:
                         self._await_mocap(k)
+                    else:
+                        self.ep.send(TruthMsg(k, t, state), self.mocap_addr)
                     for i, d in drives.items():
                         sim.set_command(i, *d.command(t))
                     gyro = self._last_gyro if k else np.zeros((len(scn.robots), 0))
@@ -195,14 +198,18 @@ class _Run:
                     for i, addr in self.agent_addr.items():
                         self.ep.send(SensorMsg(i, k, t, int(counts[i, 0]), int(counts[i, 1]),
                                                _gyro_for_packet(gyro[i])), addr)
-                    if lockstep:
-                        self._await_commands(sim, k)
-                    else:
+                    if not lockstep:
                         self._drain_commands(sim, k)
-                    self._drain_telemetry(recorder)
+                    # Physics steps tick k while the agents compute: their COMMAND(k) acts from
+                    # tick k + 1 on, one control period of actuation latency, like a real robot's.
                     st = sim.step_tick()
                     self._last_gyro = st.gyro_samples
                     state = st.pose
+                    if lockstep:
+                        if k + 1 < n_ticks:
+                            self.ep.send(TruthMsg(k + 1, st.t_s, state), self.mocap_addr)
+                        self._await_commands(sim, k)
+                    self._drain_telemetry(recorder)
                     metrics.add(st)
                     if recorder:
                         recorder.add(st)
@@ -248,28 +255,32 @@ class _Run:
             self.events.append({"t_s": round(t, 6), "process": "mocap",
                                 "event": f"exited with code {self.mocap_proc.returncode}"})
 
+    mocap_done = -1
+    _inbox: list = []
+
+    def _pump(self, timeout_s: float) -> None:
+        """Receive what is there (waiting up to timeout_s for something): TICK_DONE marks the
+        mocap's progress, COMMANDs queue for _await_commands; nothing else is taken here."""
+        for d in self.ep.poll(timeout_s):
+            m = d.message
+            if isinstance(m, TickDoneMsg) and d.addr == self.mocap_addr:
+                self.mocap_done = max(self.mocap_done, m.tick)
+            elif isinstance(m, CommandMsg) and d.addr == self.agent_addr.get(m.robot_index):
+                self._inbox.append(m)
+
     def _await_mocap(self, k: int) -> None:
-        if not self.mocap_alive or self.mocap_misses >= self.scn.runtime.silent_after_misses:
+        rt = self.scn.runtime
+        if not self.mocap_alive or self.mocap_misses >= rt.silent_after_misses:
             # A dead or silent mocap is not waited for; one TICK_DONE makes it waited for again.
-            for d in self.ep.recv_all():
-                self._handle_early(d, k)
-            return
-        deadline = time.monotonic() + self.scn.runtime.tick_timeout_s
-        while True:
-            for d in self.ep.poll(max(0.0, deadline - time.monotonic())):
-                if isinstance(d.message, TickDoneMsg) and d.addr == self.mocap_addr and d.message.tick == k:
-                    self.mocap_misses = 0
-                    return
-                self._handle_early(d, k)
-            if time.monotonic() >= deadline:
-                self.mocap_misses += 1
-                return
-
-    def _handle_early(self, d, k):
-        if isinstance(d.message, CommandMsg):
-            self._pending_commands.append(d)
-
-    _pending_commands: list = []
+            self._pump(0.0)
+        else:
+            deadline = time.monotonic() + rt.tick_timeout_s
+            while self.mocap_done < k and time.monotonic() < deadline:
+                self._pump(max(0.0, deadline - time.monotonic()))
+        if self.mocap_done >= k:
+            self.mocap_misses = 0
+        else:
+            self.mocap_misses += 1
 
     stale_commands = 0
 
@@ -277,43 +288,40 @@ class _Run:
         """Deliver a command to the firmware; True if it answers tick k. In lockstep a command
         for another tick is dropped (counted): applying it would make the run depend on timing."""
         i = msg.robot_index
-        if i not in self.agent_addr:
-            return False
         if lockstep and msg.tick != k:
             self.stale_commands += 1
             return False
         r = self.robots[i]
         sim.set_command(i, msg.v_mps, msg.omega_radps)
         r.commands += 1
-        if r.silent:
-            r.silent = False
+        r.silent = False
         return msg.tick == k
 
     def _await_commands(self, sim, k: int) -> None:
+        rt = self.scn.runtime
         waiting = {i for i in self.agent_addr if self.robots[i].alive and not self.robots[i].silent}
-        got = set()
-        for d in self._pending_commands:
-            if d.addr == self.agent_addr.get(d.message.robot_index) and self._apply(sim, d.message, k):
-                got.add(d.message.robot_index)
-        self._pending_commands = []
-        deadline = time.monotonic() + self.scn.runtime.tick_timeout_s
-        while waiting - got and time.monotonic() < deadline:
-            for d in self.ep.poll(max(0.0, deadline - time.monotonic())):
-                m = d.message
-                if isinstance(m, CommandMsg) and d.addr == self.agent_addr.get(m.robot_index):
-                    if self._apply(sim, m, k):
-                        got.add(m.robot_index)
+        got: set = set()
+        deadline = time.monotonic() + rt.tick_timeout_s
+        while True:
+            inbox, self._inbox = self._inbox, []
+            for m in inbox:
+                if self._apply(sim, m, k):
+                    got.add(m.robot_index)
             self._watch_dead(waiting)
+            if not (waiting - got) or time.monotonic() >= deadline:
+                break
+            self._pump(max(0.0, deadline - time.monotonic()))
         self._count_misses(got, k)
 
     def _drain_commands(self, sim, k: int) -> None:
+        """Realtime: apply whatever commands arrived; a robot that answered neither this tick
+        nor the previous one missed its deadline."""
+        self._pump(0.0)
+        inbox, self._inbox = self._inbox, []
         got = set()
-        for d in self._pending_commands + self.ep.recv_all():
-            m = d.message
-            if isinstance(m, CommandMsg) and d.addr == self.agent_addr.get(m.robot_index):
-                if self._apply(sim, m, k, lockstep=False) or m.tick == k - 1:
-                    got.add(m.robot_index)
-        self._pending_commands = []
+        for m in inbox:
+            if self._apply(sim, m, k, lockstep=False) or m.tick == k - 1:
+                got.add(m.robot_index)
         self._count_misses(got, k)
 
     def _watch_dead(self, waiting: set) -> None:

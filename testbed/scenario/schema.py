@@ -183,6 +183,7 @@ class Agent(_Frozen):
     settle_s: float = Field(2.0, ge=0, le=60, allow_inf_nan=False, description="Gyro-zero calibration at the start [s]: the robot stands still and the estimate follows the mocap (thesis: 6 s).")
     halt_after_s: PositiveFloat = Field(0.5, le=10, description="Halt when the newest usable mocap pose is older than this [s] (thesis: 500 ms).")
     yaw_gate_rad: PositiveFloat = Field(0.25, le=3.2, description="Reject (and count) a mocap yaw further than this from the estimate [rad].")
+    share_hz: float = Field(10.0, gt=0, le=1000, allow_inf_nan=False, description="Rate [Hz] at which the agent sends its estimate (STATE) to every peer; at most physics.control_hz. Every datagram wakes a process, and peers also see each other in every mocap frame.")
     kalman: Kalman = Kalman()
 
     @model_validator(mode="after")
@@ -360,6 +361,9 @@ class Scenario(_Frozen):
         for k, r in enumerate(self.robots):
             if r.drive == "external" and r.agent.port == 0:
                 raise ValueError(f"robots[{k}].agent.port: an external agent needs a fixed port, got 0")
+        for k, r in enumerate(self.robots):
+            if r.agent.share_hz > self.physics.control_hz:
+                raise ValueError(f"robots[{k}].agent.share_hz ({r.agent.share_hz}) must not exceed physics.control_hz ({self.physics.control_hz})")
         if len(self.robots) > 256:
             raise ValueError(f"robots: at most 256 robots, got {len(self.robots)}")
         if self.outputs.record_hz > self.physics.control_hz:

@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from conftest import SCENARIOS, processes_mentioning, wait_for
+from runtime_helpers import SCENARIOS, processes_mentioning, wait_for
 
 HEADER = struct.Struct("<4sHBBI")          # magic, version, type, reserved, seq
 SENSOR = struct.Struct("<HQdqqH")          # robot, tick, time_s, left, right, n gyro

@@ -8,7 +8,7 @@ import time
 import numpy as np
 import pytest
 
-from conftest import SCENARIOS, processes_mentioning, wait_for
+from runtime_helpers import SCENARIOS, processes_mentioning, wait_for
 from testbed.recording.readback import scalar_series
 from testbed.runner import run_scenario
 from testbed.scenario import load_scenario
@@ -35,7 +35,11 @@ def test_waypoint_robots_on_the_full_stack(tmp_path):
         assert a["estimation_rms_position_m"] < 0.01 and a["estimation_rms_yaw_rad"] < 0.02
         # After the 2 s calibration the waypoint controller drives the robot.
         assert r["distance_travelled_m"] > 0.5, rid
-    assert m["datagrams_dropped"]["sim"]["accepted"] == m["datagrams_dropped"]["sim"]["received"]
+    # Nothing the run's own processes sent was malformed. (Foreign datagrams, from whatever else
+    # runs on the machine, are counted separately and are not the run's business.)
+    for ep in ("sim", "recorder"):
+        c = m["datagrams_dropped"][ep]
+        assert c["received"] - c["accepted"] - c["foreign"] == 0, c
     assert processes_mentioning(str(out)) == [], "a process outlived the run"
     from rerun.chunk import RrdReader
     ents = {c.entity_path for c in RrdReader(str(out / "recording.rrd")).stream()}

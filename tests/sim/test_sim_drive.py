@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from conftest import coast, drive, forward_speed, one_robot
+from sim_helpers import coast, drive, forward_speed, one_robot
 
 
 @pytest.mark.parametrize("heading", [0.0, 0.3, np.pi / 4, 2.0, -2.5])

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import random_geometry, random_prior_info
+from tracking_helpers import random_geometry, random_prior_info
 from testbed.tracking.baselines import gbes, gdc, random_motion
 from testbed.tracking.geometry import (
     FeasibleCase,

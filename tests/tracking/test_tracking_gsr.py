@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import random_prior_info
+from tracking_helpers import random_prior_info
 from testbed.tracking import gauss_seidel, solve_single_sensor
 from testbed.tracking.geometry import (
     boundary_grid,

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import KINDS, brute_force, random_geometry, random_prior_info, weights_for
+from tracking_helpers import KINDS, brute_force, random_geometry, random_prior_info, weights_for
 from testbed.tracking import SensorModel, next_sensing_location, solve_single_sensor
 from testbed.tracking.geometry import FeasibleCase, facing_boundary, is_feasible, step_radius
 from testbed.tracking.objective import posterior_trace
