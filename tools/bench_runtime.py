@@ -3,9 +3,10 @@
 For 3 and 10 robots with waypoint controllers in the thesis arena: the full stack (simulator,
 mocap and one agent process per robot over UDP, lockstep, recording on) and bare physics (the
 same world stepped by the same Simulator with no processes and no recording). Both are timed
-on the same machine within the same run; the ratio is what to compare across machines.
+on the same machine within the same run, interleaved (bare, full, bare, full, ...) so that a
+noisy neighbour hits both alike; the medians and their ratio are what to compare.
 
-    python tools/bench_runtime.py [--robots 3 10] [--sim-seconds 10]
+    python tools/bench_runtime.py [--robots 3 10] [--sim-seconds 10] [--repeats 3]
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import statistics
 import sys
 import tempfile
 import time
@@ -51,18 +53,24 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--robots", type=int, nargs="+", default=[3, 10])
     ap.add_argument("--sim-seconds", type=float, default=10.0)
+    ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args(argv)
     results = []
     for n in args.robots:
         scn = scenario(n, args.sim_seconds)
-        rtf_bare = bare(scn)
-        with tempfile.TemporaryDirectory() as d:
-            m = run_distributed(scn, d, progress=False)
-        misses = sum(r["agent"]["deadline_misses"] for r in m["robots"].values())
+        bares, fulls, misses = [], [], 0
+        for _ in range(args.repeats):
+            bares.append(bare(scn))
+            with tempfile.TemporaryDirectory() as d:
+                m = run_distributed(scn, d, progress=False)
+            fulls.append(m["real_time_factor"])
+            misses += sum(r["agent"]["deadline_misses"] for r in m["robots"].values())
+        b, f = statistics.median(bares), statistics.median(fulls)
         results.append({"robots": n, "sim_s": args.sim_seconds, "physics_hz": scn.physics.hz,
-                        "control_hz": scn.physics.control_hz,
-                        "bare_physics_rtf": round(rtf_bare, 3), "full_stack_rtf": round(m["real_time_factor"], 3),
-                        "ratio": round(m["real_time_factor"] / rtf_bare, 3), "deadline_misses": misses})
+                        "control_hz": scn.physics.control_hz, "repeats": args.repeats,
+                        "bare_physics_rtf": round(b, 3), "full_stack_rtf": round(f, 3), "ratio": round(f / b, 3),
+                        "bare_physics_rtf_samples": [round(x, 3) for x in bares],
+                        "full_stack_rtf_samples": [round(x, 3) for x in fulls], "deadline_misses": misses})
     print(json.dumps({"results": results}, indent=2))
     return 0
 

@@ -1,8 +1,10 @@
 """One robot's agent logic without sockets: sensors and mocap in, command, state and telemetry out.
 
-Per control tick the simulator's SENSOR message is the agent's clock. Mocap packets that arrived
-before it (in lockstep: the same tick's frame) are applied after the odometry prediction up to
-the SENSOR time, then the controller runs. Peer estimates are those shared up to the previous
+Per control tick the simulator's SENSOR message is the agent's clock. Mocap packets are applied
+after the odometry prediction up to the SENSOR time, then the controller runs. In lockstep the
+mocap works one tick ahead, so at SENSOR(k) the frames captured before tick k (numbers < k) have
+certainly arrived and frame k may or may not have: only frames < k are used, the rest wait for
+the next SENSOR, so the result never depends on which datagram the OS delivered first. Peer estimates are those shared up to the previous
 tick, so the result does not depend on which peer's datagram the OS delivered first.
 """
 
@@ -17,11 +19,13 @@ from ..protocol.codec import CommandMsg, HaltReason, StateMsg, TelemetryMsg, cov
 
 
 class AgentCore:
-    def __init__(self, robot_index: int, fusion: FusionConfig, controller, transform: MocapTransform):
+    def __init__(self, robot_index: int, fusion: FusionConfig, controller, transform: MocapTransform,
+                 lockstep: bool = True):
         self.index = robot_index
         self.est = AgentEstimator(fusion)
         self.controller = controller
         self.transform = transform
+        self.lockstep = lockstep
         self.pending_mocap: list = []
         self.peers: dict[int, Pose] = {}
         self.mocap_pose: np.ndarray | None = None     # last own pose accepted, arena frame
@@ -41,9 +45,10 @@ class AgentCore:
         """Advance to the SENSOR's time and decide this tick's command."""
         t = msg.time_s
         self.est.add_odometry(t, msg.left_counts, msg.right_counts, list(msg.gyro_radps) or 0.0)
-        for pkt in self.pending_mocap:
+        due = [p for p in self.pending_mocap if not self.lockstep or p.frame < msg.tick]
+        self.pending_mocap = [p for p in self.pending_mocap if self.lockstep and p.frame >= msg.tick]
+        for pkt in due:
             self._apply_mocap(t, pkt)
-        self.pending_mocap.clear()
 
         if self.est.calibrating:
             reason = HaltReason.CALIBRATING

@@ -7,6 +7,7 @@ SENSOR with a COMMAND, shares its estimate with its peers (STATE) and reports to
 
 from __future__ import annotations
 
+import gc
 import sys
 import time
 from pathlib import Path
@@ -40,12 +41,13 @@ def main(argv=None) -> int:
     n = len(scn.robots)
     rng = np.random.default_rng(seeds(scn)[f"agent{index}"])
     core = AgentCore(index, fusion_config(scn, robot), create(robot.agent.controller, robot.agent.params, rng),
-                     mocap_transform(scn))
+                     mocap_transform(scn), lockstep=scn.runtime.clock == "lockstep")
     hz = scn.physics.control_hz
     share_every = max(1, round(hz / robot.agent.share_hz))
     telemetry_every = max(1, round(hz / scn.outputs.record_hz))
     last_tick = int(round(scn.duration_s * hz)) - 1  # its counters are the run's final figures
     with Endpoint(me.host, me.port, allow=[e.address for e in eps], accept_mocap=True, n_robots=n, n_trackables=n) as ep:
+        gc.freeze()  # start-up objects live for the whole run: keep the cyclic GC off them
         started = False
         cpu_at_start = time.process_time()
         last_heard = time.monotonic()

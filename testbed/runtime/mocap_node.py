@@ -9,6 +9,7 @@ realtime: frames on its own wall-clock deadline loop at the control rate, from t
 
 from __future__ import annotations
 
+import gc
 import sys
 import time
 from pathlib import Path
@@ -49,6 +50,7 @@ def main(argv=None) -> int:
                 for x in extras:
                     ep.send(data, x)
 
+        gc.freeze()  # start-up objects live for the whole run: keep the cyclic GC off them
         started, latest, last_heard, next_hello = False, None, time.monotonic(), 0.0
         clock = None
         while True:

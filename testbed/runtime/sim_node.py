@@ -5,9 +5,11 @@ writes endpoints.json, spawns the mocap and one agent process per `drive: agent`
 (bounded) for every process's HELLO (outside programs for `drive: external` robots included),
 sends START, and is then the master clock:
 
-lockstep, per control tick k:  TRUTH(k) -> mocap; wait for mocap TICK_DONE(k);
-    SENSOR(k) -> every agent; wait for every live agent's COMMAND(k) (a missing one is a deadline
-    miss: the firmware keeps the last command until its watchdog stops the robot); step physics.
+lockstep, per control tick k:  wait for the mocap's TICK_DONE(k - 1) (it has published the frame
+    captured at tick k - 1); SENSOR(k) -> every agent; step physics for tick k while the agents
+    compute; TRUTH(k + 1) -> mocap; wait for every live agent's COMMAND(k), which acts from tick
+    k + 1 (a missing one is a deadline miss: the firmware keeps the last command until its
+    watchdog stops the robot). Every wait is bounded.
 realtime: the same messages, paced by a deadline loop at the control rate; commands are applied
     as they arrive and never waited for.
 
@@ -19,6 +21,7 @@ and the recording and metrics.json are written.
 
 from __future__ import annotations
 
+import gc
 import json
 import os
 import subprocess
@@ -113,8 +116,12 @@ class _Run:
 
     # ------------------------------------------------------------------ start-up
     def _spawn(self, module: str, *args) -> subprocess.Popen:
+        name = f"{module}{'-' + str(args[0]) if args else ''}"
         cmd = [sys.executable, "-m", f"testbed.runtime.{module}", str(self.out), *map(str, args), str(os.getpid())]
-        log = open(self.out / f"{module}{'-' + str(args[0]) if args else ''}.log", "wb")
+        if os.environ.get("TESTBED_PROFILE_CHILDREN"):
+            # Developer aid: each child runs under cProfile and leaves DIR/<name>.prof.
+            cmd[1:3] = ["-m", "cProfile", "-o", str(self.out / f"{name}.prof"), "-m", f"testbed.runtime.{module}"]
+        log = open(self.out / f"{name}.log", "wb")
         return subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT)
 
     def _start_processes(self) -> None:
@@ -177,6 +184,9 @@ class _Run:
                 self._broadcast(StartMsg(scn.seed & 0xFFFFFFFF, ClockMode.LOCKSTEP if lockstep else ClockMode.REALTIME,
                                          len(scn.robots), 0, 0.0, float(scn.physics.control_hz), float(scn.physics.hz),
                                          float(scn.physics.control_hz), scn.runtime.tick_timeout_s))
+                # Everything allocated so far lives for the whole run: keep the cyclic GC from
+                # rescanning it (the recorder's and PyBullet's heaps) in every collection.
+                gc.freeze()
                 wall0 = time.perf_counter()
                 clock = None if lockstep else DeadlineClock(1.0 / scn.physics.control_hz)
                 state = sim.poses()
@@ -188,7 +198,11 @@ class _Run:
                     self.truth_ring[k] = state.copy()
                     self.truth_ring.pop(k - 200, None)
                     if lockstep:
-                        self._await_mocap(k)
+                        # The frame captured at tick k - 1 reaches the agents before SENSOR(k):
+                        # one frame of transport latency, as a real camera system has, and the
+                        # mocap's work overlaps the physics instead of adding to every tick.
+                        if k:
+                            self._await_mocap(k - 1)
                     else:
                         self.ep.send(TruthMsg(k, t, state), self.mocap_addr)
                     for i, d in drives.items():
@@ -398,7 +412,9 @@ class _Run:
                 "estimation_rms_position_m": float(np.sqrt(r.err_sq_pos / r.err_n)) if r.err_n else None,
                 "estimation_rms_yaw_rad": float(np.sqrt(r.err_sq_yaw / r.err_n)) if r.err_n else None,
                 "mocap_packets_received": tel.mocap_received if tel else 0,
-                "mocap_packets_expected": ticks,
+                # lockstep: SENSOR(k) comes with the frames up to k - 1, so the last frame of a run
+                # is never used; realtime: one frame per tick of wall time.
+                "mocap_packets_expected": max(0, ticks - 1) if scn.runtime.clock == "lockstep" else ticks,
                 "yaw_rejections": tel.yaw_rejections if tel else 0,
                 "deadline_misses": r.deadline_misses,
                 "commands_received": r.commands,

@@ -28,7 +28,8 @@ def test_waypoint_robots_on_the_full_stack(tmp_path):
     assert roles == ["agent", "mocap", "recorder", "sim"]
     for rid, r in m["robots"].items():
         a = r["agent"]
-        assert a["mocap_packets_received"] == a["mocap_packets_expected"] == 600, rid
+        # SENSOR(k) comes with the frames up to k - 1: 599 of the run's 600 frames are used.
+        assert a["mocap_packets_received"] == a["mocap_packets_expected"] == 599, rid
         assert a["deadline_misses"] == 0 and a["commands_received"] == 600
         assert a["halts"] == 0 and a["yaw_rejections"] == 0
         # Kalman fusion of odometry, gyro and a millimetre-accurate camera.
@@ -66,7 +67,7 @@ def test_mocap_link_fault_halts_that_robot_only(tmp_path):
     assert m["robots"]["r1"]["final_speed_mps"] < 0.01
     for rid in ("r0", "r2"):
         assert m["robots"][rid]["agent"]["halts"] == 0
-        assert m["robots"][rid]["agent"]["mocap_packets_received"] == 1000
+        assert m["robots"][rid]["agent"]["mocap_packets_received"] == 999
 
 
 def test_mocap_stall_halts_every_robot_within_500ms(tmp_path):
@@ -77,11 +78,12 @@ def test_mocap_stall_halts_every_robot_within_500ms(tmp_path):
         assert a["mocap_packets_received"] == 400
         assert r["final_speed_mps"] < 0.01, rid
     # When did they stop? Each agent's command drops to zero within 500 ms of its last packet
-    # (the last frame is published at 3.99 s) and stays there; before the stall it was driving.
+    # (the last frame, captured at 3.99 s, arrives with the 4.00 s SENSOR) and stays there;
+    # before the stall it was driving.
     for rid in m["robots"]:
         t, v = scalar_series(out / "recording.rrd", f"/plots/command/{rid}/v")
         assert np.any(np.abs(v[(t > 2.5) & (t < 3.99)]) > 0.05), rid
-        assert np.all(v[t >= 3.99 + 0.5 + 0.011] == 0.0), rid
+        assert np.all(v[t >= 4.0 + 0.5 + 0.011] == 0.0), rid
 
 
 def test_killed_agent_stops_its_robot_and_the_run_goes_on(tmp_path, launch):
