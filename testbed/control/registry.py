@@ -24,7 +24,12 @@ def _idle(params: Mapping[str, object], rng: np.random.Generator | None) -> Cont
     return IdleController()
 
 
-_REGISTRY: dict[str, Factory] = {"waypoint": waypoint_from_params, "idle": _idle}
+def _coverage(params: Mapping[str, object], rng: np.random.Generator | None) -> Controller:
+    from testbed.control.coverage import coverage_from_params  # numpy-heavy maths, loaded on demand
+    return coverage_from_params(params, rng)
+
+
+_REGISTRY: dict[str, Factory] = {"waypoint": waypoint_from_params, "idle": _idle, "coverage": _coverage}
 
 
 def register(name: str, factory: Factory) -> None:

@@ -19,6 +19,12 @@ With agents (the full stack), from their TELEMETRY:
   world/mocap/<id>                 the pose the mocap reported and the agent accepted
   plots/command/<id>/{v,omega}     the command the agent sent [m/s, rad/s]
   plots/est_error/<id>             |estimate - truth| [m]
+With coverage enabled:
+  coverage/global                  global coverage heat map (8-bit PNG, colour-mapped; y up)
+  plots/coverage_error             normalised coverage error
+  plots/robot_distances/<a>-<b>    robot-robot distance, with plots/robot_distances/level_{r,R,R_hat}
+  plots/obstacle_distances/<a>-<o> robot-obstacle distance, with level_{r,R}
+  world/markers                    trajectory start (circle) and end (cross) markers
 """
 
 from __future__ import annotations
@@ -42,13 +48,17 @@ def robot_color(i: int) -> np.ndarray:
 class Recorder:
     """Buffers tick states and writes them to `path` as a Rerun recording."""
 
-    def __init__(self, path: Path, scn, geometry, recording_id: str):
+    def __init__(self, path: Path, scn, geometry, recording_id: str, coverage=None):
         self.scn = scn
         self.ids = [r.id for r in scn.robots]
         self.rec = rr.RecordingStream(f"testbed_{scn.name}", recording_id=recording_id)
         self.rec.save(str(path))
         self.every = max(1, round(scn.physics.control_hz / scn.outputs.record_hz))
         self.flush_ticks = max(1, round(scn.outputs.flush_every_s * scn.physics.control_hz))
+        self.coverage = coverage  # a CoverageMonitor, or None
+        self._cov: list = []
+        self._levels_logged = False
+        self._starts = None
         self._buf: list = []
         self._tel: dict[int, list] = {}
         self._path: list[list[np.ndarray]] = [[] for _ in self.ids]
@@ -58,6 +68,24 @@ class Recorder:
 
     def blueprint(self) -> rrb.Blueprint:
         trail = rrb.VisibleTimeRange(TIMELINE, start=rrb.TimeRangeBoundary.infinite(), end=rrb.TimeRangeBoundary.cursor_relative())
+        if self.coverage is not None:
+            # The thesis's five figures per experiment: trajectories, robot-robot distances,
+            # robot-obstacle distances, coverage error, terminal heat map.
+            return rrb.Blueprint(
+                rrb.Horizontal(
+                    rrb.Vertical(
+                        rrb.Spatial3DView(origin="world", name="Trajectories", time_ranges=[trail]),
+                        rrb.Spatial2DView(origin="coverage", name="Coverage (global map)"),
+                    ),
+                    rrb.Vertical(
+                        rrb.TimeSeriesView(origin="plots/robot_distances", name="Robot-robot distance [m]"),
+                        rrb.TimeSeriesView(origin="plots/obstacle_distances", name="Robot-obstacle distance [m]"),
+                        rrb.TimeSeriesView(origin="plots/coverage_error", name="Normalised coverage error"),
+                    ),
+                    column_shares=[3, 2],
+                ),
+                collapse_panels=True,
+            )
         return rrb.Blueprint(
             rrb.Horizontal(
                 rrb.Spatial3DView(origin="world", name="Arena", time_ranges=[trail]),
@@ -145,10 +173,52 @@ class Recorder:
                 rr.send_columns(f"plots/{name.format(rid)}", indexes=idx, recording=rec,
                                 columns=rr.Scalars.columns(scalars=values))
 
+    def add_coverage(self, t_s: float, error: float, d_pairs: np.ndarray, d_obst: np.ndarray) -> None:
+        self._cov.append((t_s, error, d_pairs.copy(), d_obst.ravel().copy()))
+
+    def log_heatmap(self, t_s: float, heat_u8: np.ndarray, entity: str = "coverage/global") -> None:
+        import cv2
+        img = cv2.applyColorMap(heat_u8[::-1], cv2.COLORMAP_VIRIDIS)  # row 0 is y = 0: flip so y is up
+        ok, png = cv2.imencode(".png", img)
+        self.rec.set_time(TIMELINE, duration=t_s)
+        self.rec.log(entity, rr.EncodedImage(contents=png.tobytes(), media_type="image/png"))
+
+    def _flush_coverage(self) -> None:
+        if not self._cov:
+            return
+        cov, self._cov = self._cov, []
+        t = np.array([c[0] for c in cov])
+        idx = [rr.TimeColumn(TIMELINE, duration=t)]
+        rr.send_columns("plots/coverage_error", indexes=idx, recording=self.rec,
+                        columns=rr.Scalars.columns(scalars=np.array([c[1] for c in cov])))
+        for k, name in enumerate(self.coverage.pair_names()):
+            rr.send_columns(f"plots/robot_distances/{name}", indexes=idx, recording=self.rec,
+                            columns=rr.Scalars.columns(scalars=np.array([c[2][k] for c in cov])))
+        for k, name in enumerate(self.coverage.obstacle_names()):
+            rr.send_columns(f"plots/obstacle_distances/{name}", indexes=idx, recording=self.rec,
+                            columns=rr.Scalars.columns(scalars=np.array([c[3][k] for c in cov])))
+
+    def _log_levels(self, t_s: float) -> None:
+        """The r, R and R-hat levels as flat lines (two points each: start and now)."""
+        m = self.coverage
+        for plot, levels in (("robot_distances", {"r": m.r, "R": m.R, "R_hat": m.R_hat}),
+                             ("obstacle_distances", {"r": m.r, "R": m.R})):
+            for name, value in levels.items():
+                ent = f"plots/{plot}/level_{name}"
+                if not self._levels_logged:
+                    self.rec.log(ent, rr.SeriesLines(colors=[[128, 128, 128]], names=[f"{name} = {value:g} m"], widths=[1.0]), static=True)
+                self.rec.set_time(TIMELINE, duration=t_s)
+                self.rec.log(ent, rr.Scalars([value]))
+
     def flush(self) -> None:
         """Send everything buffered as one column batch per entity."""
         self._pending = 0
         self._flush_telemetry()
+        if self.coverage is not None:
+            self._flush_coverage()
+            if not self._levels_logged and self._buf:
+                self._log_levels(self._buf[0][0])
+                self._levels_logged = True
         if not self._buf:
             return
         rec = self.rec
@@ -179,7 +249,16 @@ class Recorder:
     def close(self, t_end_s: float) -> None:
         """Flush, log each robot's whole path, and close the file so it is complete on disk."""
         self.flush()
+        if self.coverage is not None:
+            self._log_levels(t_end_s)
+            self.log_heatmap(t_end_s, self.coverage.heat_u8())
         self.rec.set_time(TIMELINE, duration=t_end_s)
+        starts = [p[0][0] for p in self._path if p]
+        ends = [p[-1][-1] for p in self._path if p]
+        if starts:
+            self.rec.log("world/markers/start", rr.Points3D(starts, radii=0.05, colors=[robot_color(i) for i in range(len(starts))]), static=True)
+            self.rec.log("world/markers/end", rr.Points3D(ends, radii=0.05, colors=[robot_color(i) for i in range(len(ends))],
+                                                           labels=[f"{rid} end" for rid in self.ids[:len(ends)]]))
         for i, rid in enumerate(self.ids):
             if self._path[i]:
                 path = np.concatenate(self._path[i])

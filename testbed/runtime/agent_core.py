@@ -79,6 +79,13 @@ class AgentCore:
         return command, state, telemetry
 
     def _apply_mocap(self, t: float, pkt) -> None:
+        # The thesis robots took the other robots' poses from the same mocap packet.
+        usable = pkt.usable()
+        others = [j for j in range(len(usable)) if usable[j] and j != self.index]
+        if others:
+            arena = self.transform.to_arena(pkt.poses[others])
+            for j, row in zip(others, arena):
+                self.peers[j] = Pose(float(row[0]), float(row[1]), float(row[2]))
         own = pkt.own_pose() if pkt.receiver_id == self.index else None
         if own is None:
             self.est.add_mocap(t, None)

@@ -20,7 +20,7 @@ from ..protocol.codec import (CommandMsg, HelloMsg, Role, SensorMsg, ShutdownMsg
 from ..transport.endpoints import read_endpoints
 from ..transport.udp import Endpoint
 from .agent_core import AgentCore
-from .config import fusion_config, mocap_transform, seeds
+from .config import controller_params, fusion_config, mocap_transform, seeds
 from .process import become_child, load_run
 
 SIM_SILENT_S = 30.0  # no datagram from the simulator for this long (wall) and the agent exits
@@ -40,7 +40,7 @@ def main(argv=None) -> int:
     peers = [e.address for e in eps if e.role == Role.AGENT and e.robot_id != index]
     n = len(scn.robots)
     rng = np.random.default_rng(seeds(scn)[f"agent{index}"])
-    core = AgentCore(index, fusion_config(scn, robot), create(robot.agent.controller, robot.agent.params, rng),
+    core = AgentCore(index, fusion_config(scn, robot), create(robot.agent.controller, controller_params(scn, index), rng),
                      mocap_transform(scn), lockstep=scn.runtime.clock == "lockstep")
     hz = scn.physics.control_hz
     share_every = max(1, round(hz / robot.agent.share_hz))

@@ -57,3 +57,25 @@ def seeds(scn) -> dict[str, np.random.SeedSequence]:
     root = np.random.SeedSequence(scn.seed)
     sim, mocap, *agents = root.spawn(2 + len(scn.robots))
     return {"sim": sim, "mocap": mocap, **{f"agent{i}": s for i, s in enumerate(agents)}}
+
+
+def coverage_grid(scn):
+    """The thesis grid convention: `cells` nodes per side, node (i, j) at (s j, s i), s = width / cells."""
+    from ..coverage.grid import Grid
+    w, h = scn.arena.size_m
+    s = w / scn.coverage.cells
+    return Grid(n_rows=max(2, int(round(h / s))), n_cols=scn.coverage.cells, spacing_m=s)
+
+
+def controller_params(scn, index: int) -> dict:
+    """A robot's controller parameters, with the scenario context a coverage controller needs."""
+    robot = scn.robots[index]
+    params = dict(robot.agent.params)
+    if robot.agent.controller == "coverage":
+        params["context"] = {
+            "self_index": index,
+            "sensing": {i: (r.sensing.peak, r.sensing.radius_m) for i, r in enumerate(scn.robots)},
+            "obstacles": {o.id: o.position_m for o in scn.obstacles},
+            "grid": coverage_grid(scn), "c_star": scn.coverage.c_star,
+        }
+    return params

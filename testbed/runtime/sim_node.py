@@ -166,8 +166,10 @@ class _Run:
         scn = self.scn
         sim = Simulator(scn, rng=np.random.default_rng(seeds(scn)["sim"]))
         from ..recording.recorder import Recorder
+        self.monitor = monitor = _coverage_monitor(scn)
         recorder = Recorder(self.out / "recording.rrd", scn, sim.world.geometry,
-                            recording_id=f"{scn.name}-seed{scn.seed}") if scn.outputs.recording else None
+                            recording_id=f"{scn.name}-seed{scn.seed}", coverage=monitor) if scn.outputs.recording else None
+        heat_every = max(1, round(scn.coverage.record_every_s * scn.physics.control_hz))
         metrics = RunMetrics([r.id for r in scn.robots], [o.id for o in scn.obstacles],
                              np.array([o.position_m for o in scn.obstacles]))
         drives = {i: make_drive(r) for i, r in enumerate(scn.robots) if r.drive in ("script", "idle")}
@@ -225,6 +227,12 @@ class _Run:
                         self._await_commands(sim, k)
                     self._drain_telemetry(recorder)
                     metrics.add(st)
+                    if monitor is not None:
+                        e, dp, do = monitor.add(st.t_s, st.pose[:, :2], 1.0 / scn.physics.control_hz)
+                        if recorder:
+                            recorder.add_coverage(st.t_s, e, dp, do)
+                            if st.tick % heat_every == 0:
+                                recorder.log_heatmap(st.t_s, monitor.heat_u8())
                     if recorder:
                         recorder.add(st)
                     if clock is not None:
@@ -249,6 +257,11 @@ class _Run:
             if recorder:
                 recorder.close(sim_t)
             result = self._result(metrics, sim, sim_t, wall, interrupted, error)
+            if monitor is not None:
+                result["coverage"] = monitor.summary()
+                if monitor.series_t:
+                    from ..recording.summary import write_summary
+                    write_summary(self.out / "summary.png", monitor, scn)
             (self.out / "metrics.json").write_text(json.dumps(result, indent=2))
             sim.close()
         if error and sim_t == 0:
@@ -434,6 +447,22 @@ class _Run:
             "final_poses": {r.id: [float(v) for v in sim.poses()[i]] for i, r in enumerate(scn.robots)},
             **summary,
         }
+
+
+def _coverage_monitor(scn):
+    """The run's coverage monitor (None unless coverage is enabled). The r, R and R-hat levels
+    drawn and counted are those of the first coverage robot (thesis: the same for every pair)."""
+    if not scn.coverage.enabled:
+        return None
+    from ..control.coverage import DEFAULTS
+    from ..coverage.monitor import CoverageMonitor
+    from ..coverage.params import SensingParams
+    from .config import coverage_grid
+    p = next(({**DEFAULTS, **r.agent.params} for r in scn.robots if r.agent.controller == "coverage"), DEFAULTS)
+    return CoverageMonitor(coverage_grid(scn), scn.coverage.c_star, [r.id for r in scn.robots],
+                           [SensingParams(r.sensing.peak, r.sensing.radius_m) for r in scn.robots],
+                           {o.id: o.position_m for o in scn.obstacles}, float(p["r_m"]), float(p["R_m"]),
+                           float(p["R_hat_m"]), scn.coverage.satisfactory_error)
 
 
 def sim_counts(sim) -> np.ndarray:

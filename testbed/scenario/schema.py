@@ -176,8 +176,8 @@ class Kalman(_Frozen):
 class Agent(_Frozen):
     """The controller process of a robot (drive: agent or external)."""
 
-    controller: Literal["waypoint", "idle"] = Field("idle", description="Controller plug-in: 'waypoint' (PI go-to-point, thesis xy_control) or 'idle'.")
-    params: dict = Field(default_factory=dict, description="Controller parameters. waypoint: exactly one of `waypoints` [[x, y], ...] [m] (with `cycle`) or `region` [x_min, x_max, y_min, y_max] [m] (random waypoints), plus gains (`v_max_mps`, `k_p_per_s`, ...).")
+    controller: Literal["waypoint", "idle", "coverage"] = Field("idle", description="Controller plug-in: 'waypoint' (PI go-to-point, thesis xy_control), 'coverage' (the thesis's safe coverage control with avoidance and proximity) or 'idle'.")
+    params: dict = Field(default_factory=dict, description="Controller parameters. waypoint: exactly one of `waypoints` [[x, y], ...] [m] (with `cycle`) or `region` [x_min, x_max, y_min, y_max] [m] (random waypoints), plus gains (`v_max_mps`, `k_p_per_s`, ...). coverage: see testbed/control/coverage.py (`k_c`, `k_hat`, `k_omega`, `R_m`, `r_m`, `R_hat_m`, `gamma_a`, `gamma_p`, `avoid_robots`, `avoid_obstacles`, `proximity`, `heading`).")
     host: str = Field("127.0.0.1", description="Address the agent listens on (for external: where the outside program listens).")
     port: int = Field(0, ge=0, le=65535, description="UDP port the agent listens on; 0 picks a free one (external agents need a fixed port).")
     settle_s: float = Field(2.0, ge=0, le=60, allow_inf_nan=False, description="Gyro-zero calibration at the start [s]: the robot stands still and the estimate follows the mocap (thesis: 6 s).")
@@ -194,6 +194,23 @@ class Agent(_Frozen):
         except (ValueError, TypeError) as exc:
             raise ValueError(f"controller {self.controller!r}: {exc}") from None
         return self
+
+
+class Sensing(_Frozen):
+    """A robot's sensing function for coverage (thesis eq. 10): S(p) = M / R^4 max(0, R^2 - p)^2."""
+
+    peak: PositiveFloat = Field(12.0, le=1e6, description="M, the sensing peak [coverage units per s] (thesis 12; 1/5 for Experiment 4's wide robot).")
+    radius_m: PositiveFloat = Field(0.25, le=100, description="R, the sensing radius [m] (thesis 0.25, matching the footprint; 5 sqrt(2) for Experiment 4's robot 1).")
+
+
+class Coverage(_Frozen):
+    """The covered domain and how coverage is measured and recorded (thesis ch. 3 and 5)."""
+
+    enabled: bool = Field(False, description="Accumulate the global coverage map from the true poses, record heat maps, distances and the coverage error, and write summary.png.")
+    cells: int = Field(160, ge=2, le=2000, description="Grid nodes per side over the arena (thesis 160; node spacing = arena width / cells).")
+    c_star: PositiveFloat = Field(40.0, le=1e9, description="C*, the desired coverage level [coverage units] (thesis 40).")
+    satisfactory_error: float = Field(0.001, gt=0, lt=1, description="Coverage error counted as 'satisfactory coverage' (thesis 0.001); metrics report when it was first reached.")
+    record_every_s: PositiveFloat = Field(1.0, le=3600, description="Sim time between heat-map images in the recording [s]; maps are quantised to 8 bits (PNG), so a 500 s run stays small.")
 
 
 class LinkFaultCfg(_Frozen):
@@ -283,6 +300,7 @@ class Robot(_Frozen):
     script: tuple[ScriptSegment, ...] = Field((), description="Segments for drive: script, each [duration_s, v_mps, omega_radps] or a mapping with those keys.")
     model: RobotModel = Field(RobotModel(), description="Model parameters; merged key by key over the scenario's robot_model.")
     agent: Agent = Field(Agent(), description="The agent process, for drive: agent or external.")
+    sensing: Sensing = Field(Sensing(), description="The robot's coverage sensing (used by coverage controllers and the global coverage map).")
 
     @field_validator("pose", mode="before")
     @classmethod
@@ -328,6 +346,7 @@ class Scenario(_Frozen):
     robots: tuple[Robot, ...] = Field(description="The robots (at least one).")
     runtime: Runtime = Runtime()
     mocap: Mocap = Mocap()
+    coverage: Coverage = Coverage()
     outputs: Outputs = Outputs()
 
     @model_validator(mode="before")

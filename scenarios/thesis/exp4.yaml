@@ -1,0 +1,15 @@
+# Experiment 4: robot 1 senses the whole domain (R = 5 sqrt(2) m, M = 1/5) and ignores the other
+# robots (no robot avoidance, no proximity; obstacle avoidance kept). Thesis result: satisfactory
+# coverage, e < 0.001, reached at T = 489.936 s. tools/run_thesis.py prints ours next to it.
+include: base.yaml
+name: thesis_exp4
+description: "Thesis Experiment 4: robot 1 senses the whole domain and ignores the other robots."
+duration_s: 600
+robots:
+  - id: r1
+    pose: [0.6, 0.6, 0.8]
+    drive: agent
+    sensing: {peak: 0.2, radius_m: 7.0710678}
+    agent: {controller: coverage, params: {avoid_robots: false, proximity: false}}
+  - {id: r2, pose: [1.8, 0.6, 1.2], drive: agent, agent: {controller: coverage}}
+  - {id: r3, pose: [0.6, 1.8, 0.3], drive: agent, agent: {controller: coverage}}
