@@ -1,0 +1,61 @@
+"""The thesis's coverage experiments on the full stack, short versions (the long ones are
+tools/run_thesis.py and the slow-marked test)."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from testbed.recording.readback import entity_rows, scalar_series
+from testbed.runner import run_scenario
+from testbed.scenario import load_scenario
+
+THESIS = Path(__file__).resolve().parents[2] / "scenarios" / "thesis"
+
+
+def test_exp1_short_run_is_safe_and_covers(tmp_path):
+    scn = load_scenario(THESIS / "exp1.yaml", ["duration_s=25"])
+    m = run_scenario(scn, tmp_path, progress=False)
+    assert m["error"] is None
+    assert m["contact_events"] == [], "a robot touched another robot or an obstacle"
+    cov = m["coverage"]
+    # After the start no pair (robots or robot-obstacle) was ever closer than r.
+    assert cov["time_inside_r_s"] == 0.0
+    for rid, r in m["robots"].items():
+        assert r["min_distance_to_robot_m"] > 0.5 and r["min_distance_to_obstacle_m"] > 0.5, rid
+        assert r["distance_travelled_m"] > 2.0, f"{rid} did not cover ground"
+    assert 0.5 < cov["final_coverage_error"] < 0.95
+    assert cov["time_to_satisfactory_s"] is None
+    # The error only ever falls (coverage accumulates), and the figures exist.
+    t, e = scalar_series(tmp_path / "recording.rrd", "/plots/coverage_error")
+    assert e[0] > 0.99 and np.all(np.diff(e) <= 1e-12)
+    rows = entity_rows(tmp_path / "recording.rrd")
+    for ent in ("/coverage/global", "/plots/robot_distances/r1-r2", "/plots/obstacle_distances/r3-o2",
+                "/plots/robot_distances/level_R_hat", "/world/markers/start", "/world/markers/end"):
+        assert ent in rows, ent
+    assert rows["/coverage/global"] >= 25  # one heat map per second
+    assert (tmp_path / "summary.png").stat().st_size > 20_000
+
+
+def test_proximity_recovers_after_a_violation(tmp_path):
+    # r3 starts 5.4 m from r1, beyond the proximity radius R-hat = 3 m: the proximity objective
+    # must bring the pair back within R-hat, and keep it there.
+    scn = load_scenario(THESIS / "exp1.yaml", ["duration_s=30", "robots.r3.pose=[4.4, 4.4, -2.3]",
+                                                "robots.r2.pose=[1.8, 0.6, 1.2]"])
+    m = run_scenario(scn, tmp_path, progress=False)
+    t, d13 = scalar_series(tmp_path / "recording.rrd", "/plots/robot_distances/r1-r3")
+    assert d13[0] > 5.0
+    back = np.flatnonzero(d13 < 3.0)
+    assert back.size, "the pair never came back within R-hat"
+    assert t[back[0]] < 25.0
+    assert m["coverage"]["time_pair_beyond_R_hat_s"] < 25.0
+    assert m["contact_events"] == []
+
+
+@pytest.mark.slow
+def test_exp4_reaches_satisfactory_coverage(tmp_path):
+    """Thesis: e < 0.001 at T = 489.936 s. Minutes of wall time: run with `pytest -m slow`."""
+    m = run_scenario(load_scenario(THESIS / "exp4.yaml"), tmp_path, progress=False)
+    t = m["coverage"]["time_to_satisfactory_s"]
+    print(f"exp4: e < 0.001 at {t} s (thesis: 489.936 s)")
+    assert t is not None
