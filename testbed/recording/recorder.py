@@ -178,8 +178,8 @@ class Recorder:
 
     def log_heatmap(self, t_s: float, heat_u8: np.ndarray, entity: str = "coverage/global") -> None:
         import cv2
-        img = cv2.applyColorMap(heat_u8[::-1], cv2.COLORMAP_VIRIDIS)  # row 0 is y = 0: flip so y is up
-        ok, png = cv2.imencode(".png", img)
+        # 8-bit grey PNG (0 = empty, 255 = C*): a few kB per map. Row 0 is y = 0: flip so y is up.
+        ok, png = cv2.imencode(".png", np.ascontiguousarray(heat_u8[::-1]), [cv2.IMWRITE_PNG_COMPRESSION, 9])
         self.rec.set_time(TIMELINE, duration=t_s)
         self.rec.log(entity, rr.EncodedImage(contents=png.tobytes(), media_type="image/png"))
 

@@ -113,6 +113,10 @@ class _Run:
         self.mocap_misses = 0
         self.events: list[dict] = []
         self.truth_ring: dict[int, np.ndarray] = {}
+        self.mocap_done = -1          # newest tick the mocap reported TICK_DONE for
+        self._inbox: list = []        # COMMANDs received, not yet given to the firmware
+        self._last_gyro = None
+        self.stale_commands = 0
 
     # ------------------------------------------------------------------ start-up
     def _spawn(self, module: str, *args) -> subprocess.Popen:
@@ -210,7 +214,7 @@ class _Run:
                     for i, d in drives.items():
                         sim.set_command(i, *d.command(t))
                     gyro = self._last_gyro if k else np.zeros((len(scn.robots), 0))
-                    counts = sim_counts(sim)
+                    counts = sim.counts()
                     for i, addr in self.agent_addr.items():
                         self.ep.send(SensorMsg(i, k, t, int(counts[i, 0]), int(counts[i, 1]),
                                                _gyro_for_packet(gyro[i])), addr)
@@ -230,7 +234,8 @@ class _Run:
                     if monitor is not None:
                         e, dp, do = monitor.add(st.t_s, st.pose[:, :2], 1.0 / scn.physics.control_hz)
                         if recorder:
-                            recorder.add_coverage(st.t_s, e, dp, do)
+                            if st.tick % recorder.every == 0:
+                                recorder.add_coverage(st.t_s, e, dp, do)
                             if st.tick % heat_every == 0:
                                 recorder.log_heatmap(st.t_s, monitor.heat_u8())
                     if recorder:
@@ -268,8 +273,6 @@ class _Run:
             raise RunError(error)
         return result
 
-    _last_gyro = None
-
     def _watch_processes(self, t: float) -> None:
         for r in self.robots:
             if r.proc is not None and r.alive and r.proc.poll() is not None:
@@ -281,9 +284,6 @@ class _Run:
             self.mocap_alive = False
             self.events.append({"t_s": round(t, 6), "process": "mocap",
                                 "event": f"exited with code {self.mocap_proc.returncode}"})
-
-    mocap_done = -1
-    _inbox: list = []
 
     def _pump(self, timeout_s: float) -> None:
         """Receive what is there (waiting up to timeout_s for something): TICK_DONE marks the
@@ -308,8 +308,6 @@ class _Run:
             self.mocap_misses = 0
         else:
             self.mocap_misses += 1
-
-    stale_commands = 0
 
     def _apply(self, sim, msg: CommandMsg, k: int, lockstep: bool = True) -> bool:
         """Deliver a command to the firmware; True if it answers tick k. In lockstep a command
@@ -443,7 +441,7 @@ class _Run:
             "physics_hz": scn.physics.hz, "control_hz": scn.physics.control_hz,
             "process_events": self.events,
             "stale_commands_dropped": self.stale_commands,
-            "datagrams_dropped": {"sim": self.ep.counters, "recorder": self.rec_ep.counters},
+            "datagram_counters": {"sim": self.ep.counters, "recorder": self.rec_ep.counters},
             "final_poses": {r.id: [float(v) for v in sim.poses()[i]] for i, r in enumerate(scn.robots)},
             **summary,
         }
@@ -463,11 +461,6 @@ def _coverage_monitor(scn):
                            [SensingParams(r.sensing.peak, r.sensing.radius_m) for r in scn.robots],
                            {o.id: o.position_m for o in scn.obstacles}, float(p["r_m"]), float(p["R_m"]),
                            float(p["R_hat_m"]), scn.coverage.satisfactory_error)
-
-
-def sim_counts(sim) -> np.ndarray:
-    from ..robot.sensors import encoder_counts
-    return encoder_counts(sim._angles, sim.fw.r, sim.fw.p.counts_per_m)
 
 
 def _progress(total_s, enabled):

@@ -210,7 +210,7 @@ class Coverage(_Frozen):
     cells: int = Field(160, ge=2, le=2000, description="Grid nodes per side over the arena (thesis 160; node spacing = arena width / cells).")
     c_star: PositiveFloat = Field(40.0, le=1e9, description="C*, the desired coverage level [coverage units] (thesis 40).")
     satisfactory_error: float = Field(0.001, gt=0, lt=1, description="Coverage error counted as 'satisfactory coverage' (thesis 0.001); metrics report when it was first reached.")
-    record_every_s: PositiveFloat = Field(1.0, le=3600, description="Sim time between heat-map images in the recording [s]; maps are quantised to 8 bits (PNG), so a 500 s run stays small.")
+    record_every_s: PositiveFloat = Field(2.0, le=3600, description="Sim time between heat-map images in the recording [s]; maps are quantised to 8 bits (grey PNG, 0 = empty, 255 = C*), so a 500 s run stays small.")
 
 
 class LinkFaultCfg(_Frozen):
@@ -329,7 +329,7 @@ class Outputs(_Frozen):
 
     recording: bool = Field(True, description="Write recording.rrd (Rerun).")
     record_hz: float = Field(50.0, gt=0, le=1000, allow_inf_nan=False, description="Rate [Hz] at which poses and time series are logged; at most physics.control_hz.")
-    flush_every_s: PositiveFloat = Field(1.0, le=60.0, description="Sim time [s] between batched writes to the recording (each Rerun call is costly; a crash loses at most this much).")
+    flush_every_s: PositiveFloat = Field(5.0, le=60.0, description="Sim time [s] between batched writes to the recording: each Rerun call and each chunk it makes has a fixed cost, so bigger batches make smaller files and faster runs; Ctrl-C still writes everything, a hard crash loses at most this much.")
 
 
 class Scenario(_Frozen):

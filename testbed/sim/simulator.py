@@ -96,7 +96,7 @@ class Simulator:
             tick=self.tick, t_s=self.t_s, pose=pose, velocity=vel,
             wheel_speed_radps=self._speeds.copy(), torque_nm=out.torque_nm.copy(), duty=out.duty.copy(),
             at_limit_frac=limit_steps / self.substeps,
-            counts=encoder_counts(self._angles, self.fw.r, self.fw.p.counts_per_m),
+            counts=self.counts(),
             gyro_radps=gyro.mean(axis=1), gyro_samples=gyro, ref=out.ref_mps, watchdog_tripped=out.watchdog_tripped,
             contacts=self.contacts.update(self.t_s),
         )
@@ -121,7 +121,12 @@ class Simulator:
         return pose, vel
 
     def poses(self) -> np.ndarray:
+        """(N, 3) true [x, y, yaw] now."""
         return self._poses()[0]
+
+    def counts(self) -> np.ndarray:
+        """(N, 2) encoder counts [left, right] now."""
+        return encoder_counts(self._angles, self.fw.r, self.fw.p.counts_per_m)
 
     def close(self) -> None:
         self.world.close()

@@ -178,7 +178,7 @@ def test_hostile_datagrams_at_every_port_are_dropped(launch):
     assert proc.returncode == 0, stderr.decode()[-2000:]
     m = json.loads((out / "metrics.json").read_text())
     assert m["process_events"] == [], "a process died"
-    dropped = m["datagrams_dropped"]["sim"]
+    dropped = m["datagram_counters"]["sim"]
     assert dropped["foreign"] > 0 and dropped["accepted"] + dropped["foreign"] <= dropped["received"]
     for rid, r in m["robots"].items():
         # The foreign COMMAND (9 m/s) never reached robot 0's firmware, and nobody missed a tick.

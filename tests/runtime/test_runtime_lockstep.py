@@ -39,7 +39,7 @@ def test_waypoint_robots_on_the_full_stack(tmp_path):
     # Nothing the run's own processes sent was malformed. (Foreign datagrams, from whatever else
     # runs on the machine, are counted separately and are not the run's business.)
     for ep in ("sim", "recorder"):
-        c = m["datagrams_dropped"][ep]
+        c = m["datagram_counters"][ep]
         assert c["received"] - c["accepted"] - c["foreign"] == 0, c
     assert processes_mentioning(str(out)) == [], "a process outlived the run"
     from rerun.chunk import RrdReader

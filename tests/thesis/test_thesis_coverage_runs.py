@@ -33,7 +33,7 @@ def test_exp1_short_run_is_safe_and_covers(tmp_path):
     for ent in ("/coverage/global", "/plots/robot_distances/r1-r2", "/plots/obstacle_distances/r3-o2",
                 "/plots/robot_distances/level_R_hat", "/world/markers/start", "/world/markers/end"):
         assert ent in rows, ent
-    assert rows["/coverage/global"] >= 25  # one heat map per second
+    assert rows["/coverage/global"] >= 25 / scn.coverage.record_every_s  # one heat map per period
     assert (tmp_path / "summary.png").stat().st_size > 20_000
 
 
