@@ -58,3 +58,8 @@ class Controller(ABC):
 
     def reset(self) -> None:
         """Forget internal state (integrators, progress); default: nothing to forget."""
+
+    def coverage_map(self):
+        """The controller's own cumulative coverage map (a ``testbed.coverage.CoverageMap``) for
+        the recording, or None for controllers that keep none (the default)."""
+        return None

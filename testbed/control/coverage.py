@@ -87,6 +87,9 @@ class CoverageAgentController(Controller):
     def own_map(self) -> CoverageMap:
         return self.core.map
 
+    def coverage_map(self) -> CoverageMap:
+        return self.core.map
+
 
 def coverage_from_params(params: Mapping[str, object], rng: np.random.Generator | None) -> CoverageAgentController:
     params = dict(params)

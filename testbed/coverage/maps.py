@@ -225,6 +225,11 @@ class CoverageMap:
             )
         np.maximum(self.values, other.values, out=self.values)
 
+    def levels_u8(self) -> NDArray[np.uint8]:
+        """The map quantised to 8 bits (0 = empty, 255 = C*), for pictures and the wire: a 160 x 160
+        map is 25.6 kB, and 1/255 of C* is far below what a heat map shows."""
+        return np.clip(np.rint(self.values * (255.0 / self.c_star)), 0, 255).astype(np.uint8)
+
     def error(self, preference: ArrayLike | None = None) -> float:
         """The normalised coverage error of this map, see :func:`coverage_error`."""
         return coverage_error(self.values, self.grid, self.c_star, preference)

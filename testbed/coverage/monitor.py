@@ -71,8 +71,7 @@ class CoverageMonitor:
 
     def heat_u8(self) -> np.ndarray:
         """The global map quantised to 8 bits (0 = empty, 255 = C*), rows along y (row 0 at y = 0)."""
-        m = self.global_map.map
-        return np.clip(np.round(m.values / m.c_star * 255.0), 0, 255).astype(np.uint8)
+        return self.global_map.map.levels_u8()
 
     def pair_names(self) -> list[str]:
         return [f"{self.ids[i]}-{self.ids[j]}" for i, j in self.pairs]

@@ -50,6 +50,7 @@ MAGIC = b"TBED"
 PROTOCOL_VERSION = 1
 MAX_ROBOTS = 256  #: robot indices are 0 … MAX_ROBOTS − 1; TRUTH carries at most this many poses
 MAX_GYRO_SAMPLES = 64  #: gyro samples in one SENSOR datagram
+MAX_MAP_CELLS = 65507 - 38  #: cells of one COVERAGE_MAP: the largest IPv4 UDP payload less the fixed part
 NO_ROBOT = 0xFFFF  #: robot index of a process that is not a robot's (HELLO, TICK_DONE)
 
 _HDR = "4sHBBI"
@@ -77,6 +78,7 @@ class MsgType(IntEnum):
     TELEMETRY = 5
     TRUTH = 6
     GOAL = 7
+    COVERAGE_MAP = 8
     HELLO = 16
     START = 17
     TICK_DONE = 18
@@ -573,6 +575,63 @@ class GoalMsg(Message):
         return (self.robot_index,)
 
 
+@dataclass(frozen=True, slots=True)
+class CoverageMapMsg(Message):
+    """COVERAGE_MAP, agent → recorder every few seconds: the robot's own cumulative coverage map.
+
+    rows, cols: grid size (rows along y, row 0 at y = 0; rows * cols <= MAX_MAP_CELLS). tick,
+    time_s: when it was taken. full_scale: the coverage value that level 255 stands for (C*,
+    finite, > 0, float32 on the wire). cells: rows * cols uint8 levels, row-major.
+    """
+
+    TYPE: ClassVar[MsgType] = MsgType.COVERAGE_MAP
+    _S: ClassVar[struct.Struct] = struct.Struct("<" + _HDR + "HHHQdf")
+
+    robot_index: int
+    rows: int
+    cols: int
+    tick: int
+    time_s: float
+    full_scale: float
+    cells: bytes
+
+    def __post_init__(self) -> None:
+        _robot(self, "robot_index")
+        _int(self, "rows", 1, 2**16)
+        _int(self, "cols", 1, 2**16)
+        _int(self, "tick", 0, _U64)
+        _float(self, "time_s", nonneg=True)
+        _float(self, "full_scale", positive=True)
+        if self.full_scale > _F32_MAX:
+            raise _bad(type(self), "full_scale", self.full_scale, "a value within float32 range")
+        object.__setattr__(self, "full_scale", float(np.float32(self.full_scale)))
+        if self.rows * self.cols > MAX_MAP_CELLS:
+            raise CountError(f"CoverageMapMsg: {self.rows} x {self.cols} cells, at most {MAX_MAP_CELLS}")
+        if not isinstance(self.cells, (bytes, bytearray, memoryview)) or len(self.cells) != self.rows * self.cols:
+            raise _bad(type(self), "cells", type(self.cells).__name__, f"{self.rows * self.cols} bytes")
+        object.__setattr__(self, "cells", bytes(self.cells))
+
+    @classmethod
+    def from_levels(cls, robot_index: int, tick: int, time_s: float, full_scale: float,
+                    levels: np.ndarray) -> "CoverageMapMsg":
+        """From a (rows, cols) uint8 array of levels."""
+        a = np.ascontiguousarray(levels, dtype=np.uint8)
+        return cls(robot_index, a.shape[0], a.shape[1], tick, time_s, full_scale, a.tobytes())
+
+    def levels(self) -> np.ndarray:
+        """The cells as a (rows, cols) uint8 array."""
+        return np.frombuffer(self.cells, dtype=np.uint8).reshape(self.rows, self.cols)
+
+    def _fixed(self) -> tuple:
+        return (self.robot_index, self.rows, self.cols, self.tick, self.time_s, self.full_scale)
+
+    def _tail(self) -> bytes:
+        return self.cells
+
+    def robot_indices(self) -> tuple[int, ...]:
+        return (self.robot_index,)
+
+
 def _role_robot(obj: object) -> None:
     role = _enum(obj, "role", Role)
     if role == Role.AGENT:
@@ -691,7 +750,7 @@ class ShutdownMsg(Message):
 
 MESSAGE_CLASSES: dict[int, type[Message]] = {
     c.TYPE: c for c in (SensorMsg, MeasurementMsg, CommandMsg, StateMsg, TelemetryMsg, TruthMsg,
-                        GoalMsg, HelloMsg, StartMsg, TickDoneMsg, ShutdownMsg)
+                        GoalMsg, CoverageMapMsg, HelloMsg, StartMsg, TickDoneMsg, ShutdownMsg)
 }
 
 
@@ -749,6 +808,15 @@ def _decode_body(h: Header, data: bytes) -> Message:  # noqa: C901 - one branch 
         flat = struct.unpack_from(f"<{3 * n}d", data, s.size)
         poses = tuple(Pose(flat[i], flat[i + 1], flat[i + 2]) for i in range(0, 3 * n, 3))
         return TruthMsg(tick, time_s, poses)
+    if t == MsgType.COVERAGE_MAP:
+        if len(data) < s.size:
+            raise LengthError(f"CoverageMapMsg: {len(data)} bytes, at least {s.size}")
+        f = s.unpack_from(data)[5:]
+        n = f[1] * f[2]
+        if n > MAX_MAP_CELLS:
+            raise CountError(f"CoverageMapMsg: {f[1]} x {f[2]} cells, at most {MAX_MAP_CELLS}")
+        _exact(cls, data, s.size + n)
+        return CoverageMapMsg(*f, data[s.size:])
     _exact(cls, data, s.size)
     f = s.unpack(data)[5:]
     if t == MsgType.MEASUREMENT:
@@ -836,6 +904,7 @@ __all__ = [
     "MAGIC", "PROTOCOL_VERSION", "MAX_ROBOTS", "MAX_GYRO_SAMPLES", "NO_ROBOT", "HEADER", "HEADER_SIZE",
     "MsgType", "Role", "HaltReason", "ShutdownReason", "ClockMode", "Header", "Message",
     "SensorMsg", "MeasurementMsg", "CommandMsg", "StateMsg", "TelemetryMsg", "TruthMsg", "GoalMsg",
+    "CoverageMapMsg", "MAX_MAP_CELLS",
     "HelloMsg", "StartMsg", "TickDoneMsg", "ShutdownMsg", "MESSAGE_CLASSES", "MocapPacket",
     "covariance_upper", "covariance_matrix", "decode", "decode_with_header", "decode_header",
     "decode_datagram", "decode_mocap", "encode_mocap", "is_project_datagram", "ProtocolError",

@@ -20,7 +20,10 @@ With agents (the full stack), from their TELEMETRY:
   plots/command/<id>/{v,omega}     the command the agent sent [m/s, rad/s]
   plots/est_error/<id>             |estimate - truth| [m]
 With coverage enabled:
-  coverage/global                  global coverage heat map (8-bit PNG, colour-mapped; y up)
+  coverage/global                  global coverage heat map from the true poses (8-bit grey PNG,
+                                   0 = empty, 255 = C*; y up), every coverage.record_every_s
+  coverage/robots/<id>             each coverage robot's own map, as its agent knows it (merges
+                                   included), from its COVERAGE_MAP datagrams
   plots/coverage_error             normalised coverage error
   plots/robot_distances/<a>-<b>    robot-robot distance, with plots/robot_distances/level_{r,R,R_hat}
   plots/obstacle_distances/<a>-<o> robot-obstacle distance, with level_{r,R}
@@ -75,7 +78,12 @@ class Recorder:
                 rrb.Horizontal(
                     rrb.Vertical(
                         rrb.Spatial3DView(origin="world", name="Trajectories", time_ranges=[trail]),
-                        rrb.Spatial2DView(origin="coverage", name="Coverage (global map)"),
+                        rrb.Horizontal(
+                            rrb.Spatial2DView(origin="coverage/global", name="Coverage (global map)"),
+                            *[rrb.Spatial2DView(origin=f"coverage/robots/{r.id}", name=f"{r.id}'s own map")
+                              for r in self.scn.robots if r.agent.controller == "coverage"],
+                        ),
+                        row_shares=[3, 2],
                     ),
                     rrb.Vertical(
                         rrb.TimeSeriesView(origin="plots/robot_distances", name="Robot-robot distance [m]"),

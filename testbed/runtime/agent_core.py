@@ -15,7 +15,10 @@ import numpy as np
 from ..control.base import Pose
 from ..estimation.fusion import AgentEstimator, FusionConfig
 from ..mocap.frames import MocapTransform
-from ..protocol.codec import CommandMsg, HaltReason, StateMsg, TelemetryMsg, covariance_upper
+import math
+
+from ..protocol.codec import (MAX_MAP_CELLS, CommandMsg, CoverageMapMsg, HaltReason, StateMsg, TelemetryMsg,
+                              covariance_upper)
 
 
 class AgentCore:
@@ -77,6 +80,21 @@ class AgentCore:
             calibrating=self.est.calibrating,
         )
         return command, state, telemetry
+
+    def coverage_map_msg(self, tick: int, t_s: float) -> CoverageMapMsg | None:
+        """The controller's own coverage map as a COVERAGE_MAP, or None if it keeps none. A grid
+        too large for one datagram is sent every s-th cell (the recording is a picture)."""
+        cmap = self.controller.coverage_map()
+        if cmap is None:
+            return None
+        levels = cmap.levels_u8()
+        stride = math.ceil(math.sqrt(levels.size / MAX_MAP_CELLS))
+        if stride > 1:
+            levels = levels[::stride, ::stride]
+            while levels.size > MAX_MAP_CELLS:  # ceil of the rows and columns can overshoot
+                stride += 1
+                levels = cmap.levels_u8()[::stride, ::stride]
+        return CoverageMapMsg.from_levels(self.index, tick, t_s, cmap.c_star, levels)
 
     def _apply_mocap(self, t: float, pkt) -> None:
         # The thesis robots took the other robots' poses from the same mocap packet.

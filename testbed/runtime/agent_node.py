@@ -45,6 +45,7 @@ def main(argv=None) -> int:
     hz = scn.physics.control_hz
     share_every = max(1, round(hz / robot.agent.share_hz))
     telemetry_every = max(1, round(hz / scn.outputs.record_hz))
+    map_every = max(1, round(hz * scn.coverage.record_every_s))
     last_tick = int(round(scn.duration_s * hz)) - 1  # its counters are the run's final figures
     with Endpoint(me.host, me.port, allow=[e.address for e in eps], accept_mocap=True, n_robots=n, n_trackables=n) as ep:
         gc.freeze()  # start-up objects live for the whole run: keep the cyclic GC off them
@@ -84,6 +85,10 @@ def main(argv=None) -> int:
                             ep.send(state, p)
                     if msg.tick % telemetry_every == 0 or msg.tick == last_tick:
                         ep.send(telemetry, recorder)
+                    if msg.tick % map_every == 0 or msg.tick == last_tick:
+                        cmap = core.coverage_map_msg(msg.tick, msg.time_s)
+                        if cmap is not None:
+                            ep.send(cmap, recorder)
                 elif isinstance(msg, StateMsg):
                     core.on_state(msg)
                 elif isinstance(msg, CommandMsg):

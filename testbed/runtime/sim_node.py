@@ -35,7 +35,7 @@ from .._signals import sigterm_as_interrupt
 from ..drive.script import make_drive
 from ..metrics import RunMetrics
 from ..protocol.codec import (ClockMode, CommandMsg, HelloMsg, Role, SensorMsg, ShutdownMsg, ShutdownReason,
-                              StartMsg, TelemetryMsg, TickDoneMsg, TruthMsg, covariance_matrix, MAX_GYRO_SAMPLES)
+                              StartMsg, TelemetryMsg, TickDoneMsg, CoverageMapMsg, TruthMsg, covariance_matrix, MAX_GYRO_SAMPLES)
 from ..scenario import Scenario, dump_scenario
 from ..sim.simulator import Simulator
 from ..transport.endpoints import EndpointInfo, write_endpoints
@@ -375,6 +375,10 @@ class _Run:
         datagrams = self.rec_ep.poll(wait_s) if wait_s else self.rec_ep.recv_all()
         for d in datagrams:
             m = d.message
+            if type(m) is CoverageMapMsg and d.addr == self.agent_addr.get(m.robot_index):
+                if recorder:
+                    recorder.log_heatmap(m.time_s, m.levels(), entity=f"coverage/robots/{self.robots[m.robot_index].id}")
+                continue
             if not isinstance(m, TelemetryMsg) or d.addr != self.agent_addr.get(m.robot_index):
                 continue
             r = self.robots[m.robot_index]

@@ -20,6 +20,8 @@ from testbed.protocol import (
     ClockMode,
     CommandMsg,
     CountError,
+    CoverageMapMsg,
+    MAX_MAP_CELLS,
     FieldValueError,
     GoalMsg,
     HaltReason,
@@ -67,6 +69,9 @@ SAMPLES = [
     TruthMsg(5, 0.05, ()),
     TruthMsg(5, 0.05, np.arange(3 * MAX_ROBOTS, dtype=float).reshape(-1, 3)),
     GoalMsg(0, 1.0, -2.0, 3.5),
+    CoverageMapMsg(2, 1, 1, 0, 0.0, 1.0, b"\x07"),
+    CoverageMapMsg.from_levels(0, 99, 1.5, 40.0, np.arange(160 * 160).reshape(160, 160) % 256),
+    CoverageMapMsg(255, 1, MAX_MAP_CELLS, 1, 1.0, 1e-3, bytes(MAX_MAP_CELLS)),
     HelloMsg(Role.MOCAP, NO_ROBOT, 65535),
     HelloMsg(Role.AGENT, 255, 0),
     StartMsg(2**32 - 1, ClockMode.REALTIME, MAX_ROBOTS, 10, 0.1, 50.0, 500.0, 120.0, 0.25),
@@ -309,3 +314,28 @@ def test_mocap_through_the_protocol_module():
     bad[8:12] = struct.pack("<f", 200.0)
     with pytest.raises(MocapError, match="yaw outside"):
         decode_mocap(bytes(bad))
+
+
+def test_coverage_map_levels_and_limits():
+    levels = (np.arange(12).reshape(3, 4) * 20).astype(np.uint8)
+    m = decode(CoverageMapMsg.from_levels(1, 5, 0.5, 40.0, levels).encode())
+    np.testing.assert_array_equal(m.levels(), levels)
+    with pytest.raises(CountError):
+        CoverageMapMsg(0, 2, MAX_MAP_CELLS, 0, 0.0, 1.0, bytes(2 * MAX_MAP_CELLS))
+    with pytest.raises(FieldValueError):
+        CoverageMapMsg(0, 2, 2, 0, 0.0, 1.0, bytes(3))  # cells disagree with rows x cols
+    with pytest.raises(FieldValueError):
+        CoverageMapMsg(0, 1, 1, 0, 0.0, 0.0, b"\x00")  # full scale must be > 0
+    good = CoverageMapMsg(0, 2, 2, 0, 0.0, 1.0, bytes(4)).encode()
+    with pytest.raises(LengthError):
+        decode(good[:-1])  # fewer cells than rows x cols
+    with pytest.raises(LengthError):
+        decode(good + b"\x00")
+    huge = bytearray(good)
+    huge[14:18] = (300).to_bytes(2, "little") + (300).to_bytes(2, "little")
+    with pytest.raises(CountError):
+        decode(bytes(huge))
+    zero = bytearray(good)
+    zero[14:16] = (0).to_bytes(2, "little")
+    with pytest.raises(FieldValueError):
+        decode(bytes(zero[:-4]))

@@ -16,6 +16,7 @@ import numpy as np
 from testbed.protocol import (
     ClockMode,
     CommandMsg,
+    CoverageMapMsg,
     GoalMsg,
     HaltReason,
     HelloMsg,
@@ -53,6 +54,8 @@ EXAMPLES = {
                               halt_reason=HaltReason.CALIBRATING, calibrating=True),
     "TRUTH": TruthMsg(tick=250, time_s=2.5, poses=((1.0, 2.0, 0.5), (3.0, 4.0, -1.0))),
     "GOAL": GoalMsg(robot_index=1, time_s=5.0, goal_x_m=2.5, goal_y_m=1.25),
+    "COVERAGE_MAP": CoverageMapMsg(robot_index=1, rows=2, cols=3, tick=200, time_s=2.0, full_scale=40.0,
+                                   cells=bytes([0, 64, 128, 192, 255, 10])),
     "HELLO": HelloMsg(role=Role.AGENT, robot_index=1, listen_port=40125),
     "START": StartMsg(run_id=7, mode=ClockMode.LOCKSTEP, n_robots=3, first_tick=0, t0_s=0.0,
                       control_hz=100.0, physics_hz=1000.0, mocap_hz=100.0, tick_timeout_s=0.5),

@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from testbed.recording.readback import entity_rows, scalar_series
+from testbed.recording.readback import entity_rows, heatmaps, scalar_series
 from testbed.runner import run_scenario
 from testbed.scenario import load_scenario
 
@@ -35,6 +35,17 @@ def test_exp1_short_run_is_safe_and_covers(tmp_path):
         assert ent in rows, ent
     assert rows["/coverage/global"] >= 25 / scn.coverage.record_every_s  # one heat map per period
     assert (tmp_path / "summary.png").stat().st_size > 20_000
+    # Each robot's own map, as its agent knew it: it came over UDP at the same period, and after
+    # merging with peers in proximity it holds what the team covered, not only its own track.
+    glob = heatmaps(tmp_path / "recording.rrd", "/coverage/global")[1][-1]
+    covered = glob > 0
+    for rid in ("r1", "r2", "r3"):
+        t_own, maps = heatmaps(tmp_path / "recording.rrd", f"/coverage/robots/{rid}")
+        assert len(maps) >= 25 / scn.coverage.record_every_s and t_own[-1] > 24.9
+        own = maps[-1] > 0
+        assert own.shape == glob.shape
+        assert (own & ~covered).sum() < 0.05 * own.sum(), f"{rid} covered cells the team never sensed"
+        assert own.sum() > 0.8 * covered.sum(), f"{rid}'s map lacks what its peers covered"
 
 
 def test_proximity_recovers_after_a_violation(tmp_path):
