@@ -59,6 +59,11 @@ class Controller(ABC):
     def reset(self) -> None:
         """Forget internal state (integrators, progress); default: nothing to forget."""
 
+    def set_goal(self, x_m: float, y_m: float) -> bool:
+        """A new goal position from outside (a GOAL datagram of the fusion centre), arena frame;
+        returns False when this controller takes no goals (the default)."""
+        return False
+
     def coverage_map(self):
         """The controller's own cumulative coverage map (a ``testbed.coverage.CoverageMap``) for
         the recording, or None for controllers that keep none (the default)."""

@@ -139,6 +139,17 @@ class RandomWaypoints:
         self._last = None
 
 
+class ExternalGoals:
+    """No waypoints of its own: goals arrive through ``WaypointController.set_goal`` (GOAL
+    datagrams of a tracking fusion centre); the robot stops at a goal until the next arrives."""
+
+    def next(self) -> None:
+        return None
+
+    def reset(self) -> None:
+        pass
+
+
 class WaypointController(Controller):
     """Go to each waypoint in turn; stops (and sets ``finished``) when the source runs out.
 
@@ -147,7 +158,7 @@ class WaypointController(Controller):
 
     name = "waypoint"
 
-    def __init__(self, source: WaypointList | RandomWaypoints, gains: WaypointGains | None = None) -> None:
+    def __init__(self, source: WaypointList | RandomWaypoints | ExternalGoals, gains: WaypointGains | None = None) -> None:
         self.source = source
         self.gains = gains if gains is not None else WaypointGains()
         self.reset()
@@ -159,6 +170,16 @@ class WaypointController(Controller):
         self.reached = 0
         self._integral = 0.0
         self._last_t: float | None = None
+
+    def set_goal(self, x_m: float, y_m: float) -> bool:
+        """Drive to (x_m, y_m) now, in place of the current waypoint."""
+        if not (math.isfinite(x_m) and math.isfinite(y_m)):
+            raise ValueError(f"WaypointController.set_goal: expected a finite position, got ({x_m!r}, {y_m!r})")
+        if self.target is None or math.dist(self.target, (x_m, y_m)) > 0.0:
+            self._integral = 0.0
+        self.target = (float(x_m), float(y_m))
+        self.finished = False
+        return True
 
     def _advance(self) -> None:
         self.reached += 1
@@ -204,22 +225,28 @@ def _clip(value: float, limit: float) -> float:
     return max(-limit, min(limit, value))
 
 
-_PARAM_KEYS = {"waypoints", "region", "cycle", "min_step_m"} | {f.name for f in fields(WaypointGains)}
+_PARAM_KEYS = {"waypoints", "region", "goals", "cycle", "min_step_m"} | {f.name for f in fields(WaypointGains)}
 
 
 def waypoint_from_params(params: Mapping[str, object], rng: np.random.Generator | None) -> WaypointController:
     """Build from plain data (a scenario's controller block).
 
-    Exactly one of ``waypoints`` ([[x, y], …], m) or ``region`` ([x_min, x_max, y_min, y_max], m;
-    needs ``rng``); ``cycle`` (bool, list only, default False); ``min_step_m`` (region only);
+    Exactly one of ``waypoints`` ([[x, y], …], m), ``region`` ([x_min, x_max, y_min, y_max], m;
+    needs ``rng``) or ``goals: messages`` (goals set from outside, see ``ExternalGoals``); ``cycle`` (bool, list only, default False); ``min_step_m`` (region only);
     any ``WaypointGains`` field. Unknown keys are an error, not silently ignored.
     """
     unknown = set(params) - _PARAM_KEYS
     if unknown:
         raise ValueError(f"waypoint controller: unknown parameter(s) {sorted(unknown)}; allowed: {sorted(_PARAM_KEYS)}")
-    if ("waypoints" in params) == ("region" in params):
-        raise ValueError("waypoint controller: give exactly one of 'waypoints' or 'region'")
+    if sum(k in params for k in ("waypoints", "region", "goals")) != 1:
+        raise ValueError("waypoint controller: give exactly one of 'waypoints', 'region' or 'goals: messages'")
     gains = WaypointGains(**{k: float(v) for k, v in params.items() if k in {f.name for f in fields(WaypointGains)}})
+    if "goals" in params:
+        if params["goals"] != "messages":
+            raise ValueError(f"waypoint controller: goals must be 'messages' (GOAL datagrams), got {params['goals']!r}")
+        if "cycle" in params or "min_step_m" in params:
+            raise ValueError("waypoint controller: 'cycle' and 'min_step_m' do not apply to goals: messages")
+        return WaypointController(ExternalGoals(), gains)
     if "waypoints" in params:
         if "min_step_m" in params:
             raise ValueError("waypoint controller: 'min_step_m' applies to 'region' only")
@@ -239,6 +266,7 @@ def waypoint_from_params(params: Mapping[str, object], rng: np.random.Generator 
 
 
 __all__ = [
+    "ExternalGoals",
     "RandomWaypoints",
     "WaypointController",
     "WaypointGains",

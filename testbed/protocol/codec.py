@@ -79,6 +79,7 @@ class MsgType(IntEnum):
     TRUTH = 6
     GOAL = 7
     COVERAGE_MAP = 8
+    TRACK = 9
     HELLO = 16
     START = 17
     TICK_DONE = 18
@@ -632,6 +633,67 @@ class CoverageMapMsg(Message):
         return (self.robot_index,)
 
 
+_UPPER4 = [(i, j) for i in range(4) for j in range(i, 4)]
+
+
+@dataclass(frozen=True, slots=True)
+class TrackMsg(Message):
+    """TRACK, fusion centre → recorder once per tracking period: the target estimate.
+
+    target_index: the tracked robot. observations: measurements fused this period (uint16).
+    tick, time_s: the measurement time t_k. x_m, y_m, vx_mps, vy_mps: x̂(k|k), arena frame.
+    covariance: its 4 × 4 covariance as the 10 upper-triangle entries row by row (xx, xy, xvx,
+    xvy, yy, yvx, yvy, vxvx, vxvy, vyvy; variances >= 0). objective_m2: the plan's predicted
+    tr(P_pp(k+1|k+1)) (>= 0).
+    """
+
+    TYPE: ClassVar[MsgType] = MsgType.TRACK
+    _S: ClassVar[struct.Struct] = struct.Struct("<" + _HDR + "HHQddddd10dd")
+
+    target_index: int
+    observations: int
+    tick: int
+    time_s: float
+    x_m: float
+    y_m: float
+    vx_mps: float
+    vy_mps: float
+    covariance: tuple[float, ...]
+    objective_m2: float
+
+    def __post_init__(self) -> None:
+        _robot(self, "target_index")
+        _int(self, "observations", 0, 2**16)
+        _int(self, "tick", 0, _U64)
+        _float(self, "time_s", nonneg=True)
+        for name in ("x_m", "y_m", "vx_mps", "vy_mps"):
+            _float(self, name)
+        c = _floats(self, "covariance", 10)
+        if min(c[0], c[4], c[7], c[9]) < 0.0:
+            raise _bad(type(self), "covariance", c, "non-negative variances (entries 0, 4, 7, 9)")
+        _float(self, "objective_m2", nonneg=True)
+
+    @staticmethod
+    def upper(P) -> tuple[float, ...]:
+        """The 10 entries sent for a symmetric 4 × 4 matrix."""
+        P = np.asarray(P, dtype=float)
+        return tuple(float(P[i, j]) for i, j in _UPPER4)
+
+    def matrix(self) -> np.ndarray:
+        """The symmetric 4 × 4 covariance."""
+        P = np.zeros((4, 4))
+        for (i, j), v in zip(_UPPER4, self.covariance):
+            P[i, j] = P[j, i] = v
+        return P
+
+    def _fixed(self) -> tuple:
+        return (self.target_index, self.observations, self.tick, self.time_s, self.x_m, self.y_m, self.vx_mps,
+                self.vy_mps, *self.covariance, self.objective_m2)
+
+    def robot_indices(self) -> tuple[int, ...]:
+        return (self.target_index,)
+
+
 def _role_robot(obj: object) -> None:
     role = _enum(obj, "role", Role)
     if role == Role.AGENT:
@@ -750,7 +812,7 @@ class ShutdownMsg(Message):
 
 MESSAGE_CLASSES: dict[int, type[Message]] = {
     c.TYPE: c for c in (SensorMsg, MeasurementMsg, CommandMsg, StateMsg, TelemetryMsg, TruthMsg,
-                        GoalMsg, CoverageMapMsg, HelloMsg, StartMsg, TickDoneMsg, ShutdownMsg)
+                        GoalMsg, CoverageMapMsg, TrackMsg, HelloMsg, StartMsg, TickDoneMsg, ShutdownMsg)
 }
 
 
@@ -824,6 +886,8 @@ def _decode_body(h: Header, data: bytes) -> Message:  # noqa: C901 - one branch 
         return MeasurementMsg(f[0], f[1], f[2], f[3],
                               f[5] if f[4] & FLAG_HAS_RANGE else None,
                               f[6] if f[4] & FLAG_HAS_BEARING else None)
+    if t == MsgType.TRACK:
+        return TrackMsg(*f[:8], f[8:18], f[18])
     if t == MsgType.COMMAND:
         _flags(cls, f[4], FLAG_HALTED)
         msg = CommandMsg(f[0], f[1], f[2], f[3], f[5])
@@ -904,7 +968,7 @@ __all__ = [
     "MAGIC", "PROTOCOL_VERSION", "MAX_ROBOTS", "MAX_GYRO_SAMPLES", "NO_ROBOT", "HEADER", "HEADER_SIZE",
     "MsgType", "Role", "HaltReason", "ShutdownReason", "ClockMode", "Header", "Message",
     "SensorMsg", "MeasurementMsg", "CommandMsg", "StateMsg", "TelemetryMsg", "TruthMsg", "GoalMsg",
-    "CoverageMapMsg", "MAX_MAP_CELLS",
+    "CoverageMapMsg", "MAX_MAP_CELLS", "TrackMsg",
     "HelloMsg", "StartMsg", "TickDoneMsg", "ShutdownMsg", "MESSAGE_CLASSES", "MocapPacket",
     "covariance_upper", "covariance_matrix", "decode", "decode_with_header", "decode_header",
     "decode_datagram", "decode_mocap", "encode_mocap", "is_project_datagram", "ProtocolError",

@@ -28,6 +28,13 @@ With coverage enabled:
   plots/robot_distances/<a>-<b>    robot-robot distance, with plots/robot_distances/level_{r,R,R_hat}
   plots/obstacle_distances/<a>-<o> robot-obstacle distance, with level_{r,R}
   world/markers                    trajectory start (circle) and end (cross) markers
+With tracking enabled, from the fusion centre's TRACK and GOAL datagrams (once per period):
+  world/tracking/estimate          target estimate, with /ellipse its 3-sigma position ellipse
+  world/tracking/goals/<id>        each sensor's planned next sensing location
+  plots/tracking/error             |estimate - true target position| [m]
+  plots/tracking/trace             tr(P_pp) of the estimate [m^2], with /planned the plan's prediction
+  plots/tracking/nees              e^T P_pp^-1 e (2 degrees of freedom)
+  plots/tracking/distance/<id>     true sensor-target distance [m] (rho is the planner's minimum)
 """
 
 from __future__ import annotations
@@ -89,6 +96,21 @@ class Recorder:
                         rrb.TimeSeriesView(origin="plots/robot_distances", name="Robot-robot distance [m]"),
                         rrb.TimeSeriesView(origin="plots/obstacle_distances", name="Robot-obstacle distance [m]"),
                         rrb.TimeSeriesView(origin="plots/coverage_error", name="Normalised coverage error"),
+                    ),
+                    column_shares=[3, 2],
+                ),
+                collapse_panels=True,
+            )
+        if self.scn.tracking.enabled:
+            return rrb.Blueprint(
+                rrb.Horizontal(
+                    rrb.Spatial3DView(origin="world", name="Target, estimate (3-sigma), sensors and their goals",
+                                      time_ranges=[trail]),
+                    rrb.Vertical(
+                        rrb.TimeSeriesView(origin="plots/tracking/error", name="Tracking error [m]"),
+                        rrb.TimeSeriesView(origin="plots/tracking/trace", name="tr(P_pp) [m^2]"),
+                        rrb.TimeSeriesView(origin="plots/tracking/nees", name="NEES (2 dof)"),
+                        rrb.TimeSeriesView(origin="plots/tracking/distance", name="Sensor-target distance [m]"),
                     ),
                     column_shares=[3, 2],
                 ),
@@ -180,6 +202,30 @@ class Recorder:
             for name, values in (("command/{}/v", cmd[:, 0]), ("command/{}/omega", cmd[:, 1]), ("est_error/{}", err)):
                 rr.send_columns(f"plots/{name.format(rid)}", indexes=idx, recording=rec,
                                 columns=rr.Scalars.columns(scalars=values))
+
+    def add_track(self, t_s: float, est_xy: np.ndarray, P_pp: np.ndarray, error_m: float, nees: float,
+                  planned_trace_m2: float, sensor_distances: dict[str, float]) -> None:
+        """One fusion-centre estimate (a few per second: logged directly) and the true
+        sensor-target distances at its time."""
+        rec = self.rec
+        rec.set_time(TIMELINE, duration=t_s)
+        xyz = [est_xy[0], est_xy[1], 0.02]
+        vals, vecs = np.linalg.eigh(P_pp)
+        ang = np.arctan2(vecs[1, 1], vecs[0, 1]) / 2
+        rec.log("world/tracking/estimate", rr.Points3D([xyz], colors=[[255, 0, 255]], radii=0.03, labels=["estimate"]))
+        rec.log("world/tracking/estimate/ellipse", rr.Ellipsoids3D(
+            centers=[xyz], half_sizes=[[3 * np.sqrt(max(vals[1], 0)), 3 * np.sqrt(max(vals[0], 0)), 1e-3]],
+            quaternions=[[0, 0, np.sin(ang), np.cos(ang)]], colors=[[255, 0, 255]]))
+        for name, v in (("error", error_m), ("trace", float(np.trace(P_pp))), ("trace/planned", planned_trace_m2),
+                        ("nees", nees)):
+            rec.log(f"plots/tracking/{name}", rr.Scalars(v))
+        for rid, d in sensor_distances.items():
+            rec.log(f"plots/tracking/distance/{rid}", rr.Scalars(d))
+
+    def add_goal(self, t_s: float, rid: str, index: int, goal_xy: tuple[float, float]) -> None:
+        self.rec.set_time(TIMELINE, duration=t_s)
+        self.rec.log(f"world/tracking/goals/{rid}", rr.Points3D([[goal_xy[0], goal_xy[1], 0.01]], colors=[robot_color(index)],
+                                                                  radii=0.02))
 
     def add_coverage(self, t_s: float, error: float, d_pairs: np.ndarray, d_obst: np.ndarray) -> None:
         self._cov.append((t_s, error, d_pairs.copy(), d_obst.ravel().copy()))

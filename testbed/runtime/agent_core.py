@@ -17,13 +17,16 @@ from ..estimation.fusion import AgentEstimator, FusionConfig
 from ..mocap.frames import MocapTransform
 import math
 
-from ..protocol.codec import (MAX_MAP_CELLS, CommandMsg, CoverageMapMsg, HaltReason, StateMsg, TelemetryMsg,
-                              covariance_upper)
+from ..protocol.codec import (MAX_MAP_CELLS, CommandMsg, CoverageMapMsg, GoalMsg, HaltReason, MeasurementMsg,
+                              StateMsg, TelemetryMsg, TrackMsg, covariance_upper)
 
 
 class AgentCore:
+    """fusion_centre: a ``testbed.tracking.FusionCentre`` when this agent is a tracking team's
+    fusion centre (then ``outbox`` collects, per SENSOR, the GOALs and the TRACK it produced)."""
+
     def __init__(self, robot_index: int, fusion: FusionConfig, controller, transform: MocapTransform,
-                 lockstep: bool = True):
+                 lockstep: bool = True, fusion_centre=None):
         self.index = robot_index
         self.est = AgentEstimator(fusion)
         self.controller = controller
@@ -36,9 +39,22 @@ class AgentCore:
         self.halts = 0
         self.halt_log: list[tuple[float, str]] = []
         self.deadline_misses = 0
+        self.fusion_centre = fusion_centre
+        self.pending_measurements: list[MeasurementMsg] = []
+        self.pending_goals: list[GoalMsg] = []
+        self.goals_applied = 0
+        self.outbox: list = []
 
     def on_mocap(self, packet) -> None:
         self.pending_mocap.append(packet)
+
+    def on_measurement(self, msg: MeasurementMsg) -> None:
+        if self.fusion_centre is not None:
+            self.pending_measurements.append(msg)
+
+    def on_goal(self, msg: GoalMsg) -> None:
+        if msg.robot_index == self.index:
+            self.pending_goals.append(msg)
 
     def on_state(self, msg: StateMsg) -> None:
         if msg.robot_index != self.index:
@@ -52,6 +68,14 @@ class AgentCore:
         self.pending_mocap = [p for p in self.pending_mocap if self.lockstep and p.frame >= msg.tick]
         for pkt in due:
             self._apply_mocap(t, pkt)
+
+        # A GOAL planned at t_k acts from the next tick on, whichever datagram the OS handed over
+        # first (the fusion centre sends its GOALs before its COMMAND, so they are queued by then).
+        due_goals = [g for g in self.pending_goals if not self.lockstep or g.time_s < t]
+        self.pending_goals = [g for g in self.pending_goals if self.lockstep and g.time_s >= t]
+        for g in due_goals:
+            if self.controller.set_goal(g.goal_x_m, g.goal_y_m):
+                self.goals_applied += 1
 
         if self.est.calibrating:
             reason = HaltReason.CALIBRATING
@@ -69,6 +93,7 @@ class AgentCore:
             v, w = float(cmd.v_mps), float(cmd.omega_radps)
         else:
             v, w = 0.0, 0.0
+        self.outbox = self._fuse(msg.tick, t) if self.fusion_centre is not None else []
         cov = covariance_upper(self.est.covariance)
         command = CommandMsg(self.index, msg.tick, v, w, halt_reason=reason)
         state = StateMsg(self.index, t, x, y, yaw, cov, calibrating=self.est.calibrating, halted=reason != HaltReason.NONE)
@@ -80,6 +105,35 @@ class AgentCore:
             calibrating=self.est.calibrating,
         )
         return command, state, telemetry
+
+    def _fuse(self, tick: int, t: float) -> list:
+        """Fuse the measurements taken at or before this tick (the simulator sends a period's
+        before its SENSOR) with the sensors' poses known now, and plan the next period."""
+        due = [m for m in self.pending_measurements if m.tick <= tick]
+        if not due:
+            return []
+        self.pending_measurements = [m for m in self.pending_measurements if m.tick > tick]
+        from .tracking_link import measurement_vector
+        fc = self.fusion_centre
+        latest = {m.sensor_index: m for m in sorted(due, key=lambda m: m.tick)}
+        poses = {}
+        for i in fc.sensors:
+            if i == self.index:
+                if self.est.initialised:  # before its first mocap pose the estimate is no pose at all
+                    poses[i] = np.array(self.est.state, dtype=float)
+            elif i in self.peers:
+                p = self.peers[i]
+                poses[i] = np.array([p.x_m, p.y_m, p.yaw_rad])
+        z = {i: measurement_vector(m, fc.sensors[i].model) for i, m in latest.items() if i in fc.sensors}
+        step = fc.step(max(m.time_s for m in due), z, poses)
+        target = due[0].target_index
+        out: list = [GoalMsg(i, t, float(g[0]), float(g[1])) for i, g in sorted(step.goals.items())]
+        for g in out:
+            self.on_goal(g)
+        x = step.x
+        out.append(TrackMsg(target, step.n_observations, max(m.tick for m in due), step.t_s, float(x[0]), float(x[1]),
+                            float(x[2]), float(x[3]), TrackMsg.upper(step.P), max(0.0, step.objective)))
+        return out
 
     def coverage_map_msg(self, tick: int, t_s: float) -> CoverageMapMsg | None:
         """The controller's own coverage map as a COVERAGE_MAP, or None if it keeps none. A grid

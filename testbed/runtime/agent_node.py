@@ -16,7 +16,8 @@ import numpy as np
 
 from ..control.registry import create
 from ..mocap.packet import MocapPacket
-from ..protocol.codec import (CommandMsg, HelloMsg, Role, SensorMsg, ShutdownMsg, StartMsg, StateMsg)
+from ..protocol.codec import (CommandMsg, GoalMsg, HelloMsg, MeasurementMsg, Role, SensorMsg, ShutdownMsg, StartMsg,
+                              StateMsg)
 from ..transport.endpoints import read_endpoints
 from ..transport.udp import Endpoint
 from .agent_core import AgentCore
@@ -37,11 +38,18 @@ def main(argv=None) -> int:
     me = next(e for e in eps if e.role == Role.AGENT and e.robot_id == index)
     sim = next(e for e in eps if e.role == Role.SIM).address
     recorder = next(e for e in eps if e.role == Role.RECORDER).address
-    peers = [e.address for e in eps if e.role == Role.AGENT and e.robot_id != index]
+    agents = {e.robot_id: e.address for e in eps if e.role == Role.AGENT}
+    peers = [a for i, a in agents.items() if i != index]
     n = len(scn.robots)
     rng = np.random.default_rng(seeds(scn)[f"agent{index}"])
+    fc, fusion_addr = None, None
+    if scn.tracking.enabled:
+        fusion_addr = agents.get(scn.fusion_index)
+        if index == scn.fusion_index:
+            from .tracking_link import fusion_centre
+            fc = fusion_centre(scn, np.random.default_rng(seeds(scn)["tracking"].spawn(1)[0]))
     core = AgentCore(index, fusion_config(scn, robot), create(robot.agent.controller, controller_params(scn, index), rng),
-                     mocap_transform(scn), lockstep=scn.runtime.clock == "lockstep")
+                     mocap_transform(scn), lockstep=scn.runtime.clock == "lockstep", fusion_centre=fc)
     hz = scn.physics.control_hz
     share_every = max(1, round(hz / robot.agent.share_hz))
     telemetry_every = max(1, round(hz / scn.outputs.record_hz))
@@ -70,7 +78,7 @@ def main(argv=None) -> int:
                     started = True
                 elif isinstance(msg, ShutdownMsg):
                     cpu = time.process_time()
-                    print(f"agent {index}: {core.est.mocap_received} mocap packets, cpu {cpu:.2f} s "
+                    print(f"agent {index}: {core.est.mocap_received} mocap packets, {core.goals_applied} goals, cpu {cpu:.2f} s "
                           f"({cpu - cpu_at_start:.2f} s after START)", flush=True)
                     return 0
                 elif isinstance(msg, SensorMsg):
@@ -78,6 +86,11 @@ def main(argv=None) -> int:
                         continue
                     started = True
                     command, state, telemetry = core.on_sensor(msg)
+                    # GOALs first: queued at the sensors before the simulator can start the next tick.
+                    for out in core.outbox:
+                        if isinstance(out, GoalMsg) and out.robot_index != index and out.robot_index in agents:
+                            ep.send(out, agents[out.robot_index])
+                        ep.send(out, recorder)
                     ep.send(command, sim)
                     # Each datagram wakes its receiver: share and report at their own rates.
                     if msg.tick % share_every == 0:
@@ -91,6 +104,12 @@ def main(argv=None) -> int:
                             ep.send(cmap, recorder)
                 elif isinstance(msg, StateMsg):
                     core.on_state(msg)
+                elif isinstance(msg, MeasurementMsg):
+                    if d.addr == sim:
+                        core.on_measurement(msg)
+                elif isinstance(msg, GoalMsg):
+                    if d.addr == fusion_addr:
+                        core.on_goal(msg)
                 elif isinstance(msg, CommandMsg):
                     continue
                 elif isinstance(msg, MocapPacket):

@@ -55,8 +55,9 @@ def mocap_system(scn, rng: np.random.Generator) -> MocapSystem:
 def seeds(scn) -> dict[str, np.random.SeedSequence]:
     """Independent seed streams per process, all derived from the scenario seed."""
     root = np.random.SeedSequence(scn.seed)
-    sim, mocap, *agents = root.spawn(2 + len(scn.robots))
-    return {"sim": sim, "mocap": mocap, **{f"agent{i}": s for i, s in enumerate(agents)}}
+    # Appending a stream keeps the earlier ones: spawn's children depend only on their index.
+    sim, mocap, *agents, tracking = root.spawn(3 + len(scn.robots))
+    return {"sim": sim, "mocap": mocap, **{f"agent{i}": s for i, s in enumerate(agents)}, "tracking": tracking}
 
 
 def coverage_grid(scn):
@@ -71,6 +72,8 @@ def controller_params(scn, index: int) -> dict:
     """A robot's controller parameters, with the scenario context a coverage controller needs."""
     robot = scn.robots[index]
     params = dict(robot.agent.params)
+    if scn.tracking.enabled and robot.role == "sensor":
+        params["v_max_mps"] = robot.tracking.v_max_mps  # the planner's limit is the controller's
     if robot.agent.controller == "coverage":
         params["context"] = {
             "self_index": index,

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import gc
 import json
+import math
 import os
 import subprocess
 import sys
@@ -35,7 +36,7 @@ from .._signals import sigterm_as_interrupt
 from ..drive.script import make_drive
 from ..metrics import RunMetrics
 from ..protocol.codec import (ClockMode, CommandMsg, HelloMsg, Role, SensorMsg, ShutdownMsg, ShutdownReason,
-                              StartMsg, TelemetryMsg, TickDoneMsg, CoverageMapMsg, TruthMsg, covariance_matrix, MAX_GYRO_SAMPLES)
+                              StartMsg, TelemetryMsg, TickDoneMsg, CoverageMapMsg, GoalMsg, TrackMsg, TruthMsg, covariance_matrix, MAX_GYRO_SAMPLES)
 from ..scenario import Scenario, dump_scenario
 from ..sim.simulator import Simulator
 from ..transport.endpoints import EndpointInfo, write_endpoints
@@ -117,6 +118,9 @@ class _Run:
         self._inbox: list = []        # COMMANDs received, not yet given to the firmware
         self._last_gyro = None
         self.stale_commands = 0
+        self.tracking = None          # TrackingMetrics of a tracking run
+        self.fusion_addr = None       # the fusion centre's address (tracking)
+        self.min_target_distance: dict[str, float] = {}
 
     # ------------------------------------------------------------------ start-up
     def _spawn(self, module: str, *args) -> subprocess.Popen:
@@ -177,6 +181,15 @@ class _Run:
         metrics = RunMetrics([r.id for r in scn.robots], [o.id for o in scn.obstacles],
                              np.array([o.position_m for o in scn.obstacles]))
         drives = {i: make_drive(r) for i, r in enumerate(scn.robots) if r.drive in ("script", "idle")}
+        measurer = None
+        if scn.tracking.enabled:
+            from ..tracking.metrics import TrackingMetrics
+            from .tracking_link import MeasurementSource
+            measurer = MeasurementSource(scn, np.random.default_rng(seeds(scn)["tracking"]))
+            self.tracking = TrackingMetrics()
+            self.fusion_addr = self.agent_addr.get(scn.fusion_index)
+            target, sensors = scn.target_index, scn.sensor_indices
+            self.min_target_distance = {scn.robots[i].id: math.inf for i in sensors}
         n_ticks = int(round(scn.duration_s * scn.physics.control_hz))
         lockstep = scn.runtime.clock == "lockstep"
         interrupted, error, reason = False, None, ShutdownReason.END_OF_RUN
@@ -213,6 +226,11 @@ class _Run:
                         self.ep.send(TruthMsg(k, t, state), self.mocap_addr)
                     for i, d in drives.items():
                         sim.set_command(i, *d.command(t))
+                    if measurer is not None and measurer.due(k):
+                        # Before SENSOR(k) on the same socket: the fusion centre has them when it handles SENSOR(k).
+                        for m in measurer.measure(k, t, state):
+                            for addr in {self.fusion_addr, self.agent_addr.get(m.sensor_index)} - {None}:
+                                self.ep.send(m, addr)
                     gyro = self._last_gyro if k else np.zeros((len(scn.robots), 0))
                     counts = sim.counts()
                     for i, addr in self.agent_addr.items():
@@ -231,6 +249,11 @@ class _Run:
                         self._await_commands(sim, k)
                     self._drain_telemetry(recorder)
                     metrics.add(st)
+                    if measurer is not None:
+                        for i in sensors:
+                            rid = scn.robots[i].id
+                            d = float(np.hypot(*(st.pose[i, :2] - st.pose[target, :2])))
+                            self.min_target_distance[rid] = min(self.min_target_distance[rid], d)
                     if monitor is not None:
                         e, dp, do = monitor.add(st.t_s, st.pose[:, :2], 1.0 / scn.physics.control_hz)
                         if recorder:
@@ -262,6 +285,9 @@ class _Run:
             if recorder:
                 recorder.close(sim_t)
             result = self._result(metrics, sim, sim_t, wall, interrupted, error)
+            if measurer is not None:
+                result["tracking"] = {**self.tracking.summary(), "min_distance_to_target_m": self.min_target_distance,
+                                      "rho_m": {scn.robots[i].id: scn.robots[i].tracking.rho_m for i in sensors}}
             if monitor is not None:
                 result["coverage"] = monitor.summary()
                 if monitor.series_t:
@@ -375,6 +401,20 @@ class _Run:
         datagrams = self.rec_ep.poll(wait_s) if wait_s else self.rec_ep.recv_all()
         for d in datagrams:
             m = d.message
+            if type(m) is TrackMsg and d.addr == self.fusion_addr:
+                truth = self.truth_ring.get(m.tick)
+                if truth is not None:
+                    P = m.matrix()
+                    err, nees = self.tracking.add(m.time_s, (m.x_m, m.y_m), P[:2, :2], truth[m.target_index, :2])
+                    if recorder:
+                        dist = {self.robots[i].id: float(np.hypot(*(truth[i, :2] - truth[m.target_index, :2])))
+                                for i in self.scn.sensor_indices}
+                        recorder.add_track(m.time_s, np.array([m.x_m, m.y_m]), P[:2, :2], err, nees, m.objective_m2, dist)
+                continue
+            if type(m) is GoalMsg and d.addr == self.fusion_addr:
+                if recorder:
+                    recorder.add_goal(m.time_s, self.robots[m.robot_index].id, m.robot_index, (m.goal_x_m, m.goal_y_m))
+                continue
             if type(m) is CoverageMapMsg and d.addr == self.agent_addr.get(m.robot_index):
                 if recorder:
                     recorder.log_heatmap(m.time_s, m.levels(), entity=f"coverage/robots/{self.robots[m.robot_index].id}")

@@ -281,6 +281,43 @@ class Runtime(_Frozen):
     external_wait_s: PositiveFloat = Field(60.0, le=3600, description="Longest wait for external agents to say HELLO [s].")
 
 
+class TrackingSensor(_Frozen):
+    """A sensor robot's target sensor and motion limits for active tracking (Zhou & Roumeliotis; SPEC section 7)."""
+
+    measures: Literal["distance_bearing", "distance", "bearing"] = Field("distance_bearing", description="What the sensor measures of the target: distance and bearing, distance only or bearing only.")
+    sigma_d_m: PositiveFloat = Field(0.05, le=100, description="Distance noise standard deviation [m] (paper's robot experiment 0.05).")
+    sigma_theta_rad: PositiveFloat = Field(0.05, le=3.2, description="Bearing noise standard deviation [rad] (paper 0.05).")
+    range_m: float = Field(math.inf, gt=0, description="Sensing range [m]: beyond it the sensor does not detect the target; default unlimited (as in the paper).")
+    rho_m: PositiveFloat = Field(1.0, le=100, description="rho, the minimum distance to keep from the (predicted) target [m] (paper 1 m).")
+    v_max_mps: PositiveFloat = Field(0.12, le=5, description="Speed limit of the sensor robot [m/s] (paper 0.12): the planner's step is v_max * tracking.period_s and the waypoint controller drives at most this fast.")
+
+
+class Tracking(_Frozen):
+    """Active target tracking on the full stack (paper section VII): the simulator measures, one agent fuses and plans."""
+
+    enabled: bool = Field(False, description="Synthesise target measurements and run the fusion centre (EKF + planner).")
+    target: str | None = Field(None, description="Id of the tracked robot (role: target); default the only robot with role target.")
+    fusion: str | None = Field(None, description="Id of the sensor robot whose agent is the fusion centre; default the first sensor robot.")
+    period_s: PositiveFloat = Field(0.5, le=60, description="delta t [s]: measurement, EKF update and planning period (paper 0.5 s); a multiple of the control period.")
+    q: PositiveFloat = Field(1e-3, le=1e6, description="Acceleration noise intensity of the constant-velocity target model [m^2/s^3].")
+    x0: tuple[float, float, float, float] = Field((0.0, 0.0, 0.0, 0.0), description="Initial estimate [x, y, vx, vy] of the target, arena frame [m, m, m/s, m/s].")
+    p0_diag: tuple[float, float, float, float] = Field((1.0, 1.0, 0.04, 0.04), description="Initial covariance diagonal [m^2, m^2, m^2/s^2, m^2/s^2].")
+    method: Literal["gsr", "gbes", "gdc", "rm"] = Field("gsr", description="Planner: Gauss-Seidel relaxation (paper), or the baselines exhaustive grid search, gradient descent, random motion.")
+
+    @field_validator("x0", mode="before")
+    @classmethod
+    def _x0(cls, v):
+        return tuple(_numbers(v, 4, "[x, y, vx, vy]"))
+
+    @field_validator("p0_diag", mode="before")
+    @classmethod
+    def _p0(cls, v):
+        vals = _numbers(v, 4, "[var_x, var_y, var_vx, var_vy] variances")
+        if any(x <= 0 for x in vals):
+            raise ValueError(f"expected positive variances, got {vals}")
+        return tuple(vals)
+
+
 class ScriptSegment(_Frozen):
     """One open-loop segment: hold (v, omega) for duration_s."""
 
@@ -301,6 +338,7 @@ class Robot(_Frozen):
     model: RobotModel = Field(RobotModel(), description="Model parameters; merged key by key over the scenario's robot_model.")
     agent: Agent = Field(Agent(), description="The agent process, for drive: agent or external.")
     sensing: Sensing = Field(Sensing(), description="The robot's coverage sensing (used by coverage controllers and the global coverage map).")
+    tracking: TrackingSensor = Field(TrackingSensor(), description="The target sensor and limits of a sensor robot (role: sensor) in a tracking run.")
 
     @field_validator("pose", mode="before")
     @classmethod
@@ -347,6 +385,7 @@ class Scenario(_Frozen):
     runtime: Runtime = Runtime()
     mocap: Mocap = Mocap()
     coverage: Coverage = Coverage()
+    tracking: Tracking = Tracking()
     outputs: Outputs = Outputs()
 
     @model_validator(mode="before")
@@ -385,11 +424,57 @@ class Scenario(_Frozen):
                 raise ValueError(f"robots[{k}].agent.share_hz ({r.agent.share_hz}) must not exceed physics.control_hz ({self.physics.control_hz})")
         if len(self.robots) > 256:
             raise ValueError(f"robots: at most 256 robots, got {len(self.robots)}")
+        if self.tracking.enabled:
+            self._check_tracking()
         if self.outputs.record_hz > self.physics.control_hz:
             raise ValueError(
                 f"outputs.record_hz ({self.outputs.record_hz}) must not exceed physics.control_hz ({self.physics.control_hz})"
             )
         return self
+
+    def _check_tracking(self) -> None:
+        tr = self.tracking
+        ids = [r.id for r in self.robots]
+        targets = [r.id for r in self.robots if r.role == "target"]
+        sensors = [k for k, r in enumerate(self.robots) if r.role == "sensor"]
+        if tr.target is None and len(targets) != 1:
+            raise ValueError(f"tracking.target: name the tracked robot (robots with role target: {targets})")
+        target = tr.target if tr.target is not None else targets[0]
+        if target not in ids:
+            raise ValueError(f"tracking.target: no robot {target!r}")
+        if not sensors:
+            raise ValueError("tracking: no robot with role sensor")
+        fusion = tr.fusion if tr.fusion is not None else self.robots[sensors[0]].id
+        if fusion not in [self.robots[k].id for k in sensors]:
+            raise ValueError(f"tracking.fusion: {fusion!r} is not a sensor robot ({[self.robots[k].id for k in sensors]})")
+        for k in sensors:
+            r = self.robots[k]
+            if r.drive not in ("agent", "external"):
+                raise ValueError(f"robots[{k}].drive: a sensor robot in a tracking run needs drive agent or external, got {r.drive!r}")
+            if r.drive == "agent" and (r.agent.controller != "waypoint" or r.agent.params.get("goals") != "messages"):
+                raise ValueError(f"robots[{k}].agent: a sensor robot drives to the fusion centre's goals: "
+                                 f"controller waypoint with params.goals: messages")
+            if "v_max_mps" in r.agent.params:
+                raise ValueError(f"robots[{k}].agent.params.v_max_mps: a sensor's speed limit is robots[{k}].tracking.v_max_mps (the planner uses it too)")
+        ticks = tr.period_s * self.physics.control_hz
+        if abs(ticks - round(ticks)) > 1e-9 or round(ticks) < 1:
+            raise ValueError(f"tracking.period_s: {tr.period_s} s is not a whole number of control periods (1/{self.physics.control_hz} s)")
+
+    @property
+    def target_index(self) -> int:
+        """Index of the tracked robot (tracking enabled)."""
+        tr = self.tracking
+        return next(k for k, r in enumerate(self.robots) if r.id == tr.target or tr.target is None and r.role == "target")
+
+    @property
+    def sensor_indices(self) -> list[int]:
+        return [k for k, r in enumerate(self.robots) if r.role == "sensor"]
+
+    @property
+    def fusion_index(self) -> int:
+        """Index of the fusion centre's robot (tracking enabled)."""
+        s = self.sensor_indices
+        return next((k for k in s if self.robots[k].id == self.tracking.fusion), s[0])
 
     @property
     def distributed(self) -> bool:

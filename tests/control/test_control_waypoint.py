@@ -120,3 +120,24 @@ def test_bad_gains_and_sources():
         RandomWaypoints((1.0, 0.0, 0.0, 1.0), np.random.default_rng(0))
     with pytest.raises(ValueError, match="finite"):
         Command(float("nan"), 0.0)
+
+
+def test_goals_from_messages_stop_until_set_and_follow_each_new_goal():
+    from testbed.control.registry import create
+    c = create("waypoint", {"goals": "messages", "arrive_radius_m": 0.01, "near_radius_m": 0.1})
+    here = Pose(1.0, 1.0, 0.0)
+    assert c.compute(0.0, here, {}) == Command(0.0, 0.0)  # no goal yet: stand still
+    assert c.set_goal(1.05, 1.0)
+    ahead = c.compute(0.01, here, {})
+    assert ahead.v_mps > 0 and abs(ahead.omega_radps) < 1e-9
+    assert c.set_goal(0.95, 1.0)  # behind and within the near radius: reverse, do not turn round
+    back = c.compute(0.02, here, {})
+    assert back.v_mps < 0 and abs(back.omega_radps) < 1e-9
+    assert c.compute(0.03, Pose(0.951, 1.0, 0.0), {}) == Command(0.0, 0.0)  # reached: wait for the next
+    with pytest.raises(ValueError, match="finite"):
+        c.set_goal(float("nan"), 0.0)
+    with pytest.raises(ValueError, match="goals must be 'messages'"):
+        create("waypoint", {"goals": "radio"})
+    with pytest.raises(ValueError, match="exactly one of"):
+        create("waypoint", {"goals": "messages", "waypoints": [[0, 0]]})
+    assert not create("idle").set_goal(1.0, 1.0)  # a controller that takes no goals says so

@@ -39,6 +39,7 @@ from testbed.protocol import (
     StateMsg,
     TelemetryMsg,
     TickDoneMsg,
+    TrackMsg,
     TruthMsg,
     UnknownTypeError,
     VersionError,
@@ -70,6 +71,7 @@ SAMPLES = [
     TruthMsg(5, 0.05, np.arange(3 * MAX_ROBOTS, dtype=float).reshape(-1, 3)),
     GoalMsg(0, 1.0, -2.0, 3.5),
     CoverageMapMsg(2, 1, 1, 0, 0.0, 1.0, b"\x07"),
+    TrackMsg(3, 0, 2**64 - 1, 99.5, -1.0, 2.5, 0.1, -0.2, tuple(np.arange(10) / 10.0), 0.0),
     CoverageMapMsg.from_levels(0, 99, 1.5, 40.0, np.arange(160 * 160).reshape(160, 160) % 256),
     CoverageMapMsg(255, 1, MAX_MAP_CELLS, 1, 1.0, 1e-3, bytes(MAX_MAP_CELLS)),
     HelloMsg(Role.MOCAP, NO_ROBOT, 65535),
@@ -339,3 +341,12 @@ def test_coverage_map_levels_and_limits():
     zero[14:16] = (0).to_bytes(2, "little")
     with pytest.raises(FieldValueError):
         decode(bytes(zero[:-4]))
+
+
+def test_track_matrix_round_trip():
+    A = np.random.default_rng(0).normal(size=(4, 4))
+    P = A @ A.T
+    m = decode(TrackMsg(0, 1, 1, 0.5, 0.0, 0.0, 0.0, 0.0, TrackMsg.upper(P), 0.1).encode())
+    np.testing.assert_array_equal(m.matrix(), P)
+    with pytest.raises(FieldValueError):
+        TrackMsg(0, 1, 1, 0.5, 0.0, 0.0, 0.0, 0.0, (0.0,) * 7 + (-1.0, 0.0, 0.0), 0.1)

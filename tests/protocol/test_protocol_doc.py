@@ -29,6 +29,7 @@ from testbed.protocol import (
     StateMsg,
     TelemetryMsg,
     TickDoneMsg,
+    TrackMsg,
     TruthMsg,
     NO_ROBOT,
 )
@@ -56,6 +57,9 @@ EXAMPLES = {
     "GOAL": GoalMsg(robot_index=1, time_s=5.0, goal_x_m=2.5, goal_y_m=1.25),
     "COVERAGE_MAP": CoverageMapMsg(robot_index=1, rows=2, cols=3, tick=200, time_s=2.0, full_scale=40.0,
                                    cells=bytes([0, 64, 128, 192, 255, 10])),
+    "TRACK": TrackMsg(target_index=0, observations=2, tick=50, time_s=25.0, x_m=1.5, y_m=2.0, vx_mps=0.1,
+                      vy_mps=0.0, covariance=(0.01, 0.0, 0.0, 0.0, 0.01, 0.0, 0.0, 0.04, 0.0, 0.04),
+                      objective_m2=0.015),
     "HELLO": HelloMsg(role=Role.AGENT, robot_index=1, listen_port=40125),
     "START": StartMsg(run_id=7, mode=ClockMode.LOCKSTEP, n_robots=3, first_tick=0, t0_s=0.0,
                       control_hz=100.0, physics_hz=1000.0, mocap_hz=100.0, tick_timeout_s=0.5),

@@ -1,0 +1,39 @@
+# Zhou & Roumeliotis's robot experiment (paper section VII, SPEC section 7) on the full stack.
+# The paper's frame is shifted by (1, 1) m into the arena: the target starts at (0.23, 0.16) and
+# the sensors at (0.20, 1.69) and (2.34, 0.17) in the paper's frame. The simulator measures the
+# target (distance and bearing, sigma 0.05 m / 0.05 rad) from the true poses every 0.5 s and sends
+# the measurements over UDP; s1's agent is the fusion centre: EKF + Gauss-Seidel relaxation,
+# then a GOAL to every sensor, which drives there with the waypoint controller within v_max.
+name: tracking_two_sensors
+description: Active target tracking, two distance-and-bearing sensor robots, paper's robot experiment.
+seed: 0
+duration_s: 30
+robots:
+  - id: target
+    urdf: target
+    role: target
+    pose: [1.23, 1.16, 0.2]
+    script: [[60, 0.1, 0.02]]   # about 0.1 m/s on a gentle arc
+  - &sensor
+    id: s1
+    role: sensor
+    drive: agent
+    pose: [1.20, 2.69, -1.0]
+    agent:
+      controller: waypoint
+      # Goals are at most v_max * 0.5 s = 6 cm apart: a small arrival radius, and a speed gain
+      # that reaches v_max a few centimetres out.
+      params: {goals: messages, k_v_per_s: 8.0, arrive_radius_m: 0.01, near_radius_m: 0.1}
+    tracking: {measures: distance_bearing, sigma_d_m: 0.05, sigma_theta_rad: 0.05, rho_m: 1.0, v_max_mps: 0.12}
+  - <<: *sensor
+    id: s2
+    pose: [3.34, 1.17, 2.5]
+tracking:
+  enabled: true
+  target: target
+  fusion: s1
+  period_s: 0.5
+  q: 0.001
+  x0: [1.0, 1.0, 0.0, 0.0]          # the paper's x_T(0|0) = 0: 0.28 m from the truth
+  p0_diag: [0.1, 0.1, 0.01, 0.01]
+  method: gsr

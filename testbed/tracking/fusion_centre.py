@@ -1,0 +1,87 @@
+"""The fusion centre of a sensor team (Z §VII): one EKF on the target, one plan per period.
+
+Pure (no sockets): a process feeds it, every period δt, the measurements its sensors took at
+time t_k and the sensors' poses at t_k; it returns the estimate x̂(k|k) with its covariance and
+every sensor's next sensing location, planned on the prediction x̂(k+1|k).
+
+The scenario's initial estimate is the prior at t_0, so the first measurements update it. A
+sensor that did not detect the target this period is planned as one that will not see it
+(κ = 0): it closes in within its constraints (Z Remark 2). A sensor whose pose is unknown (no
+mocap yet) is neither fused nor planned.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from .ekf import Observation, TargetEKF
+from .models import SensorModel
+from .planner import plan_from_ekf
+
+__all__ = ["SensorSpec", "FusionStep", "FusionCentre"]
+
+
+@dataclass(frozen=True)
+class SensorSpec:
+    """One sensor robot as the fusion centre sees it: its measurement model, its minimum
+    distance to the target rho_m (m) and its speed limit v_max_mps (m/s)."""
+
+    model: SensorModel
+    rho_m: float
+    v_max_mps: float
+
+
+@dataclass(frozen=True)
+class FusionStep:
+    """The outcome of one period.
+
+    t_s: measurement time t_k (s). x: (4,) x̂(k|k). P: (4, 4) its covariance. goals: sensor
+    index -> (2,) next sensing location (arena frame, m). objective: the plan's predicted
+    tr(P_pp(k+1|k+1)) (m²). n_observations: measurements fused.
+    """
+
+    t_s: float
+    x: np.ndarray
+    P: np.ndarray
+    goals: dict[int, np.ndarray]
+    objective: float
+    n_observations: int
+
+
+class FusionCentre:
+    def __init__(self, sensors: Mapping[int, SensorSpec], x0, P0, period_s: float, q: float,
+                 method: str = "gsr", rng: np.random.Generator | None = None):
+        if not sensors:
+            raise ValueError("FusionCentre: needs at least one sensor")
+        self.sensors = dict(sensors)
+        self.period_s = float(period_s)
+        self.method = method
+        self.rng = rng
+        self.ekf = TargetEKF(np.asarray(x0, dtype=float), np.asarray(P0, dtype=float), self.period_s, q)
+
+    def step(self, t_s: float, measurements: Mapping[int, np.ndarray | None],
+             sensor_poses: Mapping[int, np.ndarray]) -> FusionStep:
+        """measurements: sensor index -> z ([d, θ], [d] or [θ] as its model says) or None (not
+        detected). sensor_poses: sensor index -> (3,) [x, y, yaw] at t_s."""
+        obs = []
+        for i, z in sorted(measurements.items()):
+            if z is not None and i in sensor_poses and i in self.sensors:
+                obs.append(Observation(self.sensors[i].model, np.asarray(sensor_poses[i], dtype=float), np.asarray(z, dtype=float)))
+        self.ekf.update(obs)
+        x, P = self.ekf.x, self.ekf.P
+        self.ekf.predict()
+        planned = [i for i in sorted(self.sensors) if i in sensor_poses]
+        goals: dict[int, np.ndarray] = {}
+        objective = float(np.trace(self.ekf.position_cov))
+        if planned:
+            specs = [self.sensors[i] for i in planned]
+            xy = np.array([np.asarray(sensor_poses[i], dtype=float)[:2] for i in planned])
+            visible = np.array([measurements.get(i) is not None for i in planned])
+            plan = plan_from_ekf(self.ekf, xy, [s.v_max_mps * self.period_s for s in specs], [s.rho_m for s in specs],
+                                 [s.model for s in specs], visible=visible, method=self.method, rng=self.rng)
+            goals = {i: plan.positions[k] for k, i in enumerate(planned)}
+            objective = plan.objective
+        return FusionStep(float(t_s), x, P, goals, objective, len(obs))
