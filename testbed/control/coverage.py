@@ -12,7 +12,9 @@ Parameters (scenario `agent.params`, thesis values by default):
   gamma_a [-] (0.025), R_hat_m [m] proximity radius (3.0; the thesis text says 1.5),
   gamma_p [-] (0.075), delta [-] (2), avoid_robots, avoid_obstacles, proximity [bool] (true),
   heading: "resultant" (default) or "thesis_angle_sum" (thesis-faithful option, see
-  testbed.coverage.unicycle).
+  testbed.coverage.unicycle), inner_value: "thesis" (default: the avoidance value is 0 inside r,
+  as the thesis; a pair already inside r then pushes nothing) or "modified" (k r in the value
+  too, so it keeps pushing; see testbed.coverage.objectives).
 The agent adds `context`: obstacles, every robot's sensing, the grid and C* (from the scenario).
 """
 
@@ -31,7 +33,8 @@ from .base import Command, Controller, Pose
 
 DEFAULTS = {"k_c": 1.5e-4, "k_hat": 1.25, "k_omega": 1.0, "R_m": 1.0, "r_m": 0.5, "inner_factor": 0.2,
             "gamma_a": 0.025, "R_hat_m": 3.0, "gamma_p": 0.075, "delta": 2.0, "avoid_robots": True,
-            "avoid_obstacles": True, "proximity": True, "heading": "resultant"}
+            "avoid_obstacles": True, "proximity": True, "heading": "resultant",
+            "inner_value": "thesis"}
 
 
 class CoverageAgentController(Controller):
@@ -50,11 +53,11 @@ class CoverageAgentController(Controller):
         c_star = float(ctx.get("c_star", 40.0))
         pair = PairParams(
             avoidance=AvoidanceParams(float(p["R_m"]), float(p["r_m"]), float(p["inner_factor"]), float(p["gamma_a"]),
-                                      enabled=bool(p["avoid_robots"])),
+                                      enabled=bool(p["avoid_robots"]), inner_value=str(p["inner_value"])),
             proximity=ProximityParams(float(p["R_hat_m"]), float(p["gamma_p"]), enabled=bool(p["proximity"])),
         )
         obstacle = AvoidanceParams(float(p["R_m"]), float(p["r_m"]), float(p["inner_factor"]), float(p["gamma_a"]),
-                                   enabled=bool(p["avoid_obstacles"]))
+                                   enabled=bool(p["avoid_obstacles"]), inner_value=str(p["inner_value"]))
         try:
             heading = HeadingMode(p["heading"])
         except ValueError:

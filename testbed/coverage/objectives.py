@@ -10,13 +10,20 @@ Avoidance, with ``D² = ‖d‖²``::
     v^a = ((D² − R²) / (D² − ρ²))²   for D < R,   0 for D >= R,
     ∇v^a = 4 (R² − ρ²)(D² − R²) / (D² − ρ²)³ · d,
 
-where ``ρ = r`` for ``r < D < R`` (T 2), (T 4) and ``ρ = k·r`` for ``D <= r`` (T 18). The value
-inside ``r`` is the objective whose gradient (T 18) is, so the δ-norm (T 8) sees the modified
-term; the thesis DSP code evaluated (T 2) there, which is 0, so in its δ-norm the modified gradient
-was multiplied by zero. Both the value and the gradient are singular at ``D = k·r`` and point the
-wrong way below it (with the thesis values ``k·r = 0.1`` m, well inside two robot footprints of
-≈ 0.3 m).
-At ``D = r`` the value jumps from +∞ (from above) to a finite value.
+where ``ρ = r`` for ``r < D < R`` (T 2), (T 4) and, for the gradient, ``ρ = k·r`` for ``D <= r``
+(T 18). The value inside ``r`` has two variants (``inner_value``):
+
+- ``"thesis"`` (default, SPEC §6 and the thesis DSP code): (T 2) as written,
+  ``(min(0, (D² − R²)/(D² − r²)))²``, which is 0 inside ``r``. In the δ-norm (T 8) a pair's
+  modified gradient is weighted by its value, so a pair inside ``r`` then pushes nothing: the
+  thesis's own controller has this property (its runs never entered ``r``).
+- ``"modified"``: the value also uses ``k·r``, so it is the objective whose gradient (T 18) is
+  and the δ-norm keeps pushing a pair that is already too close apart, as (T 18) intends. A
+  choice for robots that do get inside ``r`` (lag, faults).
+
+Both the modified gradient and value are singular at ``D = k·r`` and point the wrong way below it
+(with the thesis values ``k·r = 0.1`` m, well inside two robot footprints of ≈ 0.3 m). At ``D = r``
+the value jumps from +∞ (from above) to 0 (thesis) or a finite value (modified).
 
 Proximity (T 5)–(T 6)::
 
@@ -81,21 +88,33 @@ def _check_avoidance(d, R, r, k):
     return d, R, r, k
 
 
-def _avoidance(d, R, r, k):
-    """(values (m,), gradients (m, 2)) for checked arrays; the formulas live here only."""
+INNER_VALUES = ("thesis", "modified")
+
+
+def _inner_value(inner_value: str) -> bool:
+    if inner_value not in INNER_VALUES:
+        raise ValueError(f"objectives: inner_value must be one of {INNER_VALUES}, got {inner_value!r}")
+    return inner_value == "modified"
+
+
+def _avoidance(d, R, r, k, modified_value=False):
+    """(values (m,), gradients (m, 2)) for checked arrays; the formulas live here only.
+    modified_value: bool or (m,) bools, per pair (see the module docstring)."""
     D2 = np.einsum("ij,ij->i", d, d)
     R2 = R * R
-    rho2 = np.where(D2 <= r * r, (k * r) ** 2, r * r)
+    inside = D2 <= r * r
+    rho2 = np.where(inside, (k * r) ** 2, r * r)
     active = D2 < R2
     with np.errstate(divide="ignore", invalid="ignore"):
         below = D2 - rho2
         ratio = (D2 - R2) / below
-        values = np.where(active, ratio * ratio, 0.0)
+        values = np.where(active & ~(inside & ~np.asarray(modified_value, dtype=bool)), ratio * ratio, 0.0)
         scale = np.where(active, 4.0 * (R2 - rho2) * ratio / (below * below), 0.0)
     return values, scale[:, None] * d
 
 
-def avoidance_objective(d: ArrayLike, R: ArrayLike, r: ArrayLike, k: ArrayLike = 0.2) -> NDArray:
+def avoidance_objective(d: ArrayLike, R: ArrayLike, r: ArrayLike, k: ArrayLike = 0.2,
+                        inner_value: str = "thesis") -> NDArray:
     """Avoidance objective ``v^a`` per pair, dimensionless, shape ``(m,)``.
 
     Args:
@@ -103,8 +122,9 @@ def avoidance_objective(d: ArrayLike, R: ArrayLike, r: ArrayLike, k: ArrayLike =
         R: detection radius ``R_ij``, metres (scalar or ``(m,)``).
         r: safety radius ``r_ij < R_ij``, metres.
         k: inner factor ``k_ij ∈ (0, 1)`` of (T 18).
+        inner_value: ``"thesis"`` (0 inside ``r``, (T 2)) or ``"modified"`` (``k·r`` inside ``r``).
     """
-    return _avoidance(*_check_avoidance(d, R, r, k))[0]
+    return _avoidance(*_check_avoidance(d, R, r, k), _inner_value(inner_value))[0]
 
 
 def avoidance_gradient(d: ArrayLike, R: ArrayLike, r: ArrayLike, k: ArrayLike = 0.2) -> NDArray:
@@ -214,7 +234,7 @@ def avoidance_proximity(
                 avoid, prox = params.obstacle_pair(key), None
             if avoid.enabled:
                 av.append((ox, oy, avoid.detection_radius_m, avoid.safety_radius_m,
-                           avoid.inner_factor, avoid.gamma))
+                           avoid.inner_factor, avoid.gamma, avoid.inner_value == "modified"))
             if prox is not None and prox.enabled:
                 px.append((ox, oy, prox.radius_m, prox.gamma))
     if not av and not px:
@@ -222,7 +242,7 @@ def avoidance_proximity(
     parts = []
     if av:
         rows = np.array(av)
-        parts.append((*_avoidance(x - rows[:, :2], rows[:, 2], rows[:, 3], rows[:, 4]), rows[:, 5]))
+        parts.append((*_avoidance(x - rows[:, :2], rows[:, 2], rows[:, 3], rows[:, 4], rows[:, 6] > 0.5), rows[:, 5]))
     if px:
         rows = np.array(px)
         parts.append((*_proximity(x - rows[:, :2], rows[:, 2]), rows[:, 3]))

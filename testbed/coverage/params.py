@@ -55,6 +55,9 @@ class AvoidanceParams:
             by ``k·r`` (T 18) so the push stays large. Thesis code 0.2.
         gamma: ``γ^a_ij >= 0``, dimensionless weight in the δ-norm (T 8). Thesis 0.025.
         enabled: whether this pair's avoidance objective is on.
+        inner_value: the objective's value inside ``r``: ``"thesis"`` (0, as (T 2) and the
+            thesis code; the δ-norm then drops the pair's push) or ``"modified"`` (``k·r`` as in
+            the gradient, so the push stays); see ``testbed.coverage.objectives``.
     """
 
     detection_radius_m: float = 1.0
@@ -62,6 +65,7 @@ class AvoidanceParams:
     inner_factor: float = 0.2
     gamma: float = 0.025
     enabled: bool = True
+    inner_value: str = "thesis"
 
     def __post_init__(self) -> None:
         _positive("AvoidanceParams", "detection_radius_m", self.detection_radius_m)
@@ -76,6 +80,8 @@ class AvoidanceParams:
                 f"AvoidanceParams: inner_factor must be in (0, 1), got {self.inner_factor!r}"
             )
         _non_negative("AvoidanceParams", "gamma", self.gamma)
+        if self.inner_value not in ("thesis", "modified"):
+            raise ValueError(f"AvoidanceParams: inner_value must be 'thesis' or 'modified', got {self.inner_value!r}")
 
 
 @dataclass(frozen=True)

@@ -44,8 +44,8 @@ class UnicycleCommand(NamedTuple):
 
 
 def wrap_angle(angle_rad: float) -> float:
-    """``angle_rad`` wrapped to ``[−π, π)``."""
-    return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
+    """``angle_rad`` wrapped to ``(−π, π]`` (the project's convention, SPEC §2)."""
+    return math.pi - (math.pi - angle_rad) % (2.0 * math.pi)
 
 
 def thesis_desired_angle(b: ArrayLike) -> float:

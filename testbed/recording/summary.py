@@ -44,7 +44,12 @@ def write_summary(path: Path, monitor, scn) -> None:
     d = np.array(monitor.series_obst)
     for k, name in enumerate(monitor.obstacle_names()):
         a.plot(t, d[:, k], lw=1, label=name)
-    levels(a, ("r", "R")); a.set_title("Robot-obstacle distance"); a.set_xlabel("t [s]"); a.legend(fontsize=7)
+    if monitor.obstacle_names():
+        levels(a, ("r", "R"))
+        a.legend(fontsize=7)
+    else:
+        a.text(0.5, 0.5, "no obstacles", ha="center", va="center", transform=a.transAxes)
+    a.set_title("Robot-obstacle distance"); a.set_xlabel("t [s]")
     a = ax[3]
     a.plot(t, monitor.series_e)
     a.axhline(monitor.satisfactory, color="0.3", ls=":", lw=1)

@@ -53,7 +53,8 @@ def test_avoidance_gradient_matches_finite_differences(regime):
         xj = rng.uniform(-2, 2, 2)
         xi = xj + random_offset(rng, REGIMES[regime](rng, R, r, k))
         grad = avoidance_gradient(xi - xj, R, r, k)[0]
-        fd = central_difference(lambda x: avoidance_objective(x - xj, R, r, k)[0], xi, h=1e-7)
+        # Inside r the modified gradient (T 18) is the gradient of the modified value only.
+        fd = central_difference(lambda x: avoidance_objective(x - xj, R, r, k, inner_value="modified")[0], xi, h=1e-7)
         np.testing.assert_allclose(grad, fd, rtol=1e-5, atol=1e-9)
         if regime == "outside_R":
             assert np.all(grad == 0) and avoidance_objective(xi - xj, R, r, k)[0] == 0
@@ -66,8 +67,12 @@ def test_avoidance_hand_values():
     # D = 0.75, R = 1, r = 0.5: ((0.5625 - 1) / (0.5625 - 0.25))^2 = (-1.4)^2.
     d = np.array([[0.75, 0.0], [0.0, 0.3], [1.2, 0.0]])
     values = avoidance_objective(d, 1.0, 0.5, 0.2)
-    # D = 0.3 <= r: r replaced by k r = 0.1: ((0.09 - 1) / (0.09 - 0.01))^2 = (-11.375)^2.
-    np.testing.assert_allclose(values, [1.96, 11.375 ** 2, 0.0])
+    # D = 0.3 <= r: (T 2) as written, min(0, positive)^2 = 0 (the thesis's value) ...
+    np.testing.assert_allclose(values, [1.96, 0.0, 0.0])
+    # ... or, modified, r replaced by k r = 0.1: ((0.09 - 1) / (0.09 - 0.01))^2 = (-11.375)^2.
+    np.testing.assert_allclose(avoidance_objective(d, 1.0, 0.5, 0.2, inner_value="modified"), [1.96, 11.375 ** 2, 0.0])
+    with pytest.raises(ValueError, match="inner_value"):
+        avoidance_objective(d, 1.0, 0.5, 0.2, inner_value="kr")
     grads = avoidance_gradient(d, 1.0, 0.5, 0.2)
     # 4 (R^2 - r^2)(D^2 - R^2)/(D^2 - r^2)^3 d
     np.testing.assert_allclose(grads[0], [4 * 0.75 * -0.4375 / 0.3125 ** 3 * 0.75, 0.0])

@@ -67,7 +67,7 @@ def test_thesis_angle_sum_mode():
     assert cmd.yaw_rate_radps == pytest.approx(2.0 * -math.pi / 2)
 
 
-@pytest.mark.parametrize("angle, wrapped", [(0.0, 0.0), (math.pi, -math.pi), (3 * math.pi / 2, -math.pi / 2),
+@pytest.mark.parametrize("angle, wrapped", [(0.0, 0.0), (math.pi, math.pi), (-math.pi, math.pi), (3 * math.pi / 2, -math.pi / 2),
                                             (-7.0, -7.0 + 2 * math.pi), (20.0, 20.0 - 6 * math.pi)])
 def test_wrap_angle(angle, wrapped):
     assert wrap_angle(angle) == pytest.approx(wrapped)
