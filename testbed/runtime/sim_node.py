@@ -12,8 +12,11 @@ lockstep, per control tick k:  wait for the mocap's TICK_DONE(k - 1) (it has pub
     watchdog stops the robot). Every wait is bounded.
 realtime: the same messages, paced by a deadline loop at the control rate; commands are applied
     as they arrive and never waited for.
+tracking (tracking.enabled): every period, each sensor's MEASUREMENT(k) from the true poses goes
+    to the fusion centre's agent (and the sensor's own) before SENSOR(k); its TRACK reports are
+    scored against the truth here (error, NEES).
 
-The recorder runs in this process too (its own UDP endpoint for TELEMETRY): logging is batched,
+The recorder runs in this process too (its own UDP endpoint for the agents' reports): logging is batched,
 so it costs the loop little, and the recording shares the simulator's clock exactly.
 At the end, or on Ctrl-C / SIGTERM, every process gets SHUTDOWN, stragglers are terminated,
 and the recording and metrics.json are written.
@@ -247,7 +250,7 @@ class _Run:
                         if k + 1 < n_ticks:
                             self.ep.send(TruthMsg(k + 1, st.t_s, state), self.mocap_addr)
                         self._await_commands(sim, k)
-                    self._drain_telemetry(recorder)
+                    self._drain_reports(recorder)
                     metrics.add(st)
                     if measurer is not None:
                         for i in sensors:
@@ -270,7 +273,7 @@ class _Run:
                         bar.n = round(st.t_s, 2)
                         bar.set_postfix_str(f"RTF {st.t_s / (now - wall0):.1f}x", refresh=True)
                         last_bar = now
-                self._drain_telemetry(recorder, wait_s=0.2)
+                self._drain_reports(recorder, wait_s=0.2)
         except KeyboardInterrupt:
             interrupted, reason = True, ShutdownReason.INTERRUPTED
         except RunError as exc:
@@ -397,7 +400,9 @@ class _Run:
                 r.events.append(ev)
                 self.events.append(ev)
 
-    def _drain_telemetry(self, recorder, wait_s: float = 0.0) -> None:
+    def _drain_reports(self, recorder, wait_s: float = 0.0) -> None:
+        """What the agents report to the recorder: TELEMETRY, COVERAGE_MAP, and a fusion
+        centre's TRACK and GOAL copies; each only from the address that may send it."""
         datagrams = self.rec_ep.poll(wait_s) if wait_s else self.rec_ep.recv_all()
         for d in datagrams:
             m = d.message

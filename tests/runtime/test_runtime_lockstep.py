@@ -86,12 +86,23 @@ def test_mocap_stall_halts_every_robot_within_500ms(tmp_path):
         assert np.all(v[t >= 4.0 + 0.5 + 0.011] == 0.0), rid
 
 
+def wait_until_running(out):
+    """Return once the run is under way, whatever the machine's load: the recording grows with
+    each flush (run with outputs.flush_every_s=1), and start-up logs only the static scene."""
+    rrd = out / "recording.rrd"
+    wait_for(lambda: rrd.exists(), 60, "recording.rrd")
+    time.sleep(0.5)
+    size0 = rrd.stat().st_size
+    wait_for(lambda: rrd.stat().st_size > size0 + 2000, 60, "the first flush")
+
+
 def test_killed_agent_stops_its_robot_and_the_run_goes_on(tmp_path, launch):
-    proc, out = launch(SCENARIOS / "waypoints3.yaml", "--duration", "12")
+    proc, out = launch(SCENARIOS / "waypoints3.yaml", "--duration", "12", "--set", "outputs.flush_every_s=1")
     wait_for(lambda: (out / "endpoints.json").exists(), 60, "endpoints.json")
     agent = wait_for(lambda: [p for p in processes_mentioning(str(out)) if b"agent_node" in open(f"/proc/{p}/cmdline", "rb").read()
                               and open(f"/proc/{p}/cmdline", "rb").read().split(b"\0")[-3:-2] == [b"0"]], 60, "agent 0")
-    time.sleep(3.0)  # past calibration, r0 is driving
+    wait_until_running(out)
+    time.sleep(2.0)  # past calibration, r0 is driving
     os.kill(agent[0], signal.SIGKILL)
     stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 0, stderr.decode()[-2000:]
@@ -111,10 +122,11 @@ def test_killed_agent_stops_its_robot_and_the_run_goes_on(tmp_path, launch):
 
 
 def test_ctrl_c_ends_every_process_and_leaves_outputs(tmp_path, launch):
-    proc, out = launch(SCENARIOS / "waypoints3.yaml", "--duration", "600")
+    proc, out = launch(SCENARIOS / "waypoints3.yaml", "--duration", "600", "--set", "outputs.flush_every_s=1")
     wait_for(lambda: (out / "endpoints.json").exists(), 60, "endpoints.json")
     wait_for(lambda: len(processes_mentioning(str(out))) >= 5, 60, "all processes")  # launcher, mocap, 3 agents
-    time.sleep(3.0)
+    wait_until_running(out)
+    time.sleep(1.0)
     # A terminal's Ctrl-C reaches the whole process group; here it reaches the launcher only,
     # the harder case: the children must be shut down by it.
     proc.send_signal(signal.SIGINT)
