@@ -12,6 +12,9 @@ obstacles:
   - {id: o1, position_m: [1.9, 2.2], radius_m: 0.15}
   - {id: o2, position_m: [3.1, 4.3], radius_m: 0.15}
 coverage: {enabled: true, cells: 160, c_star: 40.0}
+# 500 s runs: time series at 10 Hz are plenty for the thesis's figures and keep the recording
+# near 15 MB (at the default 50 Hz it is about 40 MB; the coverage maps are about 5 MB of it).
+outputs: {record_hz: 10}
 robots:
   - {id: r1, pose: [0.6, 0.6, 0.8], drive: agent, agent: {controller: coverage}}
   - {id: r2, pose: [1.8, 0.6, 1.2], drive: agent, agent: {controller: coverage}}
