@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -76,6 +77,20 @@ class MocapTransform:
         c, s = math.cos(self.rotation_rad), math.sin(self.rotation_rad)
         return np.array([[c, -s], [s, c]]) @ np.diag([1.0, self._sign])
 
+    # Every mocap frame and every agent tick transforms poses: build the matrices once.
+    @cached_property
+    def _to_arena_T(self) -> np.ndarray:
+        return self._matrix().T
+
+    @cached_property
+    def _to_mocap_T(self) -> np.ndarray:
+        # (R S)^-1 = S R^T since S is its own inverse and R is orthogonal.
+        return np.linalg.inv(self._matrix()).T
+
+    @cached_property
+    def _offset(self) -> np.ndarray:
+        return np.asarray(self.offset_m, dtype=float)
+
     def to_arena(self, poses_mocap: np.ndarray) -> np.ndarray:
         """Mocap → arena. poses_mocap: (3,) or (N, 3) [x_m, y_m, yaw_rad]; same shape out.
 
@@ -85,7 +100,7 @@ class MocapTransform:
         q = np.atleast_2d(p)
         _check_poses(q, "to_arena")
         out = np.empty_like(q)
-        out[:, :2] = q[:, :2] @ self._matrix().T + np.asarray(self.offset_m)
+        out[:, :2] = q[:, :2] @ self._to_arena_T + self._offset
         out[:, 2] = wrap_angle(self.rotation_rad + self._sign * q[:, 2])
         return out.reshape(p.shape)
 
@@ -95,8 +110,7 @@ class MocapTransform:
         q = np.atleast_2d(p)
         _check_poses(q, "to_mocap")
         out = np.empty_like(q)
-        # (R S)^-1 = S R^T since S is its own inverse and R is orthogonal.
-        out[:, :2] = (q[:, :2] - np.asarray(self.offset_m)) @ np.linalg.inv(self._matrix()).T
+        out[:, :2] = (q[:, :2] - self._offset) @ self._to_mocap_T
         out[:, 2] = wrap_angle(self._sign * (q[:, 2] - self.rotation_rad))
         return out.reshape(p.shape)
 
