@@ -186,3 +186,86 @@ def test_hostile_datagrams_at_every_port_are_dropped(launch):
         assert r["agent"]["deadline_misses"] == 0, rid
         assert r["agent"]["mocap_packets_received"] == 799
     assert processes_mentioning(str(out)) == []
+
+
+GOAL = struct.Struct("<Hddd")                # robot, time_s, goal_x, goal_y (arena frame)
+MEASUREMENT = struct.Struct("<HHQdBdd")      # sensor, target, tick, time_s, flags, range, bearing
+T_MEASUREMENT, T_GOAL = 2, 7
+
+
+def test_external_sensor_robot_follows_the_fusion_centres_goals(launch):
+    """s2 of the tracking experiment is an outside program: it gets its MEASUREMENTs and the
+    fusion centre's GOALs over UDP and drives to them; the team still tracks the target."""
+    tracking = SCENARIOS.parent / "tracking" / "two_sensors.yaml"
+    proc, out = launch(tracking, "--duration", "20", "--set", "robots.s2.drive=external",
+                       "--set", "robots.s2.agent.port=47311", "--set", "runtime.external_wait_s=60")
+    wait_for(lambda: (out / "endpoints.json").exists(), 60, "endpoints.json")
+    eps = read_endpoints(out)
+    sim, me, fusion = eps[("sim", None)], eps[("agent", 2)], eps[("agent", 1)]
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(me)
+    sock.settimeout(0.2)
+    seq, pose, goal, started = 0, None, None, False
+    goals, steps, measured = [], [], 0
+    try:
+        deadline = time.time() + 180
+        while time.time() < deadline:
+            if not started:
+                sock.sendto(HEADER.pack(b"TBED", 1, T_HELLO, 0, seq) + HELLO.pack(ROLE_AGENT, 2, me[1]), sim)
+                seq += 1
+            try:
+                data, addr = sock.recvfrom(65536)
+            except socket.timeout:
+                continue
+            if data[:4] != b"TBED":
+                entries, frame, receiver = decode_thesis_packet(data)
+                x, y, yaw_deg = entries[2]
+                if not math.isnan(x) and x != 0 and y != 0 and yaw_deg != 0:
+                    pose = (x + 2.5, y + 2.5, math.radians(yaw_deg))  # mocap origin: arena centre
+                continue
+            _, version, mtype, _, _ = HEADER.unpack_from(data)
+            if mtype == T_START:
+                started = True
+            elif mtype == T_SHUTDOWN:
+                break
+            elif mtype == T_GOAL:
+                assert addr == fusion
+                robot, t, gx, gy = GOAL.unpack_from(data, HEADER.size)
+                assert robot == 2
+                goal = (gx, gy)
+                goals.append(t)
+                if pose is not None:
+                    steps.append(math.hypot(gx - pose[0], gy - pose[1]))
+            elif mtype == T_MEASUREMENT:
+                sensor, target, tick, t, flags, rng_m, bearing = MEASUREMENT.unpack_from(data, HEADER.size)
+                assert (sensor, target, flags) == (2, 0, 3) and addr == sim and rng_m > 0
+                measured += 1
+            elif mtype == T_SENSOR:
+                started = True
+                robot, tick, t, left, right, n = SENSOR.unpack_from(data, HEADER.size)
+                v = w = 0.0
+                if pose is not None and goal is not None:
+                    dx, dy = goal[0] - pose[0], goal[1] - pose[1]
+                    dist = math.hypot(dx, dy)
+                    err = (math.atan2(dy, dx) - pose[2] + math.pi) % (2 * math.pi) - math.pi
+                    if dist > 0.01:
+                        if abs(err) > math.pi / 2:  # behind: reverse rather than turn round
+                            err = (err + 2 * math.pi) % (2 * math.pi) - math.pi
+                            err = err - math.pi if err > 0 else err + math.pi
+                            dist = -dist
+                        w = max(-1.5, min(1.5, 2.0 * err))
+                        v = max(-0.12, min(0.12, 4.0 * dist)) * abs(math.cos(err))
+                sock.sendto(HEADER.pack(b"TBED", 1, T_COMMAND, 0, seq) + COMMAND.pack(2, tick, v, w, 0, 0), sim)
+                seq += 1
+    finally:
+        sock.close()
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 0, stderr.decode()[-2000:]
+    m = json.loads((out / "metrics.json").read_text())
+    assert measured == 40 and len(goals) >= 38  # one per 0.5 s (the fusion centre needs s2's pose first)
+    assert np.all(np.diff(goals) == 0.5)
+    # Every planned step is within v_max * dt = 6 cm of where s2 was (plus how far it lagged).
+    assert np.median(steps) < 0.08
+    assert m["robots"]["s2"]["distance_travelled_m"] > 0.5
+    assert m["tracking"]["rms_error_second_half_m"] < 0.1
+    assert processes_mentioning(str(out)) == []
