@@ -15,6 +15,12 @@ Parameters (scenario `agent.params`, thesis values by default):
   testbed.coverage.unicycle), inner_value: "thesis" (default: the avoidance value is 0 inside r,
   as the thesis; a pair already inside r then pushes nothing) or "modified" (k r in the value
   too, so it keeps pushing; see testbed.coverage.objectives).
+Per pair (the thesis sets every parameter per pair): `pairs: {peer_id: {...}}` overrides any of
+  R_m, r_m, inner_factor, gamma_a, R_hat_m, gamma_p, avoid, proximity, inner_value towards that
+  robot; `obstacle_pairs: {obstacle_id: {...}}` any of R_m, r_m, inner_factor, gamma_a, avoid,
+  inner_value towards that obstacle.
+Preference map phi (T 13): `preference: {default: 1.0, regions: [{rect: [x_min, x_max, y_min,
+  y_max], weight: w}, ...]}` (m; later regions win), weighting where coverage is wanted.
 The agent adds `context`: obstacles, every robot's sensing, the grid and C* (from the scenario).
 """
 
@@ -34,7 +40,44 @@ from .base import Command, Controller, Pose
 DEFAULTS = {"k_c": 1.5e-4, "k_hat": 1.25, "k_omega": 1.0, "R_m": 1.0, "r_m": 0.5, "inner_factor": 0.2,
             "gamma_a": 0.025, "R_hat_m": 3.0, "gamma_p": 0.075, "delta": 2.0, "avoid_robots": True,
             "avoid_obstacles": True, "proximity": True, "heading": "resultant",
-            "inner_value": "thesis"}
+            "inner_value": "thesis", "pairs": {}, "obstacle_pairs": {}, "preference": None}
+_PAIR_KEYS = {"R_m", "r_m", "inner_factor", "gamma_a", "R_hat_m", "gamma_p", "avoid", "proximity", "inner_value"}
+_OBSTACLE_KEYS = {"R_m", "r_m", "inner_factor", "gamma_a", "avoid", "inner_value"}
+
+
+def _avoidance(p: Mapping, enabled: bool) -> AvoidanceParams:
+    return AvoidanceParams(float(p["R_m"]), float(p["r_m"]), float(p["inner_factor"]), float(p["gamma_a"]),
+                           enabled=enabled, inner_value=str(p["inner_value"]))
+
+
+def _overrides(name: str, table, allowed: set) -> dict:
+    if not isinstance(table, Mapping):
+        raise ValueError(f"coverage controller: {name} must be a mapping id -> parameters, got {type(table).__name__}")
+    for key, over in table.items():
+        if not isinstance(over, Mapping) or set(over) - allowed:
+            bad = sorted(set(over) - allowed) if isinstance(over, Mapping) else over
+            raise ValueError(f"coverage controller: {name}[{key!r}]: unknown parameter(s) {bad}; allowed: {sorted(allowed)}")
+    return dict(table)
+
+
+def preference_map(spec, grid: Grid) -> np.ndarray | None:
+    """phi on the grid's nodes from {default, regions: [{rect: [x0, x1, y0, y1], weight}]}."""
+    if spec is None:
+        return None
+    if not isinstance(spec, Mapping) or set(spec) - {"default", "regions"}:
+        raise ValueError(f"coverage controller: preference must be {{default, regions}}, got {spec!r}")
+    phi = np.full(grid.shape, float(spec.get("default", 1.0)))
+    X, Y = np.meshgrid(grid.x_m, grid.y_m)
+    for k, reg in enumerate(spec.get("regions", [])):
+        try:
+            x0, x1, y0, y1 = (float(v) for v in reg["rect"])
+            w = float(reg["weight"])
+        except (KeyError, TypeError, ValueError):
+            raise ValueError(f"coverage controller: preference.regions[{k}] must be {{rect: [x_min, x_max, y_min, y_max], weight}}, got {reg!r}") from None
+        phi[(X >= x0) & (X <= x1) & (Y >= y0) & (Y <= y1)] = w
+    if not np.all(np.isfinite(phi)) or np.any(phi < 0) or not np.any(phi > 0):
+        raise ValueError("coverage controller: preference weights must be finite, >= 0 and not all 0")
+    return phi
 
 
 class CoverageAgentController(Controller):
@@ -51,13 +94,25 @@ class CoverageAgentController(Controller):
         self.obstacles = {str(k): np.asarray(v, dtype=float) for k, v in ctx.get("obstacles", {}).items()}
         grid = ctx.get("grid") or Grid()
         c_star = float(ctx.get("c_star", 40.0))
-        pair = PairParams(
-            avoidance=AvoidanceParams(float(p["R_m"]), float(p["r_m"]), float(p["inner_factor"]), float(p["gamma_a"]),
-                                      enabled=bool(p["avoid_robots"]), inner_value=str(p["inner_value"])),
-            proximity=ProximityParams(float(p["R_hat_m"]), float(p["gamma_p"]), enabled=bool(p["proximity"])),
-        )
-        obstacle = AvoidanceParams(float(p["R_m"]), float(p["r_m"]), float(p["inner_factor"]), float(p["gamma_a"]),
-                                   enabled=bool(p["avoid_obstacles"]), inner_value=str(p["inner_value"]))
+        pair = PairParams(avoidance=_avoidance(p, bool(p["avoid_robots"])),
+                          proximity=ProximityParams(float(p["R_hat_m"]), float(p["gamma_p"]), enabled=bool(p["proximity"])))
+        obstacle = _avoidance(p, bool(p["avoid_obstacles"]))
+        # Overrides name robots and obstacles by their scenario ids; peers are known by index.
+        index_of = {rid: k for k, rid in enumerate(ctx.get("robot_ids", []))}
+        robot_pairs = {}
+        for rid, over in _overrides("pairs", p["pairs"], _PAIR_KEYS).items():
+            q = {**p, **over}
+            j = index_of.get(rid)
+            if context is not None and j is None:
+                raise ValueError(f"coverage controller: pairs[{rid!r}]: no robot {rid!r}")
+            robot_pairs[j] = PairParams(
+                avoidance=_avoidance(q, bool(over.get("avoid", p["avoid_robots"]))),
+                proximity=ProximityParams(float(q["R_hat_m"]), float(q["gamma_p"]), enabled=bool(q["proximity"])))
+        obstacle_pairs = {}
+        for oid, over in _overrides("obstacle_pairs", p["obstacle_pairs"], _OBSTACLE_KEYS).items():
+            if context is not None and str(oid) not in self.obstacles:
+                raise ValueError(f"coverage controller: obstacle_pairs[{oid!r}]: no obstacle {oid!r}")
+            obstacle_pairs[str(oid)] = _avoidance({**p, **over}, bool(over.get("avoid", p["avoid_obstacles"])))
         try:
             heading = HeadingMode(p["heading"])
         except ValueError:
@@ -66,8 +121,9 @@ class CoverageAgentController(Controller):
             sensing=sensing.get(self.index, SensingParams()), c_star=c_star,
             gains=UnicycleGains(float(p["k_hat"]), float(p["k_c"]), float(p["k_omega"]), heading),
             delta=float(p["delta"]), robot_pair=pair, obstacle=obstacle,
+            robot_pairs={j: v for j, v in robot_pairs.items() if j is not None}, obstacles=obstacle_pairs,
         )
-        self.core = CoverageController(self.index, params, grid)
+        self.core = CoverageController(self.index, params, grid, preference=preference_map(p["preference"], grid))
         self.peer_maps = {j: CoverageMap(grid, c_star) for j in sensing if j != self.index}
         self.peer_traces = {j: SensingTrace(grid, sensing[j]) for j in self.peer_maps}
         self.t_prev: float | None = None

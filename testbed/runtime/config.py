@@ -76,7 +76,7 @@ def controller_params(scn, index: int) -> dict:
         params["v_max_mps"] = robot.tracking.v_max_mps  # the planner's limit is the controller's
     if robot.agent.controller == "coverage":
         params["context"] = {
-            "self_index": index,
+            "self_index": index, "robot_ids": [r.id for r in scn.robots],
             "sensing": {i: (r.sensing.peak, r.sensing.radius_m) for i, r in enumerate(scn.robots)},
             "obstacles": {o.id: o.position_m for o in scn.obstacles},
             "grid": coverage_grid(scn), "c_star": scn.coverage.c_star,

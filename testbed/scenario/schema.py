@@ -424,6 +424,15 @@ class Scenario(_Frozen):
                 raise ValueError(f"robots[{k}].agent.share_hz ({r.agent.share_hz}) must not exceed physics.control_hz ({self.physics.control_hz})")
         if len(self.robots) > 256:
             raise ValueError(f"robots: at most 256 robots, got {len(self.robots)}")
+        obstacle_ids = {o.id for o in self.obstacles}
+        for k, r in enumerate(self.robots):
+            if r.agent.controller == "coverage":
+                for rid in r.agent.params.get("pairs", {}) or {}:
+                    if rid not in ids or rid == r.id:
+                        raise ValueError(f"robots[{k}].agent.params.pairs.{rid}: no other robot {rid!r}")
+                for oid in r.agent.params.get("obstacle_pairs", {}) or {}:
+                    if oid not in obstacle_ids:
+                        raise ValueError(f"robots[{k}].agent.params.obstacle_pairs.{oid}: no obstacle {oid!r}")
         if self.tracking.enabled:
             self._check_tracking()
         if self.outputs.record_hz > self.physics.control_hz:

@@ -43,3 +43,41 @@ def test_bad_parameters_are_rejected():
         make(kc=1.0)
     with pytest.raises(ValueError, match="heading must be"):
         make(heading="sideways")
+
+
+def make_ids(**params):
+    ctx = {"self_index": 0, "robot_ids": ["a", "b", "c"], "sensing": {i: (12.0, 0.25) for i in range(3)},
+           "obstacles": {"o": (4.0, 4.0)}, "grid": Grid(), "c_star": 40.0}
+    return create("coverage", {**params, "context": ctx}, np.random.default_rng(0))
+
+
+def test_per_pair_parameters_by_scenario_id():
+    c = make_ids(pairs={"b": {"proximity": False, "R_m": 1.5, "r_m": 0.6}},
+                 obstacle_pairs={"o": {"avoid": False}})
+    p = c.core.params
+    assert not p.pair(1).proximity.enabled and p.pair(1).avoidance.detection_radius_m == 1.5
+    assert p.pair(1).avoidance.safety_radius_m == 0.6 and p.pair(1).avoidance.gamma == 0.025
+    assert p.pair(2).proximity.enabled and p.pair(2).avoidance.detection_radius_m == 1.0  # the default
+    assert not p.obstacle_pair("o").enabled
+    # Far from b (beyond R-hat) with its proximity off, nothing pulls the robot towards it;
+    # with c in the same place, proximity does.
+    far = {1: Pose(4.5, 1.0, 0.0)}
+    assert c.compute(0.0, Pose(0.5, 1.0, 0.0), far).v_mps == pytest.approx(0.0, abs=1e-6)
+    c2 = make_ids()
+    assert c2.compute(0.0, Pose(0.5, 1.0, 0.0), far).v_mps > 0.01
+    with pytest.raises(ValueError, match="no robot 'z'"):
+        make_ids(pairs={"z": {"proximity": False}})
+    with pytest.raises(ValueError, match=r"pairs\['b'\]: unknown parameter"):
+        make_ids(pairs={"b": {"k_c": 1.0}})
+
+
+def test_preference_map_from_regions():
+    c = make_ids(preference={"default": 0.0, "regions": [{"rect": [0.0, 2.5, 0.0, 5.0], "weight": 2.0}]})
+    phi = c.core.preference
+    grid = Grid()
+    assert phi[0, 0] == 2.0 and phi[0, -1] == 0.0 and phi.shape == grid.shape
+    # On an empty map the coverage gradient pulls only towards the preferred (left) half.
+    cmd = c.compute(0.0, Pose(2.55, 2.5, np.pi), {})
+    assert cmd.v_mps > 0  # facing -x, towards the preferred half
+    with pytest.raises(ValueError, match="not all 0"):
+        make_ids(preference={"default": 0.0})

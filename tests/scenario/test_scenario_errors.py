@@ -28,6 +28,10 @@ BAD = [
     ("robots: []", r"robots: expected at least one robot"),
     ("seed: 3", r"robots: required key is missing"),
     (GOOD_ROBOT + "outputs: {record_hz: 500}", r"outputs\.record_hz \(500\.0\) must not exceed physics\.control_hz \(100\)"),
+    ("robots: [{id: r0, pose: [1, 1, 0], drive: agent, agent: {controller: coverage, params: {pairs: {r9: {proximity: false}}}}}]",
+     r"robots\[0\]\.agent\.params\.pairs\.r9: no other robot 'r9'"),
+    ("robots: [{id: r0, pose: [1, 1, 0], drive: agent, agent: {controller: coverage, params: {pairs: {r0: {k_c: 1}}}}}]",
+     r"pairs\['r0'\]: unknown parameter\(s\) \['k_c'\]"),
     ("- just\n- a list", r"expected a mapping at the top level, got list"),
     ("robots: [{id: r0, pose: [1, 1, 0]", r"not valid YAML"),
 ]
