@@ -35,6 +35,8 @@ def main(argv=None) -> int:
     scn = load_run(run_dir / "scenario.resolved.yaml")
     robot = scn.robots[index]
     eps = read_endpoints(run_dir / "endpoints.json")
+    # Before START the simulator may be waiting for external agents: silence is expected that long.
+    handshake_s = SIM_SILENT_S + scn.runtime.startup_timeout_s + scn.runtime.external_wait_s
     me = next(e for e in eps if e.role == Role.AGENT and e.robot_id == index)
     sim = next(e for e in eps if e.role == Role.SIM).address
     recorder = next(e for e in eps if e.role == Role.RECORDER).address
@@ -66,7 +68,7 @@ def main(argv=None) -> int:
             if not started and now >= next_hello:
                 ep.send(HelloMsg(Role.AGENT, index, ep.port), sim)
                 next_hello = now + 0.2
-            if now - last_heard > SIM_SILENT_S:
+            if now - last_heard > (SIM_SILENT_S if started else handshake_s):
                 return 3
             for d in ep.poll(0.2):
                 msg = d.message
