@@ -4,6 +4,8 @@ The global map accumulates everyone's sensing (thesis: it is what the error and 
 use). Alongside it: the normalised coverage error over time and when it first fell below the
 satisfactory level, robot-robot and robot-obstacle distances, time spent inside the safety
 radius r and the detection radius R, and time with a pair beyond the proximity radius R-hat.
+These are the thesis's figures: the error has no preference map (phi = 1) and one set of levels
+is used for every pair, whatever per-pair overrides or phi the controllers were given.
 """
 
 from __future__ import annotations

@@ -605,7 +605,10 @@ class CoverageMapMsg(Message):
         _float(self, "full_scale", positive=True)
         if self.full_scale > _F32_MAX:
             raise _bad(type(self), "full_scale", self.full_scale, "a value within float32 range")
-        object.__setattr__(self, "full_scale", float(np.float32(self.full_scale)))
+        f32 = float(np.float32(self.full_scale))
+        if f32 <= 0.0:  # checked after the cast: what is sent must decode
+            raise _bad(type(self), "full_scale", self.full_scale, "a value > 0 in float32")
+        object.__setattr__(self, "full_scale", f32)
         if self.rows * self.cols > MAX_MAP_CELLS:
             raise CountError(f"CoverageMapMsg: {self.rows} x {self.cols} cells, at most {MAX_MAP_CELLS}")
         if not isinstance(self.cells, (bytes, bytearray, memoryview)) or len(self.cells) != self.rows * self.cols:

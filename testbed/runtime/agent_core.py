@@ -4,8 +4,10 @@ Per control tick the simulator's SENSOR message is the agent's clock. Mocap pack
 after the odometry prediction up to the SENSOR time, then the controller runs. In lockstep the
 mocap works one tick ahead, so at SENSOR(k) the frames captured before tick k (numbers < k) have
 certainly arrived and frame k may or may not have: only frames < k are used, the rest wait for
-the next SENSOR, so the result never depends on which datagram the OS delivered first. Peer estimates are those shared up to the previous
-tick, so the result does not depend on which peer's datagram the OS delivered first.
+the next SENSOR, so the result never depends on which datagram the OS delivered first. Peer
+estimates (STATE) are used from two ticks on: a peer sends STATE(k - 2) before its COMMAND(k - 1),
+which the simulator awaits before SENSOR(k), so STATE(k - 2) is certainly here at SENSOR(k) and a
+newer one may or may not be. They are applied before the mocap frames, which are newer.
 """
 
 from __future__ import annotations
@@ -33,6 +35,8 @@ class AgentCore:
         self.transform = transform
         self.lockstep = lockstep
         self.pending_mocap: list = []
+        self.pending_states: list[StateMsg] = []
+        self._sensor_times: list[float] = []   # the last two SENSOR times (lockstep STATE rule)
         self.peers: dict[int, Pose] = {}
         self.mocap_pose: np.ndarray | None = None     # last own pose accepted, arena frame
         self.halt_reason = HaltReason.NONE
@@ -57,13 +61,25 @@ class AgentCore:
             self.pending_goals.append(msg)
 
     def on_state(self, msg: StateMsg) -> None:
-        if msg.robot_index != self.index:
+        if msg.robot_index == self.index:
+            return
+        if self.lockstep:
+            self.pending_states.append(msg)
+        else:
             self.peers[msg.robot_index] = msg.pose
 
     def on_sensor(self, msg) -> tuple[CommandMsg, StateMsg, TelemetryMsg]:
         """Advance to the SENSOR's time and decide this tick's command."""
         t = msg.time_s
         self.est.add_odometry(t, msg.left_counts, msg.right_counts, list(msg.gyro_radps) or 0.0)
+        if self.lockstep:
+            # STATEs up to the SENSOR two ticks back, oldest first (see the module docstring).
+            horizon = self._sensor_times[0] if len(self._sensor_times) == 2 else -1.0
+            ready = sorted((m for m in self.pending_states if m.time_s <= horizon), key=lambda m: m.time_s)
+            self.pending_states = [m for m in self.pending_states if m.time_s > horizon]
+            for m in ready:
+                self.peers[m.robot_index] = m.pose
+            self._sensor_times = (self._sensor_times + [t])[-2:]
         due = [p for p in self.pending_mocap if not self.lockstep or p.frame < msg.tick]
         self.pending_mocap = [p for p in self.pending_mocap if self.lockstep and p.frame >= msg.tick]
         for pkt in due:

@@ -124,6 +124,7 @@ class _Run:
         self.tracking = None          # TrackingMetrics of a tracking run
         self.fusion_addr = None       # the fusion centre's address (tracking)
         self.min_target_distance: dict[str, float] = {}
+        self.tracks_rejected = 0      # TRACKs whose position covariance was not positive definite
 
     # ------------------------------------------------------------------ start-up
     def _spawn(self, module: str, *args) -> subprocess.Popen:
@@ -289,7 +290,8 @@ class _Run:
                 recorder.close(sim_t)
             result = self._result(metrics, sim, sim_t, wall, interrupted, error)
             if measurer is not None:
-                result["tracking"] = {**self.tracking.summary(), "min_distance_to_target_m": self.min_target_distance,
+                result["tracking"] = {**self.tracking.summary(), "tracks_rejected": self.tracks_rejected,
+                                      "min_distance_to_target_m": self.min_target_distance,
                                       "rho_m": {scn.robots[i].id: scn.robots[i].tracking.rho_m for i in sensors}}
             if monitor is not None:
                 result["coverage"] = monitor.summary()
@@ -408,8 +410,13 @@ class _Run:
             m = d.message
             if type(m) is TrackMsg and d.addr == self.fusion_addr:
                 truth = self.truth_ring.get(m.tick)
+                P = m.matrix()
+                try:  # an outside fusion centre may send a valid datagram with a singular P
+                    np.linalg.cholesky(P[:2, :2])
+                except np.linalg.LinAlgError:
+                    self.tracks_rejected += 1
+                    continue
                 if truth is not None:
-                    P = m.matrix()
                     err, nees = self.tracking.add(m.time_s, (m.x_m, m.y_m), P[:2, :2], truth[m.target_index, :2])
                     if recorder:
                         dist = {self.robots[i].id: float(np.hypot(*(truth[i, :2] - truth[m.target_index, :2])))

@@ -451,6 +451,8 @@ class Scenario(_Frozen):
         target = tr.target if tr.target is not None else targets[0]
         if target not in ids:
             raise ValueError(f"tracking.target: no robot {target!r}")
+        if next(r for r in self.robots if r.id == target).role != "target":
+            raise ValueError(f"tracking.target: {target!r} must have role target")
         if not sensors:
             raise ValueError("tracking: no robot with role sensor")
         fusion = tr.fusion if tr.fusion is not None else self.robots[sensors[0]].id

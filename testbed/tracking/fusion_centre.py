@@ -4,7 +4,9 @@ Pure (no sockets): a process feeds it, every period δt, the measurements its se
 time t_k and the sensors' poses at t_k; it returns the estimate x̂(k|k) with its covariance and
 every sensor's next sensing location, planned on the prediction x̂(k+1|k).
 
-The scenario's initial estimate is the prior at t_0, so the first measurements update it. A
+The scenario's initial estimate is the prior at t_0, so the first measurements update it (on
+the full stack the fusion centre knows no sensor pose at t_0, before the first mocap frame, so
+the first fused period is the second; the reported initial error is the prior's). A
 sensor that did not detect the target this period is planned as one that will not see it
 (κ = 0): it closes in within its constraints (Z Remark 2). A sensor whose pose is unknown (no
 mocap yet) is neither fused nor planned.

@@ -328,6 +328,8 @@ def test_coverage_map_levels_and_limits():
         CoverageMapMsg(0, 2, 2, 0, 0.0, 1.0, bytes(3))  # cells disagree with rows x cols
     with pytest.raises(FieldValueError):
         CoverageMapMsg(0, 1, 1, 0, 0.0, 0.0, b"\x00")  # full scale must be > 0
+    with pytest.raises(FieldValueError, match="float32"):
+        CoverageMapMsg(0, 1, 1, 0, 0.0, 1e-50, b"\x00")  # ... also once it is a float32 on the wire
     good = CoverageMapMsg(0, 2, 2, 0, 0.0, 1.0, bytes(4)).encode()
     with pytest.raises(LengthError):
         decode(good[:-1])  # fewer cells than rows x cols

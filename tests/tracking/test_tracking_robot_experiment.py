@@ -97,6 +97,7 @@ def test_measurements_respect_range_and_noise():
     ("robots.s2.agent.params.v_max_mps=0.3", "v_max_mps"),
     ("robots.s2.drive=idle", "drive"),
     ("tracking.p0_diag=[1, 1, 0]", "p0_diag"),
+    ("tracking.target=s2", "must have role target"),
 ])
 def test_bad_tracking_setup_is_rejected(override, message):
     with pytest.raises(ScenarioError, match=message):
