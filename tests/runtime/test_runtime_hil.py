@@ -269,3 +269,61 @@ def test_external_sensor_robot_follows_the_fusion_centres_goals(launch):
     assert m["robots"]["s2"]["distance_travelled_m"] > 0.5
     assert m["tracking"]["rms_error_second_half_m"] < 0.1
     assert processes_mentioning(str(out)) == []
+
+
+TRACK = struct.Struct("<HHQddddd10dd")       # target, observations, tick, time_s, x, y, vx, vy, P (10), objective
+T_TRACK = 9
+
+
+def test_outside_fusion_centre_with_a_singular_covariance_is_counted_not_fatal(launch):
+    """An outside fusion centre (s1) reports one good and one singular TRACK per period; the
+    simulator scores the good ones, counts the others, and the run ends normally."""
+    tracking = SCENARIOS.parent / "tracking" / "two_sensors.yaml"
+    proc, out = launch(tracking, "--duration", "5", "--set", "robots.s1.drive=external",
+                       "--set", "robots.s1.agent.port=47312", "--set", "runtime.external_wait_s=60")
+    wait_for(lambda: (out / "endpoints.json").exists(), 60, "endpoints.json")
+    eps = read_endpoints(out)
+    sim, me, recorder = eps[("sim", None)], eps[("agent", 1)], eps[("recorder", None)]
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(me)
+    sock.settimeout(0.2)
+    seq, started, sent = 0, False, 0
+    good = (0.01, 0, 0, 0, 0.01, 0, 0, 0.04, 0, 0.04)
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline:
+            if not started:
+                sock.sendto(HEADER.pack(b"TBED", 1, T_HELLO, 0, seq) + HELLO.pack(ROLE_AGENT, 1, me[1]), sim)
+                seq += 1
+            try:
+                data, addr = sock.recvfrom(65536)
+            except socket.timeout:
+                continue
+            if data[:4] != b"TBED":
+                continue
+            mtype = HEADER.unpack_from(data)[2]
+            if mtype == T_START:
+                started = True
+            elif mtype == T_SHUTDOWN:
+                break
+            elif mtype == T_MEASUREMENT:
+                sensor, target, tick, t, flags, rng_m, bearing = MEASUREMENT.unpack_from(data, HEADER.size)
+                if sensor == 1:
+                    for cov in (good, (0.0,) * 10):
+                        body = TRACK.pack(target, 2, tick, t, 1.2, 1.2, 0.1, 0.0, *cov, 0.01)
+                        sock.sendto(HEADER.pack(b"TBED", 1, T_TRACK, 0, seq) + body, recorder)
+                        seq += 1
+                    sent += 1
+            elif mtype == T_SENSOR:
+                started = True
+                robot, tick, t, left, right, n = SENSOR.unpack_from(data, HEADER.size)
+                sock.sendto(HEADER.pack(b"TBED", 1, T_COMMAND, 0, seq) + COMMAND.pack(1, tick, 0.0, 0.0, 0, 0), sim)
+                seq += 1
+    finally:
+        sock.close()
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 0, stderr.decode()[-2000:]
+    m = json.loads((out / "metrics.json").read_text())
+    assert sent == 10
+    assert m["tracking"]["tracks_rejected"] == sent and m["tracking"]["estimates"] == sent
+    assert processes_mentioning(str(out)) == []
