@@ -125,6 +125,7 @@ class _Run:
         self.fusion_addr = None       # the fusion centre's address (tracking)
         self.min_target_distance: dict[str, float] = {}
         self.tracks_rejected = 0      # TRACKs whose position covariance was not positive definite
+        self.track_sensor_xy: list[np.ndarray] = []   # true sensor positions at each scored TRACK
 
     # ------------------------------------------------------------------ start-up
     def _spawn(self, module: str, *args) -> subprocess.Popen:
@@ -293,6 +294,13 @@ class _Run:
                 result["tracking"] = {**self.tracking.summary(), "tracks_rejected": self.tracks_rejected,
                                       "min_distance_to_target_m": self.min_target_distance,
                                       "rho_m": {scn.robots[i].id: scn.robots[i].tracking.rho_m for i in sensors}}
+                if self.tracking.t:
+                    from ..recording.tracking_summary import write_tracking_summary
+                    paths = np.array(self.track_sensor_xy)
+                    write_tracking_summary(self.out / "summary.png", self.tracking,
+                                           {scn.robots[i].id: paths[:, k] for k, i in enumerate(sensors)},
+                                           result["tracking"]["rho_m"],
+                                           f"{scn.name}: final error {self.tracking.err[-1]:.3f} m")
             if monitor is not None:
                 result["coverage"] = monitor.summary()
                 if monitor.series_t:
@@ -418,6 +426,7 @@ class _Run:
                     continue
                 if truth is not None:
                     err, nees = self.tracking.add(m.time_s, (m.x_m, m.y_m), P[:2, :2], truth[m.target_index, :2])
+                    self.track_sensor_xy.append(truth[self.scn.sensor_indices, :2].copy())
                     if recorder:
                         dist = {self.robots[i].id: float(np.hypot(*(truth[i, :2] - truth[m.target_index, :2])))
                                 for i in self.scn.sensor_indices}

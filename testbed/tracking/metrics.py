@@ -20,6 +20,9 @@ class TrackingMetrics:
         self.nees: list[float] = []
         self.sigma: list[tuple[float, float]] = []
         self.trace: list[float] = []
+        self.est_xy: list[np.ndarray] = []
+        self.truth_xy: list[np.ndarray] = []
+        self.P_pp: list[np.ndarray] = []
 
     def add(self, t_s: float, est_xy, P_pp, truth_xy) -> tuple[float, float]:
         """Record one estimate; returns (error [m], NEES)."""
@@ -31,6 +34,9 @@ class TrackingMetrics:
         self.nees.append(nees)
         self.sigma.append((float(np.sqrt(P[0, 0])), float(np.sqrt(P[1, 1]))))
         self.trace.append(float(P[0, 0] + P[1, 1]))
+        self.est_xy.append(np.asarray(est_xy, dtype=float)[:2].copy())
+        self.truth_xy.append(np.asarray(truth_xy, dtype=float)[:2].copy())
+        self.P_pp.append(P.copy())
         return self.err[-1], nees
 
     def summary(self) -> dict:

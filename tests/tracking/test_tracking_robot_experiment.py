@@ -57,6 +57,7 @@ def test_sensors_follow_the_plan_and_keep_their_distance(run30):
     for ent in ("/world/tracking/estimate", "/world/tracking/estimate/ellipse", "/plots/tracking/trace",
                 "/plots/tracking/nees", "/plots/tracking/distance/s2"):
         assert ent in rows, ent
+    assert (out / "summary.png").stat().st_size > 20_000  # the paper's figures in one picture
     _, d2 = scalar_series(out / "recording.rrd", "/plots/tracking/distance/s2")
     assert abs(np.median(d2[30:]) - 1.0) < 0.1  # the optimum is on the rho circle
 

@@ -1,0 +1,51 @@
+"""DIR/summary.png of a tracking run, for a quick look without a viewer (the paper's section VII
+figures): the target's true path and the estimates with the last 3-sigma ellipse, the sensors'
+paths, the estimation error, each axis's standard deviation, and the sensor-target distances
+against rho."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+def write_tracking_summary(path: Path, metrics, sensor_paths: dict[str, np.ndarray], rho: dict[str, float],
+                           title: str) -> None:
+    """metrics: a TrackingMetrics; sensor_paths: id -> (K, 2) true positions at the estimate times."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = np.array(metrics.t)
+    est, truth = np.array(metrics.est_xy), np.array(metrics.truth_xy)
+    fig, ax = plt.subplots(1, 4, figsize=(20, 5), constrained_layout=True)
+    a = ax[0]
+    a.plot(truth[:, 0], truth[:, 1], "k-", lw=1.5, label="target (truth)")
+    a.plot(est[:, 0], est[:, 1], ".", color="m", ms=4, label="estimate")
+    vals, vecs = np.linalg.eigh(metrics.P_pp[-1])
+    ang = np.linspace(0, 2 * np.pi, 100)
+    ell = est[-1][:, None] + vecs @ (3 * np.sqrt(np.maximum(vals, 0))[:, None] * np.vstack([np.cos(ang), np.sin(ang)]))
+    a.plot(ell[0], ell[1], "m-", lw=1, label="3-sigma (last)")
+    for rid, xy in sensor_paths.items():
+        line, = a.plot(xy[:, 0], xy[:, 1], lw=1, label=rid)
+        a.plot(*xy[0], "o", color=line.get_color())
+        a.plot(*xy[-1], "x", color=line.get_color(), ms=9)
+    a.set_aspect("equal"); a.set_title("Paths (o start, x end)"); a.legend(fontsize=8)
+    a.set_xlabel("x [m]"); a.set_ylabel("y [m]")
+    a = ax[1]
+    a.plot(t, metrics.err)
+    a.set_title("Estimation error [m]"); a.set_xlabel("t [s]")
+    a = ax[2]
+    sig = np.array(metrics.sigma)
+    a.plot(t, sig[:, 0], label="sigma x"); a.plot(t, sig[:, 1], label="sigma y")
+    a.set_title("Standard deviation [m]"); a.set_xlabel("t [s]"); a.legend(fontsize=8)
+    a = ax[3]
+    for rid, xy in sensor_paths.items():
+        a.plot(t, np.hypot(*(xy - truth).T), label=rid)
+    for rid, r in rho.items():
+        a.axhline(r, color="0.3", ls=":", lw=1)
+    a.set_title("Sensor-target distance [m] (rho dotted)"); a.set_xlabel("t [s]"); a.legend(fontsize=8)
+    fig.suptitle(title)
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
