@@ -67,8 +67,17 @@ def main(argv: list[str] | None = None) -> int:
     brief["contact_events"] = len(result["contact_events"])
     if result.get("error"):
         brief["error"] = result["error"]
-    brief["outputs"] = {name: str(out / name) for name in ("recording.rrd", "metrics.json", "scenario.resolved.yaml")
-                        if (out / name).exists()}
+    # The headline figures of a coverage or tracking run; the rest is in metrics.json.
+    if "coverage" in result:
+        c = result["coverage"]
+        brief["coverage"] = {"final_coverage_error": c["final_coverage_error"],
+                             "time_to_satisfactory_s": c["time_to_satisfactory_s"], "time_inside_r_s": c["time_inside_r_s"]}
+    if "tracking" in result and result["tracking"].get("estimates"):
+        t = result["tracking"]
+        brief["tracking"] = {k: t[k] for k in ("final_error_m", "rms_error_second_half_m", "mean_nees",
+                                               "inside_3sigma_fraction")}
+    brief["outputs"] = {name: str(out / name) for name in ("recording.rrd", "metrics.json", "scenario.resolved.yaml",
+                                                           "summary.png") if (out / name).exists()}
     print(json.dumps(brief, indent=2))
     return 130 if result["interrupted"] else 0
 
