@@ -13,7 +13,8 @@ obstacles:
   - {id: o2, position_m: [3.1, 4.3], radius_m: 0.15}
 coverage: {enabled: true, cells: 160, c_star: 40.0}
 # 500 s runs: time series at 10 Hz are plenty for the thesis's figures and keep the recording
-# near 15 MB (at the default 50 Hz it is about 40 MB; the coverage maps are about 5 MB of it).
+# at about 26 MB (measured, exp1 at full length: 12 MB of it are the global and per-robot
+# coverage maps, every 2 s); at the default 50 Hz it is about 40 MB.
 outputs: {record_hz: 10}
 robots:
   - {id: r1, pose: [0.6, 0.6, 0.8], drive: agent, agent: {controller: coverage}}

@@ -142,11 +142,8 @@ class CoverageAgentController(Controller):
     def reset(self) -> None:
         self.t_prev = None
 
-    @property
-    def own_map(self) -> CoverageMap:
-        return self.core.map
-
     def coverage_map(self) -> CoverageMap:
+        """The robot's own map (its sensing, merged with peers met within R-hat)."""
         return self.core.map
 
 

@@ -51,6 +51,17 @@ _PALETTE = np.array([[31, 119, 180], [255, 127, 14], [44, 160, 44], [214, 39, 40
                      [140, 86, 75], [227, 119, 194], [127, 127, 127], [188, 189, 34], [23, 190, 207]], dtype=np.uint8)
 
 
+def sigma3_ellipsoids(cov_xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Half sizes (K, 3) and quaternions (K, 4) of flat ellipsoids drawing the 3-sigma ellipses
+    of K position covariances (K, 2, 2): major axis along the larger eigenvector."""
+    vals, vecs = np.linalg.eigh(cov_xy)
+    k = len(cov_xy)
+    half = np.column_stack([3 * np.sqrt(np.maximum(vals[:, 1], 0)), 3 * np.sqrt(np.maximum(vals[:, 0], 0)),
+                            np.full(k, 1e-3)])
+    ang = np.arctan2(vecs[:, 1, 1], vecs[:, 0, 1]) / 2
+    return half, np.column_stack([np.zeros(k), np.zeros(k), np.sin(ang), np.cos(ang)])
+
+
 def robot_color(i: int) -> np.ndarray:
     return _PALETTE[i % len(_PALETTE)]
 
@@ -185,12 +196,7 @@ class Recorder:
             idx = [rr.TimeColumn(TIMELINE, duration=t)]
             ones = np.ones(len(t), dtype=int)
             xyz = np.column_stack([est[:, 0], est[:, 1], np.full(len(t), 0.01)])
-            # 3-sigma ellipse of the position covariance, drawn as a flat ellipsoid.
-            vals, vecs = np.linalg.eigh(cov[:, :2, :2])
-            half = np.column_stack([3 * np.sqrt(np.maximum(vals[:, 1], 0)), 3 * np.sqrt(np.maximum(vals[:, 0], 0)),
-                                    np.full(len(t), 1e-3)])
-            ang = np.arctan2(vecs[:, 1, 1], vecs[:, 0, 1]) / 2
-            quat = np.column_stack([np.zeros(len(t)), np.zeros(len(t)), np.sin(ang), np.cos(ang)])
+            half, quat = sigma3_ellipsoids(cov[:, :2, :2])
             rr.send_columns(f"world/estimates/{rid}", indexes=idx, recording=rec,
                             columns=rr.Points3D.columns(positions=xyz).partition(ones))
             rr.send_columns(f"world/estimates/{rid}/ellipse", indexes=idx, recording=rec,
@@ -210,12 +216,10 @@ class Recorder:
         rec = self.rec
         rec.set_time(TIMELINE, duration=t_s)
         xyz = [est_xy[0], est_xy[1], 0.02]
-        vals, vecs = np.linalg.eigh(P_pp)
-        ang = np.arctan2(vecs[1, 1], vecs[0, 1]) / 2
+        half, quat = sigma3_ellipsoids(np.asarray(P_pp)[None])
         rec.log("world/tracking/estimate", rr.Points3D([xyz], colors=[[255, 0, 255]], radii=0.03, labels=["estimate"]))
-        rec.log("world/tracking/estimate/ellipse", rr.Ellipsoids3D(
-            centers=[xyz], half_sizes=[[3 * np.sqrt(max(vals[1], 0)), 3 * np.sqrt(max(vals[0], 0)), 1e-3]],
-            quaternions=[[0, 0, np.sin(ang), np.cos(ang)]], colors=[[255, 0, 255]]))
+        rec.log("world/tracking/estimate/ellipse", rr.Ellipsoids3D(centers=[xyz], half_sizes=half, quaternions=quat,
+                                                                   colors=[[255, 0, 255]]))
         for name, v in (("error", error_m), ("trace", float(np.trace(P_pp))), ("trace/planned", planned_trace_m2),
                         ("nees", nees)):
             rec.log(f"plots/tracking/{name}", rr.Scalars(v))

@@ -10,15 +10,16 @@ from pathlib import Path
 import numpy as np
 
 
-def write_tracking_summary(path: Path, metrics, sensor_paths: dict[str, np.ndarray], rho: dict[str, float],
-                           title: str) -> None:
-    """metrics: a TrackingMetrics; sensor_paths: id -> (K, 2) true positions at the estimate times."""
+def write_tracking_summary(path: Path, metrics, rho: dict[str, float], title: str) -> None:
+    """metrics: a TrackingMetrics with its sensors' true positions at the estimate times."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     t = np.array(metrics.t)
     est, truth = np.array(metrics.est_xy), np.array(metrics.truth_xy)
+    paths = np.array(metrics.sensor_xy)
+    sensor_paths = {rid: paths[:, k] for k, rid in enumerate(metrics.sensor_ids)}
     fig, ax = plt.subplots(1, 4, figsize=(20, 5), constrained_layout=True)
     a = ax[0]
     a.plot(truth[:, 0], truth[:, 1], "k-", lw=1.5, label="target (truth)")
@@ -34,10 +35,10 @@ def write_tracking_summary(path: Path, metrics, sensor_paths: dict[str, np.ndarr
     a.set_aspect("equal"); a.set_title("Paths (o start, x end)"); a.legend(fontsize=8)
     a.set_xlabel("x [m]"); a.set_ylabel("y [m]")
     a = ax[1]
-    a.plot(t, metrics.err)
+    a.plot(t, metrics.errors)
     a.set_title("Estimation error [m]"); a.set_xlabel("t [s]")
     a = ax[2]
-    sig = np.array(metrics.sigma)
+    sig = metrics.sigmas
     a.plot(t, sig[:, 0], label="sigma x"); a.plot(t, sig[:, 1], label="sigma y")
     a.set_title("Standard deviation [m]"); a.set_xlabel("t [s]"); a.legend(fontsize=8)
     a = ax[3]

@@ -17,10 +17,9 @@ import numpy as np
 from ..control.base import Pose
 from ..estimation.fusion import AgentEstimator, FusionConfig
 from ..mocap.frames import MocapTransform
-import math
-
 from ..protocol.codec import (MAX_MAP_CELLS, CommandMsg, CoverageMapMsg, GoalMsg, HaltReason, MeasurementMsg,
                               StateMsg, TelemetryMsg, TrackMsg, covariance_upper)
+from .tracking_link import measurement_vector
 
 
 class AgentCore:
@@ -129,7 +128,6 @@ class AgentCore:
         if not due:
             return []
         self.pending_measurements = [m for m in self.pending_measurements if m.tick > tick]
-        from .tracking_link import measurement_vector
         fc = self.fusion_centre
         latest = {m.sensor_index: m for m in sorted(due, key=lambda m: m.tick)}
         poses = {}
@@ -158,13 +156,10 @@ class AgentCore:
         if cmap is None:
             return None
         levels = cmap.levels_u8()
-        stride = math.ceil(math.sqrt(levels.size / MAX_MAP_CELLS))
-        if stride > 1:
-            levels = levels[::stride, ::stride]
-            while levels.size > MAX_MAP_CELLS:  # ceil of the rows and columns can overshoot
-                stride += 1
-                levels = cmap.levels_u8()[::stride, ::stride]
-        return CoverageMapMsg.from_levels(self.index, tick, t_s, cmap.c_star, levels)
+        stride = 1
+        while levels[::stride, ::stride].size > MAX_MAP_CELLS:
+            stride += 1
+        return CoverageMapMsg.from_levels(self.index, tick, t_s, cmap.c_star, levels[::stride, ::stride])
 
     def _apply_mocap(self, t: float, pkt) -> None:
         # The thesis robots took the other robots' poses from the same mocap packet.

@@ -55,7 +55,7 @@ def main(argv=None) -> int:
     hz = scn.physics.control_hz
     share_every = max(1, round(hz / robot.agent.share_hz))
     telemetry_every = max(1, round(hz / scn.outputs.record_hz))
-    map_every = max(1, round(hz * scn.coverage.record_every_s))
+    map_every = scn.heatmap_every_ticks
     last_tick = int(round(scn.duration_s * hz)) - 1  # its counters are the run's final figures
     with Endpoint(me.host, me.port, allow=[e.address for e in eps], accept_mocap=True, n_robots=n, n_trackables=n) as ep:
         gc.freeze()  # start-up objects live for the whole run: keep the cyclic GC off them

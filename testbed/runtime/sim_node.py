@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import gc
 import json
-import math
 import os
 import subprocess
 import sys
@@ -123,9 +122,6 @@ class _Run:
         self.stale_commands = 0
         self.tracking = None          # TrackingMetrics of a tracking run
         self.fusion_addr = None       # the fusion centre's address (tracking)
-        self.min_target_distance: dict[str, float] = {}
-        self.tracks_rejected = 0      # TRACKs whose position covariance was not positive definite
-        self.track_sensor_xy: list[np.ndarray] = []   # true sensor positions at each scored TRACK
 
     # ------------------------------------------------------------------ start-up
     def _spawn(self, module: str, *args) -> subprocess.Popen:
@@ -182,7 +178,7 @@ class _Run:
         self.monitor = monitor = _coverage_monitor(scn)
         recorder = Recorder(self.out / "recording.rrd", scn, sim.world.geometry,
                             recording_id=f"{scn.name}-seed{scn.seed}", coverage=monitor) if scn.outputs.recording else None
-        heat_every = max(1, round(scn.coverage.record_every_s * scn.physics.control_hz))
+        heat_every = scn.heatmap_every_ticks
         metrics = RunMetrics([r.id for r in scn.robots], [o.id for o in scn.obstacles],
                              np.array([o.position_m for o in scn.obstacles]))
         drives = {i: make_drive(r) for i, r in enumerate(scn.robots) if r.drive in ("script", "idle")}
@@ -191,10 +187,9 @@ class _Run:
             from ..tracking.metrics import TrackingMetrics
             from .tracking_link import MeasurementSource
             measurer = MeasurementSource(scn, np.random.default_rng(seeds(scn)["tracking"]))
-            self.tracking = TrackingMetrics()
-            self.fusion_addr = self.agent_addr.get(scn.fusion_index)
             target, sensors = scn.target_index, scn.sensor_indices
-            self.min_target_distance = {scn.robots[i].id: math.inf for i in sensors}
+            self.tracking = TrackingMetrics([scn.robots[i].id for i in sensors])
+            self.fusion_addr = self.agent_addr.get(scn.fusion_index)
         n_ticks = int(round(scn.duration_s * scn.physics.control_hz))
         lockstep = scn.runtime.clock == "lockstep"
         interrupted, error, reason = False, None, ShutdownReason.END_OF_RUN
@@ -255,10 +250,7 @@ class _Run:
                     self._drain_reports(recorder)
                     metrics.add(st)
                     if measurer is not None:
-                        for i in sensors:
-                            rid = scn.robots[i].id
-                            d = float(np.hypot(*(st.pose[i, :2] - st.pose[target, :2])))
-                            self.min_target_distance[rid] = min(self.min_target_distance[rid], d)
+                        self.tracking.add_true_poses(st.pose[sensors, :2], st.pose[target, :2])
                     if monitor is not None:
                         e, dp, do = monitor.add(st.t_s, st.pose[:, :2], 1.0 / scn.physics.control_hz)
                         if recorder:
@@ -291,16 +283,12 @@ class _Run:
                 recorder.close(sim_t)
             result = self._result(metrics, sim, sim_t, wall, interrupted, error)
             if measurer is not None:
-                result["tracking"] = {**self.tracking.summary(), "tracks_rejected": self.tracks_rejected,
-                                      "min_distance_to_target_m": self.min_target_distance,
-                                      "rho_m": {scn.robots[i].id: scn.robots[i].tracking.rho_m for i in sensors}}
+                rho = {scn.robots[i].id: scn.robots[i].tracking.rho_m for i in sensors}
+                result["tracking"] = {**self.tracking.summary(), "rho_m": rho}
                 if self.tracking.t:
                     from ..recording.tracking_summary import write_tracking_summary
-                    paths = np.array(self.track_sensor_xy)
-                    write_tracking_summary(self.out / "summary.png", self.tracking,
-                                           {scn.robots[i].id: paths[:, k] for k, i in enumerate(sensors)},
-                                           result["tracking"]["rho_m"],
-                                           f"{scn.name}: final error {self.tracking.err[-1]:.3f} m")
+                    write_tracking_summary(self.out / "summary.png", self.tracking, rho,
+                                           f"{scn.name}: final error {result['tracking']['final_error_m']:.3f} m")
             if monitor is not None:
                 result["coverage"] = monitor.summary()
                 if monitor.series_t:
@@ -418,19 +406,13 @@ class _Run:
             m = d.message
             if type(m) is TrackMsg and d.addr == self.fusion_addr:
                 truth = self.truth_ring.get(m.tick)
-                P = m.matrix()
-                try:  # an outside fusion centre may send a valid datagram with a singular P
-                    np.linalg.cholesky(P[:2, :2])
-                except np.linalg.LinAlgError:
-                    self.tracks_rejected += 1
-                    continue
-                if truth is not None:
-                    err, nees = self.tracking.add(m.time_s, (m.x_m, m.y_m), P[:2, :2], truth[m.target_index, :2])
-                    self.track_sensor_xy.append(truth[self.scn.sensor_indices, :2].copy())
-                    if recorder:
-                        dist = {self.robots[i].id: float(np.hypot(*(truth[i, :2] - truth[m.target_index, :2])))
-                                for i in self.scn.sensor_indices}
-                        recorder.add_track(m.time_s, np.array([m.x_m, m.y_m]), P[:2, :2], err, nees, m.objective_m2, dist)
+                P = m.matrix()[:2, :2]
+                sensor_xy = None if truth is None else truth[self.scn.sensor_indices, :2]
+                scored = self.tracking.add(m.time_s, (m.x_m, m.y_m), P, None if truth is None else truth[m.target_index, :2],
+                                           sensor_xy)
+                if scored and recorder:
+                    dist = dict(zip(self.tracking.sensor_ids, np.hypot(*(sensor_xy - truth[m.target_index, :2]).T).tolist()))
+                    recorder.add_track(m.time_s, np.array([m.x_m, m.y_m]), P, *scored, m.objective_m2, dist)
                 continue
             if type(m) is GoalMsg and d.addr == self.fusion_addr:
                 if recorder:

@@ -38,6 +38,14 @@ def _numbers(value, n: int, what: str) -> list[float]:
     return out
 
 
+def _variances(value, n: int, what: str) -> tuple[float, ...]:
+    """A covariance diagonal: n numbers, each > 0."""
+    vals = _numbers(value, n, what)
+    if any(x <= 0 for x in vals):
+        raise ValueError(f"expected positive variances, got {vals}")
+    return tuple(vals)
+
+
 PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNegFloat = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 
@@ -167,10 +175,7 @@ class Kalman(_Frozen):
     @field_validator("q_diag", "r_diag", mode="before")
     @classmethod
     def _diag(cls, v):
-        vals = _numbers(v, 3, "[x, y, yaw] variances")
-        if any(x <= 0 for x in vals):
-            raise ValueError(f"expected positive variances, got {vals}")
-        return tuple(vals)
+        return _variances(v, 3, "[x, y, yaw] variances")
 
 
 class Agent(_Frozen):
@@ -312,10 +317,7 @@ class Tracking(_Frozen):
     @field_validator("p0_diag", mode="before")
     @classmethod
     def _p0(cls, v):
-        vals = _numbers(v, 4, "[var_x, var_y, var_vx, var_vy] variances")
-        if any(x <= 0 for x in vals):
-            raise ValueError(f"expected positive variances, got {vals}")
-        return tuple(vals)
+        return _variances(v, 4, "[var_x, var_y, var_vx, var_vy] variances")
 
 
 class ScriptSegment(_Frozen):
@@ -470,6 +472,11 @@ class Scenario(_Frozen):
         ticks = tr.period_s * self.physics.control_hz
         if abs(ticks - round(ticks)) > 1e-9 or round(ticks) < 1:
             raise ValueError(f"tracking.period_s: {tr.period_s} s is not a whole number of control periods (1/{self.physics.control_hz} s)")
+
+    @property
+    def heatmap_every_ticks(self) -> int:
+        """Control ticks between coverage maps in the recording (global and per robot)."""
+        return max(1, round(self.coverage.record_every_s * self.physics.control_hz))
 
     @property
     def target_index(self) -> int:

@@ -26,8 +26,8 @@ def test_peer_map_is_built_from_its_poses_and_merged_in_proximity():
     # ... but only the one with the peer inside R-hat merged it into its own.
     grid = Grid()
     peer_cell = (int(round(1.25 / grid.spacing_m)), int(round(2.0 / grid.spacing_m)))
-    assert near.own_map.values[peer_cell] > 0
-    assert far.own_map.values[peer_cell] == 0
+    assert near.coverage_map().values[peer_cell] > 0
+    assert far.coverage_map().values[peer_cell] == 0
 
 
 def test_commands_are_finite_and_avoidance_pushes_away_from_a_close_peer():

@@ -35,62 +35,80 @@ def decode_thesis_packet(data):
     return [vals[3 * k:3 * k + 3] for k in range(n)], int(vals[3 * n]), int(vals[3 * n + 1])
 
 
+class OutsideAgent:
+    """The socket side of an outside agent for robot `robot`, as docs/protocol.md describes it:
+    bind the port endpoints.json gives, say HELLO to the sim until START, then hand over every
+    datagram (thesis mocap packets as type None) until SHUTDOWN or the deadline."""
+
+    def __init__(self, out, robot):
+        eps = read_endpoints(out)
+        self.eps, self.robot, self.sim, self.me = eps, robot, eps[("sim", None)], eps[("agent", robot)]
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(self.me)
+        self.sock.settimeout(0.2)
+        self.seq = 0
+
+    def send(self, mtype, body, addr):
+        self.sock.sendto(HEADER.pack(b"TBED", 1, mtype, 0, self.seq) + body, addr)
+        self.seq += 1
+
+    def command(self, tick, v, w):
+        self.send(T_COMMAND, COMMAND.pack(self.robot, tick, v, w, 0, 0), self.sim)
+
+    def datagrams(self, timeout_s):
+        """Yields (type, data, addr); type None for a thesis mocap packet."""
+        started = False
+        deadline = time.time() + timeout_s
+        try:
+            while time.time() < deadline:
+                if not started:
+                    self.send(T_HELLO, HELLO.pack(ROLE_AGENT, self.robot, self.me[1]), self.sim)
+                try:
+                    data, addr = self.sock.recvfrom(65536)
+                except socket.timeout:
+                    continue
+                if data[:4] != b"TBED":
+                    yield None, data, addr
+                    continue
+                _, version, mtype, _, _ = HEADER.unpack_from(data)
+                assert version == 1
+                if mtype == T_SHUTDOWN:
+                    return
+                started = started or mtype in (T_START, T_SENSOR)
+                yield mtype, data, addr
+        finally:
+            self.sock.close()
+
+
 def test_external_agent_drives_its_robot_to_a_goal(launch):
     proc, out = launch(SCENARIOS / "external_robot.yaml", "--duration", "25")
     wait_for(lambda: (out / "endpoints.json").exists(), 60, "endpoints.json")
-    eps = read_endpoints(out)
-    sim = eps[("sim", None)]
-    me = eps[("agent", 0)]
+    agent = OutsideAgent(out, 0)
     goal_arena = (3.0, 1.6)
     goal = (goal_arena[0] - 2.5, goal_arena[1] - 2.5)  # mocap frame: origin at the arena centre
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    sock.bind(me)
-    sock.settimeout(0.2)
-    seq = 0
     pose = None
     frames = []
-    started = False
     commands = 0
-    try:
-        deadline = time.time() + 120
-        while time.time() < deadline:
-            if not started:
-                sock.sendto(HEADER.pack(b"TBED", 1, T_HELLO, 0, seq) + HELLO.pack(ROLE_AGENT, 0, me[1]), sim)
-                seq += 1
-            try:
-                data, addr = sock.recvfrom(65536)
-            except socket.timeout:
-                continue
-            if data[:4] != b"TBED":
-                entries, frame, receiver = decode_thesis_packet(data)
-                assert receiver == 0
-                x, y, yaw_deg = entries[0]
-                if not math.isnan(x) and x != 0 and y != 0 and yaw_deg != 0:  # the thesis receiver rule
-                    pose = (x, y, math.radians(yaw_deg))
-                frames.append(frame)
-                continue
-            _, version, mtype, _, _ = HEADER.unpack_from(data)
-            assert version == 1
-            if mtype == T_START:
-                started = True
-            elif mtype == T_SHUTDOWN:
-                break
-            elif mtype == T_SENSOR:
-                started = True
-                robot, tick, t, left, right, n = SENSOR.unpack_from(data, HEADER.size)
-                v = w = 0.0
-                if pose is not None:
-                    dx, dy = goal[0] - pose[0], goal[1] - pose[1]
-                    dist = math.hypot(dx, dy)
-                    err = (math.atan2(dy, dx) - pose[2] + math.pi) % (2 * math.pi) - math.pi
-                    if dist > 0.05:
-                        w = max(-1.5, min(1.5, 2.5 * err))
-                        v = 0.25 * min(1.0, dist / 0.3) if abs(err) < 0.6 else 0.0
-                sock.sendto(HEADER.pack(b"TBED", 1, T_COMMAND, 0, seq) + COMMAND.pack(0, tick, v, w, 0, 0), sim)
-                seq += 1
-                commands += 1
-    finally:
-        sock.close()
+    for mtype, data, addr in agent.datagrams(120):
+        if mtype is None:
+            entries, frame, receiver = decode_thesis_packet(data)
+            assert receiver == 0
+            x, y, yaw_deg = entries[0]
+            if not math.isnan(x) and x != 0 and y != 0 and yaw_deg != 0:  # the thesis receiver rule
+                pose = (x, y, math.radians(yaw_deg))
+            frames.append(frame)
+        elif mtype == T_SENSOR:
+            robot, tick, t, left, right, n = SENSOR.unpack_from(data, HEADER.size)
+            v = w = 0.0
+            if pose is not None:
+                dx, dy = goal[0] - pose[0], goal[1] - pose[1]
+                dist = math.hypot(dx, dy)
+                err = (math.atan2(dy, dx) - pose[2] + math.pi) % (2 * math.pi) - math.pi
+                if dist > 0.05:
+                    w = max(-1.5, min(1.5, 2.5 * err))
+                    v = 0.25 * min(1.0, dist / 0.3) if abs(err) < 0.6 else 0.0
+            agent.command(tick, v, w)
+            commands += 1
     stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 0, stderr.decode()[-2000:]
     m = json.loads((out / "metrics.json").read_text())
@@ -200,65 +218,43 @@ def test_external_sensor_robot_follows_the_fusion_centres_goals(launch):
     proc, out = launch(tracking, "--duration", "20", "--set", "robots.s2.drive=external",
                        "--set", "robots.s2.agent.port=47311", "--set", "runtime.external_wait_s=60")
     wait_for(lambda: (out / "endpoints.json").exists(), 60, "endpoints.json")
-    eps = read_endpoints(out)
-    sim, me, fusion = eps[("sim", None)], eps[("agent", 2)], eps[("agent", 1)]
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    sock.bind(me)
-    sock.settimeout(0.2)
-    seq, pose, goal, started = 0, None, None, False
+    agent = OutsideAgent(out, 2)
+    sim, fusion = agent.sim, agent.eps[("agent", 1)]
+    pose, goal = None, None
     goals, steps, measured = [], [], 0
-    try:
-        deadline = time.time() + 180
-        while time.time() < deadline:
-            if not started:
-                sock.sendto(HEADER.pack(b"TBED", 1, T_HELLO, 0, seq) + HELLO.pack(ROLE_AGENT, 2, me[1]), sim)
-                seq += 1
-            try:
-                data, addr = sock.recvfrom(65536)
-            except socket.timeout:
-                continue
-            if data[:4] != b"TBED":
-                entries, frame, receiver = decode_thesis_packet(data)
-                x, y, yaw_deg = entries[2]
-                if not math.isnan(x) and x != 0 and y != 0 and yaw_deg != 0:
-                    pose = (x + 2.5, y + 2.5, math.radians(yaw_deg))  # mocap origin: arena centre
-                continue
-            _, version, mtype, _, _ = HEADER.unpack_from(data)
-            if mtype == T_START:
-                started = True
-            elif mtype == T_SHUTDOWN:
-                break
-            elif mtype == T_GOAL:
-                assert addr == fusion
-                robot, t, gx, gy = GOAL.unpack_from(data, HEADER.size)
-                assert robot == 2
-                goal = (gx, gy)
-                goals.append(t)
-                if pose is not None:
-                    steps.append(math.hypot(gx - pose[0], gy - pose[1]))
-            elif mtype == T_MEASUREMENT:
-                sensor, target, tick, t, flags, rng_m, bearing = MEASUREMENT.unpack_from(data, HEADER.size)
-                assert (sensor, target, flags) == (2, 0, 3) and addr == sim and rng_m > 0
-                measured += 1
-            elif mtype == T_SENSOR:
-                started = True
-                robot, tick, t, left, right, n = SENSOR.unpack_from(data, HEADER.size)
-                v = w = 0.0
-                if pose is not None and goal is not None:
-                    dx, dy = goal[0] - pose[0], goal[1] - pose[1]
-                    dist = math.hypot(dx, dy)
-                    err = (math.atan2(dy, dx) - pose[2] + math.pi) % (2 * math.pi) - math.pi
-                    if dist > 0.01:
-                        if abs(err) > math.pi / 2:  # behind: reverse rather than turn round
-                            err = (err + 2 * math.pi) % (2 * math.pi) - math.pi
-                            err = err - math.pi if err > 0 else err + math.pi
-                            dist = -dist
-                        w = max(-1.5, min(1.5, 2.0 * err))
-                        v = max(-0.12, min(0.12, 4.0 * dist)) * abs(math.cos(err))
-                sock.sendto(HEADER.pack(b"TBED", 1, T_COMMAND, 0, seq) + COMMAND.pack(2, tick, v, w, 0, 0), sim)
-                seq += 1
-    finally:
-        sock.close()
+    for mtype, data, addr in agent.datagrams(180):
+        if mtype is None:
+            entries, frame, receiver = decode_thesis_packet(data)
+            x, y, yaw_deg = entries[2]
+            if not math.isnan(x) and x != 0 and y != 0 and yaw_deg != 0:
+                pose = (x + 2.5, y + 2.5, math.radians(yaw_deg))  # mocap origin: arena centre
+        elif mtype == T_GOAL:
+            assert addr == fusion
+            robot, t, gx, gy = GOAL.unpack_from(data, HEADER.size)
+            assert robot == 2
+            goal = (gx, gy)
+            goals.append(t)
+            if pose is not None:
+                steps.append(math.hypot(gx - pose[0], gy - pose[1]))
+        elif mtype == T_MEASUREMENT:
+            sensor, target, tick, t, flags, rng_m, bearing = MEASUREMENT.unpack_from(data, HEADER.size)
+            assert (sensor, target, flags) == (2, 0, 3) and addr == sim and rng_m > 0
+            measured += 1
+        elif mtype == T_SENSOR:
+            robot, tick, t, left, right, n = SENSOR.unpack_from(data, HEADER.size)
+            v = w = 0.0
+            if pose is not None and goal is not None:
+                dx, dy = goal[0] - pose[0], goal[1] - pose[1]
+                dist = math.hypot(dx, dy)
+                err = (math.atan2(dy, dx) - pose[2] + math.pi) % (2 * math.pi) - math.pi
+                if dist > 0.01:
+                    if abs(err) > math.pi / 2:  # behind: reverse rather than turn round
+                        err = (err + 2 * math.pi) % (2 * math.pi) - math.pi
+                        err = err - math.pi if err > 0 else err + math.pi
+                        dist = -dist
+                    w = max(-1.5, min(1.5, 2.0 * err))
+                    v = max(-0.12, min(0.12, 4.0 * dist)) * abs(math.cos(err))
+            agent.command(tick, v, w)
     stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 0, stderr.decode()[-2000:]
     m = json.loads((out / "metrics.json").read_text())
@@ -282,45 +278,20 @@ def test_outside_fusion_centre_with_a_singular_covariance_is_counted_not_fatal(l
     proc, out = launch(tracking, "--duration", "5", "--set", "robots.s1.drive=external",
                        "--set", "robots.s1.agent.port=47312", "--set", "runtime.external_wait_s=60")
     wait_for(lambda: (out / "endpoints.json").exists(), 60, "endpoints.json")
-    eps = read_endpoints(out)
-    sim, me, recorder = eps[("sim", None)], eps[("agent", 1)], eps[("recorder", None)]
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    sock.bind(me)
-    sock.settimeout(0.2)
-    seq, started, sent = 0, False, 0
+    agent = OutsideAgent(out, 1)
+    recorder = agent.eps[("recorder", None)]
+    sent = 0
     good = (0.01, 0, 0, 0, 0.01, 0, 0, 0.04, 0, 0.04)
-    try:
-        deadline = time.time() + 120
-        while time.time() < deadline:
-            if not started:
-                sock.sendto(HEADER.pack(b"TBED", 1, T_HELLO, 0, seq) + HELLO.pack(ROLE_AGENT, 1, me[1]), sim)
-                seq += 1
-            try:
-                data, addr = sock.recvfrom(65536)
-            except socket.timeout:
-                continue
-            if data[:4] != b"TBED":
-                continue
-            mtype = HEADER.unpack_from(data)[2]
-            if mtype == T_START:
-                started = True
-            elif mtype == T_SHUTDOWN:
-                break
-            elif mtype == T_MEASUREMENT:
-                sensor, target, tick, t, flags, rng_m, bearing = MEASUREMENT.unpack_from(data, HEADER.size)
-                if sensor == 1:
-                    for cov in (good, (0.0,) * 10):
-                        body = TRACK.pack(target, 2, tick, t, 1.2, 1.2, 0.1, 0.0, *cov, 0.01)
-                        sock.sendto(HEADER.pack(b"TBED", 1, T_TRACK, 0, seq) + body, recorder)
-                        seq += 1
-                    sent += 1
-            elif mtype == T_SENSOR:
-                started = True
-                robot, tick, t, left, right, n = SENSOR.unpack_from(data, HEADER.size)
-                sock.sendto(HEADER.pack(b"TBED", 1, T_COMMAND, 0, seq) + COMMAND.pack(1, tick, 0.0, 0.0, 0, 0), sim)
-                seq += 1
-    finally:
-        sock.close()
+    for mtype, data, addr in agent.datagrams(120):
+        if mtype == T_MEASUREMENT:
+            sensor, target, tick, t, flags, rng_m, bearing = MEASUREMENT.unpack_from(data, HEADER.size)
+            if sensor == 1:
+                for cov in (good, (0.0,) * 10):
+                    agent.send(T_TRACK, TRACK.pack(target, 2, tick, t, 1.2, 1.2, 0.1, 0.0, *cov, 0.01), recorder)
+                sent += 1
+        elif mtype == T_SENSOR:
+            robot, tick, t, left, right, n = SENSOR.unpack_from(data, HEADER.size)
+            agent.command(tick, 0.0, 0.0)
     stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 0, stderr.decode()[-2000:]
     m = json.loads((out / "metrics.json").read_text())

@@ -19,7 +19,7 @@ def _run(steps=60, seed=3, drop=()):
     fc = FusionCentre(specs, [1.0, 1.0, 0.0, 0.0], np.diag([0.1, 0.1, 0.01, 0.01]), DT, 1e-3)
     poses = {1: np.array([1.2, 2.69, 0.0]), 2: np.array([3.34, 1.17, 2.0])}
     metrics = TrackingMetrics()
-    worst_step, worst_rho = 0.0, np.inf
+    worst_step, worst_rho, feasible = 0.0, np.inf, 0
     for k in range(steps):
         t = k * DT
         target = np.array([1.23, 1.16]) + t * np.array([0.098, 0.02])
@@ -33,10 +33,12 @@ def _run(steps=60, seed=3, drop=()):
             worst_step = max(worst_step, float(np.hypot(*(g - poses[i][:2]))))
             if np.hypot(*c) + r >= 1.0:  # a feasible point exists: the goal keeps rho
                 worst_rho = min(worst_rho, float(np.hypot(*(g - predicted))))
+                feasible += 1
             else:  # none (case IV): straight away from the prediction by r
                 np.testing.assert_allclose(g, poses[i][:2] + r * c / np.hypot(*c), atol=1e-9)
             heading = np.arctan2(*(g - poses[i][:2])[::-1])
             poses[i] = np.array([g[0], g[1], heading])  # the robots reach their goals
+    assert feasible > steps  # most goals had a feasible point: the rho check below is not vacuous
     return metrics.summary(), worst_step, worst_rho
 
 
