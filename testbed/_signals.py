@@ -1,4 +1,4 @@
-"""SIGTERM ends a run like Ctrl-C does: cleanly, with its outputs written."""
+"""Ctrl-C and SIGTERM end a run cleanly, with its outputs written."""
 
 from __future__ import annotations
 
@@ -7,15 +7,22 @@ from contextlib import contextmanager
 
 
 @contextmanager
-def sigterm_as_interrupt():
+def interrupts_as_keyboard_interrupt():
+    """Within the block, SIGINT and SIGTERM raise KeyboardInterrupt.
+
+    SIGINT is installed explicitly: a process started in the background by a non-interactive
+    shell (`cmd &`) inherits SIGINT as *ignored*, and Python then never raises
+    KeyboardInterrupt, so a run started that way could not be interrupted.
+    """
     def handler(signum, frame):
         raise KeyboardInterrupt
     try:
-        old = signal.signal(signal.SIGTERM, handler)
+        old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
     except ValueError:  # not the main thread: leave signals alone
         yield
         return
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, old)
+        for s, h in old.items():
+            signal.signal(s, h)

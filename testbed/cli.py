@@ -7,6 +7,7 @@ import json
 import sys
 from pathlib import Path
 
+from . import exit_codes
 from .scenario import ScenarioError, load_scenario
 
 
@@ -22,6 +23,8 @@ def main(argv: list[str] | None = None) -> int:
     run.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
                      help="override any scenario value, e.g. --set physics.hz=500 --set robots.r0.pose=[1,1,0]")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.add_argument("--overwrite", action="store_true", help="replace an earlier run in --out (otherwise a non-empty folder is refused)")
+    run.add_argument("--strict", action="store_true", help=f"exit {exit_codes.WARNINGS} when the run finished with warnings (for CI)")
 
     val = sub.add_parser("validate", help="check scenario files and report every problem")
     val.add_argument("files", type=Path, nargs="+")
@@ -39,11 +42,15 @@ def main(argv: list[str] | None = None) -> int:
         for f in args.files:
             try:
                 scn = load_scenario(f, args.overrides)
-                print(f"{f}: ok ({len(scn.robots)} robots, {len(scn.obstacles)} obstacles, {scn.duration_s:g} s)")
             except ScenarioError as exc:
                 print(exc, file=sys.stderr)
                 bad += 1
-        return 1 if bad else 0
+                continue
+            print(f"{f}: ok ({len(scn.robots)} robots, {len(scn.obstacles)} obstacles, {scn.duration_s:g} s)")
+            from .scenario.checks import advisories
+            for a in advisories(scn):
+                print(f"{f}: warning: {a}", file=sys.stderr)
+        return exit_codes.BAD_INPUT if bad else exit_codes.OK
 
     overrides = list(args.overrides)
     if args.duration is not None:
@@ -54,17 +61,25 @@ def main(argv: list[str] | None = None) -> int:
         scn = load_scenario(args.scenario, overrides)
     except ScenarioError as exc:
         print(exc, file=sys.stderr)
-        return 2
+        return exit_codes.BAD_INPUT
+    from .run_folder import RunFolderError, prepare_run_folder
+    out = args.out or Path("runs") / scn.name
+    try:
+        prepare_run_folder(out, overwrite=args.overwrite)
+    except RunFolderError as exc:
+        print(exc, file=sys.stderr)
+        return exit_codes.BAD_INPUT
+    from .run_warnings import format_warnings
     from .runner import run_scenario
     from .runtime.sim_node import RunError
-    out = args.out or Path("runs") / scn.name
     try:
         result = run_scenario(scn, out, progress=not args.no_progress)
     except RunError as exc:
         print(f"run failed: {exc}", file=sys.stderr)
-        return 3
+        return exit_codes.RUN_FAILED
     brief = {k: result[k] for k in ("scenario", "interrupted", "sim_time_s", "wall_time_s", "real_time_factor")}
     brief["contact_events"] = len(result["contact_events"])
+    brief["warnings"] = len(result["warnings"])
     if result.get("error"):
         brief["error"] = result["error"]
     # The headline figures of a coverage or tracking run; the rest is in metrics.json.
@@ -79,7 +94,13 @@ def main(argv: list[str] | None = None) -> int:
     brief["outputs"] = {name: str(out / name) for name in ("recording.rrd", "metrics.json", "scenario.resolved.yaml",
                                                            "summary.png") if (out / name).exists()}
     print(json.dumps(brief, indent=2))
-    return 130 if result["interrupted"] else 0
+    if result["warnings"]:
+        print(format_warnings(result["warnings"]), file=sys.stderr)
+    if result["interrupted"]:
+        return exit_codes.INTERRUPTED
+    if result.get("error"):
+        return exit_codes.RUN_FAILED
+    return exit_codes.WARNINGS if args.strict and result["warnings"] else exit_codes.OK
 
 
 if __name__ == "__main__":

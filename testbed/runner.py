@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._signals import sigterm_as_interrupt
+from ._signals import interrupts_as_keyboard_interrupt
 from .drive.script import make_drive
 from .metrics import RunMetrics
 from .scenario import Scenario, dump_scenario
@@ -49,7 +49,7 @@ def run_scenario(scn: Scenario, out_dir: str | Path, progress: bool = True) -> d
     last_bar = wall0
     st = None
     try:
-        with sigterm_as_interrupt():
+        with interrupts_as_keyboard_interrupt():
             for _ in range(n_ticks):
                 t = sim.t_s
                 for i, d in enumerate(drives):
@@ -87,9 +87,18 @@ def run_scenario(scn: Scenario, out_dir: str | Path, progress: bool = True) -> d
         }
         if st is not None:
             result["final_poses"] = {r.id: [float(v) for v in st.pose[i]] for i, r in enumerate(scn.robots)}
-        (out / "metrics.json").write_text(json.dumps(result, indent=2))
+        write_metrics(out, result, scn)
         sim.close()
     return result
+
+
+def write_metrics(out: Path, result: dict, scn: Scenario) -> None:
+    """Add the run's warnings to its metrics and write metrics.json (every kind of run, also
+    an interrupted or failed one, ends here)."""
+    from .run_warnings import run_warnings
+    from .scenario.checks import advisories
+    result["warnings"] = run_warnings(result, advisories(scn))
+    (Path(out) / "metrics.json").write_text(json.dumps(result, indent=2))
 
 
 def _progress(total_s: float, enabled: bool):

@@ -35,12 +35,10 @@ from ..coverage.grid import Grid
 from ..coverage.maps import CoverageMap, SensingTrace
 from ..coverage.params import (AvoidanceParams, ControllerParams, HeadingMode, PairParams, ProximityParams,
                                SensingParams, UnicycleGains)
+from ..scenario.controller_params import COVERAGE_DEFAULTS
 from .base import Command, Controller, Pose
 
-DEFAULTS = {"k_c": 1.5e-4, "k_hat": 1.25, "k_omega": 1.0, "R_m": 1.0, "r_m": 0.5, "inner_factor": 0.2,
-            "gamma_a": 0.025, "R_hat_m": 3.0, "gamma_p": 0.075, "delta": 2.0, "avoid_robots": True,
-            "avoid_obstacles": True, "proximity": True, "heading": "resultant",
-            "inner_value": "thesis", "pairs": {}, "obstacle_pairs": {}, "preference": None}
+DEFAULTS = COVERAGE_DEFAULTS  # the scenario schema is the one source of the defaults
 _PAIR_KEYS = {"R_m", "r_m", "inner_factor", "gamma_a", "R_hat_m", "gamma_p", "avoid", "proximity", "inner_value"}
 _OBSTACLE_KEYS = {"R_m", "r_m", "inner_factor", "gamma_a", "avoid", "inner_value"}
 

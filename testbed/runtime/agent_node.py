@@ -1,4 +1,5 @@
-"""The agent process of one robot: `python -m testbed.runtime.agent_node RUN_DIR ROBOT_INDEX PARENT_PID`.
+"""The agent process of one robot, started as
+`python -m testbed.runtime.process agent_node RUN_DIR ROBOT_INDEX PARENT_PID` (see process.py).
 
 It listens on its endpoint (endpoints.json), says HELLO to the simulator, and then answers every
 SENSOR with a COMMAND, shares its estimate with its peers (STATE) and reports to the recorder
@@ -8,7 +9,6 @@ SENSOR with a COMMAND, shares its estimate with its peers (STATE) and reports to
 from __future__ import annotations
 
 import gc
-import sys
 import time
 from pathlib import Path
 
@@ -22,17 +22,16 @@ from ..transport.endpoints import read_endpoints
 from ..transport.udp import Endpoint
 from .agent_core import AgentCore
 from .config import controller_params, fusion_config, mocap_transform, seeds
-from .process import become_child, load_run
+from ..scenario import load_scenario
 
 SIM_SILENT_S = 30.0  # no datagram from the simulator for this long (wall) and the agent exits
 
 
-def main(argv=None) -> int:
-    run_dir, index, parent = argv or sys.argv[1:]
-    index, parent = int(index), int(parent)
-    become_child(parent)
+def main(argv: list[str]) -> int:
+    run_dir, index = argv
+    index = int(index)
     run_dir = Path(run_dir)
-    scn = load_run(run_dir / "scenario.resolved.yaml")
+    scn = load_scenario(run_dir / "scenario.resolved.yaml")
     robot = scn.robots[index]
     eps = read_endpoints(run_dir / "endpoints.json")
     # Before START the simulator may be waiting for external agents: silence is expected that long.
@@ -117,6 +116,3 @@ def main(argv=None) -> int:
                 elif isinstance(msg, MocapPacket):
                     core.on_mocap(msg)
 
-
-if __name__ == "__main__":
-    sys.exit(main())

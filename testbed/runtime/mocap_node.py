@@ -1,4 +1,5 @@
-"""The mocap process: `python -m testbed.runtime.mocap_node RUN_DIR PARENT_PID`.
+"""The mocap process, started as `python -m testbed.runtime.process mocap_node RUN_DIR PARENT_PID`
+(see process.py).
 
 It receives TRUTH from the simulator, measures the robots with the overhead-camera model
 (noise, quantisation, field of view, faults) and publishes one thesis-format packet per robot
@@ -10,7 +11,6 @@ realtime: frames on its own wall-clock deadline loop at the control rate, from t
 from __future__ import annotations
 
 import gc
-import sys
 import time
 from pathlib import Path
 
@@ -21,16 +21,15 @@ from ..transport.endpoints import read_endpoints
 from ..transport.udp import Endpoint
 from .clock import DeadlineClock
 from .config import mocap_system, seeds
-from .process import become_child, load_run
+from ..scenario import load_scenario
 
 SIM_SILENT_S = 30.0
 
 
-def main(argv=None) -> int:
-    run_dir, parent = argv or sys.argv[1:]
-    become_child(int(parent))
+def main(argv: list[str]) -> int:
+    (run_dir,) = argv
     run_dir = Path(run_dir)
-    scn = load_run(run_dir / "scenario.resolved.yaml")
+    scn = load_scenario(run_dir / "scenario.resolved.yaml")
     eps = read_endpoints(run_dir / "endpoints.json")
     # Before START the simulator may be waiting for external agents: silence is expected that long.
     handshake_s = SIM_SILENT_S + scn.runtime.startup_timeout_s + scn.runtime.external_wait_s
@@ -84,6 +83,3 @@ def main(argv=None) -> int:
                 if latest is not None:
                     publish(latest)
 
-
-if __name__ == "__main__":
-    sys.exit(main())

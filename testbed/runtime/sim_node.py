@@ -25,7 +25,6 @@ and the recording and metrics.json are written.
 from __future__ import annotations
 
 import gc
-import json
 import os
 import subprocess
 import sys
@@ -34,9 +33,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .._signals import sigterm_as_interrupt
+from .._signals import interrupts_as_keyboard_interrupt
 from ..drive.script import make_drive
 from ..metrics import RunMetrics
+from ..runner import write_metrics
 from ..protocol.codec import (ClockMode, CommandMsg, HelloMsg, Role, SensorMsg, ShutdownMsg, ShutdownReason,
                               StartMsg, TelemetryMsg, TickDoneMsg, CoverageMapMsg, GoalMsg, TrackMsg, TruthMsg, covariance_matrix, MAX_GYRO_SAMPLES)
 from ..scenario import Scenario, dump_scenario
@@ -99,15 +99,15 @@ def run_distributed(scn: Scenario, out_dir: str | Path, progress: bool = True) -
     write_endpoints(out / "endpoints.json", infos)
     allow = [i.address for i in infos]
     n = len(scn.robots)
-    run = _Run(scn, out, robots, agent_addr, mocap_addr, progress)
+    run = _Run(scn, out, robots, sim_addr, agent_addr, mocap_addr, progress)
     with Endpoint(*sim_addr, allow=allow, n_robots=n) as ep, Endpoint(*rec_addr, allow=allow, n_robots=n) as rec_ep:
         run.ep, run.rec_ep = ep, rec_ep
         return run.execute()
 
 
 class _Run:
-    def __init__(self, scn, out, robots, agent_addr, mocap_addr, progress):
-        self.scn, self.out, self.robots = scn, out, robots
+    def __init__(self, scn, out, robots, sim_addr, agent_addr, mocap_addr, progress):
+        self.scn, self.out, self.robots, self.sim_addr = scn, out, robots, sim_addr
         self.agent_addr, self.mocap_addr = agent_addr, mocap_addr
         self.progress = progress
         self.procs: list[tuple[str, subprocess.Popen]] = []
@@ -126,10 +126,10 @@ class _Run:
     # ------------------------------------------------------------------ start-up
     def _spawn(self, module: str, *args) -> subprocess.Popen:
         name = f"{module}{'-' + str(args[0]) if args else ''}"
-        cmd = [sys.executable, "-m", f"testbed.runtime.{module}", str(self.out), *map(str, args), str(os.getpid())]
+        cmd = [sys.executable, "-m", "testbed.runtime.process", module, str(self.out), *map(str, args), str(os.getpid())]
         if os.environ.get("TESTBED_PROFILE_CHILDREN"):
             # Developer aid: each child runs under cProfile and leaves DIR/<name>.prof.
-            cmd[1:3] = ["-m", "cProfile", "-o", str(self.out / f"{name}.prof"), "-m", f"testbed.runtime.{module}"]
+            cmd[1:3] = ["-m", "cProfile", "-o", str(self.out / f"{name}.prof"), "-m", "testbed.runtime.process"]
         log = open(self.out / f"{name}.log", "wb")
         return subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT)
 
@@ -143,27 +143,44 @@ class _Run:
 
     def _await_hellos(self) -> None:
         rt = self.scn.runtime
-        need_spawned = {("mocap", None)} | {("agent", r.index) for r in self.robots if r.drive == "agent"}
-        need_external = {("agent", r.index) for r in self.robots if r.drive == "external"}
+        # In spawn order, so a timeout names the processes as they were started.
+        need_spawned = [("mocap", None)] + [("agent", r.index) for r in self.robots if r.drive == "agent"]
+        need_external = [("agent", r.index) for r in self.robots if r.drive == "external"]
         t0 = time.monotonic()
+        next_note = t0 + 2.0
         while need_spawned or need_external:
             for name, proc in self.procs:
                 if proc.poll() is not None:
                     raise RunError(f"{name} process exited with code {proc.returncode} during start-up "
                                    f"(see its log in {self.out})")
-            elapsed = time.monotonic() - t0
+            now = time.monotonic()
+            elapsed = now - t0
             if need_spawned and elapsed > rt.startup_timeout_s:
-                raise RunError(f"no HELLO from {sorted(map(str, need_spawned))} within {rt.startup_timeout_s} s")
+                names = ", ".join("mocap" if k == "mocap" else f"agent {self.robots[i].id}" for k, i in need_spawned)
+                raise RunError(f"{len(need_spawned)} of {len(self.procs)} spawned processes did not say HELLO within "
+                               f"{rt.startup_timeout_s:g} s: {names}. On a busy or small machine, raise "
+                               f"runtime.startup_timeout_s (e.g. --set runtime.startup_timeout_s=120); their logs are in {self.out}")
             if need_external and elapsed > rt.external_wait_s:
                 missing = [self.robots[i].id for _, i in need_external]
-                raise RunError(f"external agent(s) {missing} did not say HELLO within {rt.external_wait_s} s "
-                               f"(they must listen where endpoints.json says and send HELLO to the sim)")
+                raise RunError(f"external agent(s) {missing} did not say HELLO within {rt.external_wait_s:g} s "
+                               f"(they must listen where endpoints.json says and send HELLO to the sim); "
+                               f"raise runtime.external_wait_s to wait longer")
+            if need_external and not need_spawned and now >= next_note:
+                # The run is waiting on someone else's program: say for whom, where and how long.
+                for _, i in need_external:
+                    host, port = self.agent_addr[i]
+                    print(f"waiting for the outside program of robot {self.robots[i].id}: HELLO to the simulator at "
+                          f"{self.sim_addr[0]}:{self.sim_addr[1]}, listening on {host}:{port} "
+                          f"({rt.external_wait_s - elapsed:.0f} s left; see {self.out / 'endpoints.json'})",
+                          file=sys.stderr, flush=True)
+                next_note = now + 10.0
             for d in self.ep.poll(0.1):
                 if isinstance(d.message, HelloMsg):
                     m = d.message
                     key = ("mocap", None) if m.role == Role.MOCAP else ("agent", m.robot_index)
-                    need_spawned.discard(key)
-                    need_external.discard(key)
+                    for pending in (need_spawned, need_external):
+                        if key in pending:
+                            pending.remove(key)
 
     def _broadcast(self, msg) -> None:
         self.ep.send(msg, self.mocap_addr)
@@ -197,7 +214,7 @@ class _Run:
         bar = _progress(scn.duration_s, self.progress)
         last_bar = wall0
         try:
-            with sigterm_as_interrupt():
+            with interrupts_as_keyboard_interrupt():
                 self._start_processes()
                 self._await_hellos()
                 self._broadcast(StartMsg(scn.seed & 0xFFFFFFFF, ClockMode.LOCKSTEP if lockstep else ClockMode.REALTIME,
@@ -294,7 +311,7 @@ class _Run:
                 if monitor.series_t:
                     from ..recording.summary import write_summary
                     write_summary(self.out / "summary.png", monitor, scn)
-            (self.out / "metrics.json").write_text(json.dumps(result, indent=2))
+            write_metrics(self.out, result, scn)
             sim.close()
         if error and sim_t == 0:
             raise RunError(error)
@@ -388,6 +405,8 @@ class _Run:
             r = self.robots[i]
             if i in got:
                 r.consecutive_misses = 0
+                continue
+            if not r.alive:  # a dead agent is reported once, as an exit, not as a miss per tick
                 continue
             r.deadline_misses += 1
             r.consecutive_misses += 1

@@ -14,7 +14,9 @@ from typing import Any
 import yaml
 from pydantic import ValidationError
 
-from .schema import Scenario, deep_merge
+from .checks import Parts, problems
+from .schema import (Arena, Coverage, Mocap, Obstacle, Outputs, Physics, Robot, Runtime, Scenario, Tracking,
+                     deep_merge, describe_error, merge_robot_models)
 
 MAX_INCLUDE_DEPTH = 8
 
@@ -33,14 +35,58 @@ def load_scenario(path: str | Path, overrides: list[str] | tuple[str, ...] = ())
 
 
 def validate_scenario(data: Any, source: str = "<scenario>") -> Scenario:
-    """Validate plain data (as loaded from YAML) into a frozen Scenario."""
+    """Validate plain data (as loaded from YAML) into a frozen Scenario; on failure raise one
+    ScenarioError that lists every problem, each under its path in the scenario."""
     if not isinstance(data, dict):
         raise ScenarioError(f"{source}: expected a mapping at the top level, got {type(data).__name__}")
     try:
         return Scenario.model_validate(data)
     except ValidationError as exc:
-        lines = [(f"{format_loc(e['loc'])}: " if e["loc"] else "") + _message(e) for e in exc.errors()]
-        raise ScenarioError(f"{source}: invalid scenario\n  " + "\n  ".join(lines)) from None
+        found = _problems(exc)
+        if not any(e["type"] == "problems" and not e["loc"] for e in exc.errors()):
+            # Field errors stopped pydantic before the cross-field checks: run those on the
+            # sections that are valid on their own, so one pass reports everything.
+            seen = set(found)
+            found += [pr for pr in problems(_valid_parts(data)) if pr not in seen]
+        lines = [f"{loc}: {msg}" if loc else msg for loc, msg in found]
+        raise ScenarioError(f"{source}: invalid scenario ({len(lines)} problem{'s' * (len(lines) != 1)})\n  "
+                            + "\n  ".join(lines)) from None
+
+
+def _problems(exc: ValidationError) -> list[tuple[str, str]]:
+    out = []
+    for e in exc.errors():
+        where = format_loc(e["loc"])
+        if e["type"] == "problems":
+            out += [(f"{where}.{rel}" if where and rel else where or rel, msg) for rel, msg in e["ctx"]["problems"]]
+        else:
+            out.append((where, describe_error(e)))
+    return out
+
+
+_SECTIONS = {"physics": Physics, "arena": Arena, "runtime": Runtime, "mocap": Mocap, "coverage": Coverage,
+             "tracking": Tracking, "outputs": Outputs}
+
+
+def _valid_parts(data: dict) -> Parts:
+    def valid(model, value):
+        try:
+            return model.model_validate(value)
+        except (ValidationError, TypeError):
+            return None
+    data = merge_robot_models(data)
+    parts = Parts()
+    for name, model in _SECTIONS.items():
+        setattr(parts, name, valid(model, data.get(name, {})))
+    d = data.get("duration_s", Scenario.model_fields["duration_s"].default)
+    parts.duration_s = float(d) if isinstance(d, (int, float)) and not isinstance(d, bool) and d > 0 else None
+    for key, model in (("robots", Robot), ("obstacles", Obstacle)):
+        items = data.get(key, [])
+        items = items if isinstance(items, list) else []
+        ok = {k: v for k, v in ((k, valid(model, item)) for k, item in enumerate(items)) if v is not None}
+        setattr(parts, key, ok)
+        setattr(parts, f"all_{key}", isinstance(data.get(key, []), list) and len(ok) == len(items))
+    return parts
 
 
 def dump_scenario(scn: Scenario) -> str:
@@ -59,18 +105,6 @@ def format_loc(loc: tuple) -> str:
     return out
 
 
-def _message(err: dict) -> str:
-    kind = err["type"]
-    if kind == "extra_forbidden":
-        return "unknown key"
-    if kind == "missing":
-        return "required key is missing"
-    msg = err["msg"].removeprefix("Value error, ")
-    if kind.endswith("_type") or kind.endswith("_parsing") or kind in ("finite_number",):
-        msg += f", got {err.get('input')!r}"
-    return msg
-
-
 def _read_with_includes(path: Path, depth: int, chain: tuple[Path, ...]) -> dict:
     if depth > MAX_INCLUDE_DEPTH:
         raise ScenarioError(f"{path}: includes nested deeper than {MAX_INCLUDE_DEPTH}")
@@ -78,9 +112,11 @@ def _read_with_includes(path: Path, depth: int, chain: tuple[Path, ...]) -> dict
     if resolved in chain:
         raise ScenarioError(f"{path}: include cycle: {' -> '.join(str(p) for p in (*chain, resolved))}")
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ScenarioError(f"{path}: cannot read scenario file: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path}: not a scenario file: not UTF-8 text (byte {exc.start})") from None
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:

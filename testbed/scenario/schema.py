@@ -9,10 +9,12 @@ the reference text shown in the README's scenario reference (generated from this
 from __future__ import annotations
 
 import math
+import re
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic_core import PydanticCustomError
 
 FOOT_M = 0.3048
 
@@ -46,6 +48,25 @@ def _variances(value, n: int, what: str) -> tuple[float, ...]:
     return tuple(vals)
 
 
+def problems_error(problems: list[tuple[str, str]]) -> PydanticCustomError:
+    """One validation error that carries several (relative path, message) problems; the loader
+    reports each under its own path, so a validator can report every problem it finds."""
+    return PydanticCustomError("problems", "{count} problem(s)", {"count": len(problems), "problems": list(problems)})
+
+
+_SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")
+
+
+def _safe_name(v: str) -> str:
+    # Ids and names become Rerun entity paths, file and folder names: no separators, no '..',
+    # nothing a shell or a path would read specially.
+    if not _SAFE_NAME.fullmatch(v) or ".." in v:
+        raise ValueError(f"expected 1-64 letters, digits, '_', '-' or '.', starting with a letter or digit "
+                         f"(no '..'), got {v!r}")
+    return v
+
+
+SafeName = Annotated[str, AfterValidator(_safe_name)]
 PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNegFloat = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 
@@ -83,7 +104,7 @@ class Arena(_Frozen):
 class Obstacle(_Frozen):
     """A static cylinder obstacle (assets/urdf/obstacle_cylinder.urdf scaled to radius_m)."""
 
-    id: str = Field(description="Unique obstacle name, used in recordings and metrics.")
+    id: SafeName = Field(description="Unique obstacle name, used in recordings and metrics (letters, digits, '_', '-', '.').")
     position_m: tuple[float, float] = Field(description="Centre [x, y] in the arena frame [m].")
     radius_m: PositiveFloat = Field(0.1, le=5.0, description="Cylinder radius [m]; the height scales with it (0.5 m at 0.1 m radius).")
 
@@ -193,11 +214,20 @@ class Agent(_Frozen):
 
     @model_validator(mode="after")
     def _controller_params(self):
-        from ..control.registry import create  # validate now, so a typo fails at load, not mid-run
+        # Validate now, so a typo fails at load, not mid-run; every problem under its scenario name.
+        if self.controller == "coverage":
+            from .controller_params import CoverageParams
+            try:
+                CoverageParams.model_validate(self.params)
+            except ValidationError as exc:
+                raise problems_error([("params" + "".join(f"[{x}]" if isinstance(x, int) else f".{x}" for x in e["loc"]),
+                                       describe_error(e)) for e in exc.errors()]) from None
+            return self
+        from ..control.registry import create
         try:
             create(self.controller, self.params, np.random.default_rng(0))
         except (ValueError, TypeError) as exc:
-            raise ValueError(f"controller {self.controller!r}: {exc}") from None
+            raise problems_error([("params", f"controller {self.controller!r}: {exc}")]) from None
         return self
 
 
@@ -331,7 +361,7 @@ class ScriptSegment(_Frozen):
 class Robot(_Frozen):
     """One robot in the world."""
 
-    id: str = Field(description="Unique robot name (e.g. r0), used in recordings, metrics and --set paths.")
+    id: SafeName = Field(description="Unique robot name (e.g. r0), used in recordings, metrics and --set paths (letters, digits, '_', '-', '.').")
     urdf: Literal["robot", "target"] = Field("robot", description="Which model from assets/urdf: 'robot' or 'target' (same dynamics, looks different).")
     role: Literal["robot", "target", "sensor"] = Field("robot", description="What the robot is for: a plain robot, a tracked target, or a sensor robot.")
     pose: tuple[float, float, float] = Field(description="Initial pose [x, y, yaw] in the arena frame [m, m, rad].")
@@ -375,7 +405,7 @@ class Outputs(_Frozen):
 class Scenario(_Frozen):
     """A complete, validated scenario: everything needed to rerun it exactly."""
 
-    name: str = Field("scenario", description="Scenario name, used as the recording's application id.")
+    name: SafeName = Field("scenario", description="Scenario name, used as the recording's application id and the default output folder runs/<name> (letters, digits, '_', '-', '.').")
     description: str = Field("", description="Free text.")
     seed: int = Field(0, ge=0, le=2**63 - 1, description="Seed of every random source (sensor noise, faults); same seed, same run.")
     duration_s: PositiveFloat = Field(20.0, le=1e6, description="Simulated time to run [s].")
@@ -393,85 +423,15 @@ class Scenario(_Frozen):
     @model_validator(mode="before")
     @classmethod
     def _merge_robot_models(cls, data):
-        # A robot's `model` is a partial override of the shared robot_model, merged before
-        # validation so that a robot only states what differs (the thesis gives per-robot gains).
-        if not isinstance(data, dict):
-            return data
-        base = data.get("robot_model", {})
-        robots = data.get("robots")
-        if isinstance(base, dict) and isinstance(robots, list):
-            merged = []
-            for r in robots:
-                if isinstance(r, dict) and isinstance(r.get("model", {}), dict):
-                    r = {**r, "model": deep_merge(base, r.get("model", {}))}
-                merged.append(r)
-            data = {**data, "robots": merged}
-        return data
+        return merge_robot_models(data)
 
     @model_validator(mode="after")
     def _consistent(self):
-        if not self.robots:
-            raise ValueError("robots: expected at least one robot, got an empty list")
-        _unique([r.id for r in self.robots], "robots", "id")
-        _unique([o.id for o in self.obstacles], "obstacles", "id")
-        ids = {r.id for r in self.robots}
-        for k, f in enumerate(self.mocap.link_faults):
-            if f.robot not in ids:
-                raise ValueError(f"mocap.link_faults[{k}].robot: no robot {f.robot!r}")
-        for k, r in enumerate(self.robots):
-            if r.drive == "external" and r.agent.port == 0:
-                raise ValueError(f"robots[{k}].agent.port: an external agent needs a fixed port, got 0")
-        for k, r in enumerate(self.robots):
-            if r.agent.share_hz > self.physics.control_hz:
-                raise ValueError(f"robots[{k}].agent.share_hz ({r.agent.share_hz}) must not exceed physics.control_hz ({self.physics.control_hz})")
-        if len(self.robots) > 256:
-            raise ValueError(f"robots: at most 256 robots, got {len(self.robots)}")
-        obstacle_ids = {o.id for o in self.obstacles}
-        for k, r in enumerate(self.robots):
-            if r.agent.controller == "coverage":
-                for rid in r.agent.params.get("pairs", {}) or {}:
-                    if rid not in ids or rid == r.id:
-                        raise ValueError(f"robots[{k}].agent.params.pairs.{rid}: no other robot {rid!r}")
-                for oid in r.agent.params.get("obstacle_pairs", {}) or {}:
-                    if oid not in obstacle_ids:
-                        raise ValueError(f"robots[{k}].agent.params.obstacle_pairs.{oid}: no obstacle {oid!r}")
-        if self.tracking.enabled:
-            self._check_tracking()
-        if self.outputs.record_hz > self.physics.control_hz:
-            raise ValueError(
-                f"outputs.record_hz ({self.outputs.record_hz}) must not exceed physics.control_hz ({self.physics.control_hz})"
-            )
+        from .checks import Parts, problems
+        found = problems(Parts.of(self))
+        if found:
+            raise problems_error(found)
         return self
-
-    def _check_tracking(self) -> None:
-        tr = self.tracking
-        ids = [r.id for r in self.robots]
-        targets = [r.id for r in self.robots if r.role == "target"]
-        sensors = [k for k, r in enumerate(self.robots) if r.role == "sensor"]
-        if tr.target is None and len(targets) != 1:
-            raise ValueError(f"tracking.target: name the tracked robot (robots with role target: {targets})")
-        target = tr.target if tr.target is not None else targets[0]
-        if target not in ids:
-            raise ValueError(f"tracking.target: no robot {target!r}")
-        if next(r for r in self.robots if r.id == target).role != "target":
-            raise ValueError(f"tracking.target: {target!r} must have role target")
-        if not sensors:
-            raise ValueError("tracking: no robot with role sensor")
-        fusion = tr.fusion if tr.fusion is not None else self.robots[sensors[0]].id
-        if fusion not in [self.robots[k].id for k in sensors]:
-            raise ValueError(f"tracking.fusion: {fusion!r} is not a sensor robot ({[self.robots[k].id for k in sensors]})")
-        for k in sensors:
-            r = self.robots[k]
-            if r.drive not in ("agent", "external"):
-                raise ValueError(f"robots[{k}].drive: a sensor robot in a tracking run needs drive agent or external, got {r.drive!r}")
-            if r.drive == "agent" and (r.agent.controller != "waypoint" or r.agent.params.get("goals") != "messages"):
-                raise ValueError(f"robots[{k}].agent: a sensor robot drives to the fusion centre's goals: "
-                                 f"controller waypoint with params.goals: messages")
-            if "v_max_mps" in r.agent.params:
-                raise ValueError(f"robots[{k}].agent.params.v_max_mps: a sensor's speed limit is robots[{k}].tracking.v_max_mps (the planner uses it too)")
-        ticks = tr.period_s * self.physics.control_hz
-        if abs(ticks - round(ticks)) > 1e-9 or round(ticks) < 1:
-            raise ValueError(f"tracking.period_s: {tr.period_s} s is not a whole number of control periods (1/{self.physics.control_hz} s)")
 
     @property
     def heatmap_every_ticks(self) -> int:
@@ -509,12 +469,41 @@ class Scenario(_Frozen):
         return self.physics.hz // self.physics.control_hz
 
 
-def _unique(names: list[str], where: str, key: str) -> None:
-    seen = set()
-    for k, n in enumerate(names):
-        if n in seen:
-            raise ValueError(f"{where}[{k}].{key}: duplicate {key} {n!r}")
-        seen.add(n)
+def merge_robot_models(data):
+    """A robot's `model` is a partial override of the shared robot_model, merged before
+    validation so that a robot only states what differs (the thesis gives per-robot gains)."""
+    if not isinstance(data, dict):
+        return data
+    base = data.get("robot_model", {})
+    robots = data.get("robots")
+    if isinstance(base, dict) and isinstance(robots, list):
+        merged = []
+        for r in robots:
+            if isinstance(r, dict) and isinstance(r.get("model", {}), dict):
+                r = {**r, "model": deep_merge(base, r.get("model", {}))}
+            merged.append(r)
+        data = {**data, "robots": merged}
+    return data
+
+
+def describe_error(err: dict) -> str:
+    """A pydantic error in the words a scenario author reads (lists are lists, not tuples)."""
+    kind = err["type"]
+    if kind == "extra_forbidden":
+        return "unknown key"
+    if kind == "missing":
+        return "required key is missing"
+    if kind == "tuple_type":
+        return f"expected a list, got {type(err.get('input')).__name__} {err.get('input')!r}"
+    if kind == "dict_type":
+        return f"expected a mapping, got {type(err.get('input')).__name__} {err.get('input')!r}"
+    msg = err["msg"].removeprefix("Value error, ")
+    if msg.startswith("Input should be "):
+        msg = "expected " + msg.removeprefix("Input should be ")
+    value = err.get("input")
+    if kind != "value_error" and not isinstance(value, (dict, list, tuple)):
+        msg += f", got {value!r}"
+    return msg
 
 
 def deep_merge(base: dict, override: dict) -> dict:

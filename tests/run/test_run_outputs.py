@@ -97,7 +97,7 @@ def test_bad_scenario_exits_2_with_the_field_named(tmp_path):
     assert "robots[0].pose: expected [x, y, yaw], got 2 numbers" in res.stderr
     assert not (tmp_path / "o").exists(), "nothing is written for a scenario that does not validate"
     res = run_cli("validate", str(DEMO), str(f))
-    assert res.returncode == 1 and "drive_demo.yaml: ok" in res.stdout
+    assert res.returncode == 2 and "drive_demo.yaml: ok" in res.stdout
 
 
 # Scenarios with an external robot need an outside program: tests/runtime drives those.

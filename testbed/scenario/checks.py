@@ -1,0 +1,225 @@
+"""Checks across fields of a scenario: what each field allows alone but the whole cannot run.
+
+Every check returns problems as (path, message) pairs in the scenario's own names
+(`robots[1].pose`), and all of them are collected: `testbed validate` reports every problem in
+one pass. The checks run on `Parts`, the sections that validated on their own, so a scenario
+with a bad field still has its other sections checked against each other (a check that needs
+a section that failed is skipped; pydantic has already named that section's problem).
+
+`advisories` are set-ups that are valid but probably not what was meant; a run prints them
+among its warnings (and `--strict` fails on them).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..robot.footprint import footprint_m
+
+Problem = tuple[str, str]
+
+
+@dataclass
+class Parts:
+    """The sections of a scenario that validated; None (or missing entries) where one did not."""
+
+    duration_s: float | None = None
+    physics: object | None = None
+    arena: object | None = None
+    robots: dict[int, object] = field(default_factory=dict)   # index -> Robot
+    obstacles: dict[int, object] = field(default_factory=dict)  # index -> Obstacle
+    all_robots: bool = False      # every robot validated (checks over the whole list may run)
+    all_obstacles: bool = False
+    runtime: object | None = None
+    mocap: object | None = None
+    coverage: object | None = None
+    tracking: object | None = None
+    outputs: object | None = None
+
+    @classmethod
+    def of(cls, scn) -> "Parts":
+        return cls(scn.duration_s, scn.physics, scn.arena, dict(enumerate(scn.robots)), dict(enumerate(scn.obstacles)),
+                   True, True, scn.runtime, scn.mocap, scn.coverage, scn.tracking, scn.outputs)
+
+
+def problems(p: Parts) -> list[Problem]:
+    out: list[Problem] = []
+    for check in (_ids, _timing, _per_robot, _placement, _mocap, _coverage_pairs, _tracking):
+        out.extend(check(p))
+    return out
+
+
+def advisories(scn) -> list[str]:
+    out = []
+    if scn.coverage.enabled and not any(r.agent.controller == "coverage" and r.drive == "agent" for r in scn.robots):
+        out.append("coverage.enabled is true but no robot runs the coverage controller: the coverage "
+                   "figures score robots that do not try to cover")
+    return out
+
+
+# ---------------------------------------------------------------- the checks
+
+def _ids(p: Parts):
+    if p.all_robots:
+        if not p.robots:
+            yield "robots", "expected at least one robot, got an empty list"
+        if len(p.robots) > 256:
+            yield "robots", f"at most 256 robots, got {len(p.robots)}"
+    yield from _unique(p.robots, "robots")
+    yield from _unique(p.obstacles, "obstacles")
+
+
+def _unique(items: dict, where: str):
+    seen: dict[str, int] = {}
+    for k, item in sorted(items.items()):
+        if item.id in seen:
+            yield f"{where}[{k}].id", f"duplicate id {item.id!r} (also {where}[{seen[item.id]}])"
+        else:
+            seen[item.id] = k
+
+
+def _timing(p: Parts):
+    if p.physics is None:
+        return
+    hz = p.physics.control_hz
+    if p.duration_s is not None and p.duration_s * hz < 1 - 1e-9:
+        yield "duration_s", f"{p.duration_s} s is shorter than one control tick (1/{hz} s)"
+    if p.outputs is not None and p.outputs.record_hz > hz:
+        yield "outputs.record_hz", f"{p.outputs.record_hz} must not exceed physics.control_hz ({hz})"
+    for k, r in p.robots.items():
+        if r.agent.share_hz > hz:
+            yield f"robots[{k}].agent.share_hz", f"{r.agent.share_hz} must not exceed physics.control_hz ({hz})"
+
+
+def _per_robot(p: Parts):
+    for k, r in p.robots.items():
+        if r.drive == "external" and r.agent.port == 0:
+            yield f"robots[{k}].agent.port", "an external agent needs a fixed port, got 0"
+        if r.script and r.drive != "script":
+            yield f"robots[{k}].script", f"a script only drives a robot with drive: script, this one has drive: {r.drive}"
+
+
+def _placement(p: Parts):
+    """Start poses: every robot's footprint inside the arena, clear of the others and of obstacles."""
+    boxes = {k: _Box(r.pose, footprint_m(r.urdf)) for k, r in p.robots.items()}
+    if p.arena is not None:
+        w, h = p.arena.size_m
+        for k, b in boxes.items():
+            c = b.corners()
+            if c[:, 0].min() < 0 or c[:, 0].max() > w or c[:, 1].min() < 0 or c[:, 1].max() > h:
+                yield (f"robots[{k}].pose", f"robot {p.robots[k].id!r} at {_xy(b.centre)} does not fit inside the "
+                       f"arena [0, {w:g}] x [0, {h:g}] m (footprint {b.size[0]:.2f} x {b.size[1]:.2f} m)")
+    ks = sorted(boxes)
+    for a, i in enumerate(ks):
+        for j in ks[a + 1:]:
+            if boxes[i].overlaps(boxes[j]):
+                gap = float(np.hypot(*(boxes[i].centre - boxes[j].centre)))
+                yield (f"robots[{j}].pose", f"robot {p.robots[j].id!r} overlaps robot {p.robots[i].id!r} "
+                       f"(robots[{i}]) at the start: centres {gap:.2f} m apart")
+    for k, b in boxes.items():
+        for m, o in sorted(p.obstacles.items()):
+            if b.distance_to(np.array(o.position_m)) < o.radius_m:
+                yield (f"robots[{k}].pose", f"robot {p.robots[k].id!r} at {_xy(b.centre)} overlaps obstacle {o.id!r} "
+                       f"(obstacles[{m}], radius {o.radius_m:g} m at {_xy(o.position_m)})")
+
+
+def _mocap(p: Parts):
+    if p.mocap is None or not p.all_robots:
+        return
+    ids = {r.id for r in p.robots.values()}
+    for k, f in enumerate(p.mocap.link_faults):
+        if f.robot not in ids:
+            yield f"mocap.link_faults[{k}].robot", f"no robot {f.robot!r}"
+
+
+def _coverage_pairs(p: Parts):
+    if not p.all_robots:
+        return
+    ids = {r.id for r in p.robots.values()}
+    obstacle_ids = {o.id for o in p.obstacles.values()}
+    for k, r in p.robots.items():
+        if r.agent.controller != "coverage":
+            continue
+        for rid in r.agent.params.get("pairs", {}) or {}:
+            if rid not in ids or rid == r.id:
+                yield f"robots[{k}].agent.params.pairs.{rid}", f"no other robot {rid!r}"
+        if p.all_obstacles:
+            for oid in r.agent.params.get("obstacle_pairs", {}) or {}:
+                if oid not in obstacle_ids:
+                    yield f"robots[{k}].agent.params.obstacle_pairs.{oid}", f"no obstacle {oid!r}"
+
+
+def _tracking(p: Parts):
+    tr = p.tracking
+    if tr is None or not tr.enabled or not p.all_robots:
+        return
+    robots = [p.robots[k] for k in sorted(p.robots)]
+    ids = [r.id for r in robots]
+    targets = [r.id for r in robots if r.role == "target"]
+    sensors = [k for k, r in enumerate(robots) if r.role == "sensor"]
+    if tr.target is None and len(targets) != 1:
+        yield "tracking.target", f"name the tracked robot (robots with role target: {targets})"
+    elif tr.target is not None and tr.target not in ids:
+        yield "tracking.target", f"no robot {tr.target!r}"
+    elif tr.target is not None and robots[ids.index(tr.target)].role != "target":
+        yield "tracking.target", f"{tr.target!r} must have role target"
+    if not sensors:
+        yield "tracking", "no robot with role sensor"
+        return
+    sensor_ids = [robots[k].id for k in sensors]
+    if tr.fusion is not None and tr.fusion not in sensor_ids:
+        yield "tracking.fusion", f"{tr.fusion!r} is not a sensor robot ({sensor_ids})"
+    for k in sensors:
+        r = robots[k]
+        if r.drive not in ("agent", "external"):
+            yield f"robots[{k}].drive", f"a sensor robot in a tracking run needs drive agent or external, got {r.drive!r}"
+        if r.drive == "agent" and (r.agent.controller != "waypoint" or r.agent.params.get("goals") != "messages"):
+            yield (f"robots[{k}].agent", "a sensor robot drives to the fusion centre's goals: "
+                   "controller waypoint with params.goals: messages")
+        if "v_max_mps" in r.agent.params:
+            yield (f"robots[{k}].agent.params.v_max_mps",
+                   f"a sensor's speed limit is robots[{k}].tracking.v_max_mps (the planner uses it too)")
+    if p.physics is not None:
+        ticks = tr.period_s * p.physics.control_hz
+        if abs(ticks - round(ticks)) > 1e-9 or round(ticks) < 1:
+            yield "tracking.period_s", f"{tr.period_s} s is not a whole number of control periods (1/{p.physics.control_hz} s)"
+
+
+# ---------------------------------------------------------------- geometry
+
+def _xy(v) -> str:
+    return f"({v[0]:.2f}, {v[1]:.2f})"
+
+
+class _Box:
+    """A robot's footprint at a pose: an oriented rectangle."""
+
+    def __init__(self, pose, size):
+        self.centre = np.array(pose[:2], dtype=float)
+        self.size = size
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        self.axes = np.array([[c, s], [-s, c]])  # rows: body x and y in the arena frame
+        self.half = np.array(size) / 2
+
+    def corners(self) -> np.ndarray:
+        signs = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]])
+        return self.centre + (signs * self.half) @ self.axes
+
+    def overlaps(self, other: "_Box") -> bool:
+        """Separating-axis test of two rectangles (touching counts as apart)."""
+        d = other.centre - self.centre
+        for axis in (*self.axes, *other.axes):
+            r_a = np.sum(self.half * np.abs(self.axes @ axis))
+            r_b = np.sum(other.half * np.abs(other.axes @ axis))
+            if abs(d @ axis) >= r_a + r_b:
+                return False
+        return True
+
+    def distance_to(self, point) -> float:
+        """Distance from a point to the rectangle (0 inside)."""
+        local = self.axes @ (np.asarray(point, dtype=float) - self.centre)
+        outside = np.maximum(np.abs(local) - self.half, 0.0)
+        return float(np.hypot(*outside))

@@ -1,0 +1,114 @@
+"""Schema of the coverage controller's `agent.params` (thesis values by default).
+
+The one place these parameters, their units and defaults are defined: the controller plug-in
+(`testbed.control.coverage`) takes its defaults from here, and a scenario's params are checked
+against this model at load time so that every problem is reported under the scenario's own
+name (`R_m`, not the library's `detection_radius_m`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNeg = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+InnerFactor = Annotated[float, Field(gt=0, lt=1, allow_inf_nan=False)]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+def _radii(owner, r: float | None, R: float | None) -> None:
+    if r is not None and R is not None and not r < R:
+        raise ValueError(f"{owner}r_m ({r}) must be smaller than R_m ({R})")
+
+
+class PairOverride(_Strict):
+    """Parameters towards one other robot that differ from the robot's own defaults."""
+
+    R_m: Positive | None = None
+    r_m: Positive | None = None
+    inner_factor: InnerFactor | None = None
+    gamma_a: NonNeg | None = None
+    R_hat_m: Positive | None = None
+    gamma_p: NonNeg | None = None
+    avoid: bool | None = None
+    proximity: bool | None = None
+    inner_value: Literal["thesis", "modified"] | None = None
+
+
+class ObstacleOverride(_Strict):
+    """Parameters towards one obstacle that differ from the robot's own defaults."""
+
+    R_m: Positive | None = None
+    r_m: Positive | None = None
+    inner_factor: InnerFactor | None = None
+    gamma_a: NonNeg | None = None
+    avoid: bool | None = None
+    inner_value: Literal["thesis", "modified"] | None = None
+
+
+class Region(_Strict):
+    rect: tuple[float, float, float, float] = Field(description="[x_min, x_max, y_min, y_max] [m].")
+    weight: NonNeg
+
+    @field_validator("rect")
+    @classmethod
+    def _ordered(cls, v):
+        if not all(math.isfinite(x) for x in v) or v[0] > v[1] or v[2] > v[3]:
+            raise ValueError(f"expected finite [x_min, x_max, y_min, y_max] with min <= max, got {list(v)}")
+        return v
+
+
+class Preference(_Strict):
+    """The preference map phi (T 13): `default` everywhere, then each region's weight (later wins)."""
+
+    default: NonNeg = 1.0
+    regions: tuple[Region, ...] = ()
+
+    @model_validator(mode="after")
+    def _some_weight(self):
+        if self.default == 0 and not any(r.weight > 0 for r in self.regions):
+            raise ValueError("preference weights must not all be 0")
+        return self
+
+
+class CoverageParams(_Strict):
+    """`agent.params` of `controller: coverage` (thesis section 5 and its DSP code)."""
+
+    k_c: Positive = Field(1.5e-4, description="Coverage speed gain [(m/s) per unit of the coverage gradient].")
+    k_hat: Positive = Field(1.25, description="Avoidance / proximity speed gain [(m/s) per 1/m].")
+    k_omega: Positive = Field(1.0, description="Heading gain [1/s].")
+    R_m: Positive = Field(1.0, description="Avoidance detection radius R [m].")
+    r_m: Positive = Field(0.5, description="Safety radius r [m], smaller than R_m.")
+    inner_factor: InnerFactor = Field(0.2, description="Inside r, r is replaced by inner_factor * r (T 18) [-].")
+    gamma_a: NonNeg = Field(0.025, description="Weight of avoidance in the delta-norm [-].")
+    R_hat_m: Positive = Field(3.0, description="Proximity radius R-hat [m] (DSP code 3.0; the thesis text says 1.5); also the map-merging distance.")
+    gamma_p: NonNeg = Field(0.075, description="Weight of proximity in the delta-norm [-].")
+    delta: float = Field(2.0, ge=1, allow_inf_nan=False, description="Exponent of the delta-norm [-].")
+    avoid_robots: bool = True
+    avoid_obstacles: bool = True
+    proximity: bool = True
+    heading: Literal["resultant", "thesis_angle_sum"] = Field("resultant", description="Reference heading: the resultant vector, or the thesis's sum of desired angles.")
+    inner_value: Literal["thesis", "modified"] = Field("thesis", description="Avoidance value inside r: 0 (thesis) or k r kept (modified).")
+    pairs: dict[str, PairOverride] = Field(default_factory=dict, description="Per peer robot id: overrides.")
+    obstacle_pairs: dict[str, ObstacleOverride] = Field(default_factory=dict, description="Per obstacle id: overrides.")
+    preference: Preference | None = None
+
+    @model_validator(mode="after")
+    def _radii_ordered(self):
+        _radii("", self.r_m, self.R_m)
+        for kind, table in (("pairs", self.pairs), ("obstacle_pairs", self.obstacle_pairs)):
+            for key, over in table.items():
+                _radii(f"{kind}.{key}: ", over.r_m if over.r_m is not None else self.r_m,
+                       over.R_m if over.R_m is not None else self.R_m)
+        return self
+
+
+#: The defaults as plain data (what the controller plug-in merges a scenario's params over).
+COVERAGE_DEFAULTS: dict = {k: f.default if f.default_factory is None else f.default_factory()
+                           for k, f in CoverageParams.model_fields.items()}
