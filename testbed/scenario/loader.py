@@ -120,7 +120,7 @@ def _read_with_includes(path: Path, depth: int, chain: tuple[Path, ...]) -> dict
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
-        raise ScenarioError(f"{path}: not valid YAML: {exc}") from None
+        raise ScenarioError(f"{path}: not valid YAML: {_yaml_problem(exc)}") from None
     if data is None:
         data = {}
     if not isinstance(data, dict):
@@ -134,6 +134,13 @@ def _read_with_includes(path: Path, depth: int, chain: tuple[Path, ...]) -> dict
     for inc in includes:
         merged = deep_merge(merged, _read_with_includes(path.parent / inc, depth + 1, (*chain, resolved)))
     return deep_merge(merged, data)
+
+
+def _yaml_problem(exc: yaml.YAMLError) -> str:
+    """One line: what is wrong and where (PyYAML's own message spans several)."""
+    mark = getattr(exc, "problem_mark", None)
+    where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+    return f"{getattr(exc, 'problem', None) or exc}{where}"
 
 
 _STEP = re.compile(r"([^.\[\]]+)|\[(\d+)\]")
@@ -150,7 +157,7 @@ def apply_override(data: dict, text: str) -> dict:
     try:
         value = yaml.safe_load(raw)
     except yaml.YAMLError as exc:
-        raise ScenarioError(f"--set {text!r}: value is not valid YAML: {exc}") from None
+        raise ScenarioError(f"--set {text!r}: value is not valid YAML: {_yaml_problem(exc)}") from None
     steps = [m.group(1) if m.group(1) is not None else int(m.group(2)) for m in _STEP.finditer(key.strip())]
     if not steps:
         raise ScenarioError(f"--set {text!r}: empty path")

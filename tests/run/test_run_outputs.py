@@ -65,17 +65,30 @@ def test_rerunning_the_resolved_scenario_reproduces_the_run(tmp_path):
     assert ma["robots"] == mb["robots"]
 
 
+def _wait_for(pred, timeout_s, what):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if pred():
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
+
+
 def test_ctrl_c_leaves_a_readable_recording_and_metrics(tmp_path):
+    """Started the way `cmd &` in a script starts it, with SIGINT inherited as ignored: the run
+    installs its own handler, so Ctrl-C still ends it cleanly."""
     out = tmp_path / "run"
     proc = subprocess.Popen([sys.executable, "-m", "testbed.cli", "run", str(DEMO), "--out", str(out),
-                             "--duration", "600", "--no-progress"], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                             "--duration", "600", "--no-progress", "--set", "outputs.flush_every_s=1"], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
     try:
-        deadline = time.time() + 60
-        while not (out / "recording.rrd").exists() and time.time() < deadline:
-            time.sleep(0.1)
-        time.sleep(2.0)
+        rrd = out / "recording.rrd"
+        _wait_for(rrd.exists, 120, "recording.rrd")
+        size0 = rrd.stat().st_size  # the static scene; each flush (1 s of sim time) adds to it
+        _wait_for(lambda: rrd.stat().st_size > size0, 120, "the first flush")
         proc.send_signal(signal.SIGINT)
-        stdout, stderr = proc.communicate(timeout=60)
+        stdout, stderr = proc.communicate(timeout=120)
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -87,6 +100,33 @@ def test_ctrl_c_leaves_a_readable_recording_and_metrics(tmp_path):
     check = subprocess.run([str(Path(sys.executable).parent / "rerun"), "rrd", "verify", str(out / "recording.rrd")],
                            capture_output=True, text=True, env={**os.environ, "RERUN_ANALYTICS": "0"})
     assert check.returncode == 0, check.stderr
+
+
+def test_an_earlier_run_is_kept_unless_overwrite_and_then_cleared(tmp_path):
+    from testbed.cli import main
+    out = tmp_path / "run"
+    args = ["run", str(DEMO), "--out", str(out), "--duration", "0.2", "--no-progress"]
+    assert main(args) == 0
+    (out / "summary.png").write_bytes(b"stale figure of an earlier run")
+    before = {p.name: p.stat().st_mtime_ns for p in out.iterdir()}
+    assert main(args) == 2
+    assert {p.name: p.stat().st_mtime_ns for p in out.iterdir()} == before, "the refused run changed nothing"
+    assert main([*args, "--overwrite"]) == 0
+    assert not (out / "summary.png").exists(), "an earlier run's file is not passed off as this run's"
+    assert json.loads((out / "metrics.json").read_text())["sim_time_s"] == pytest.approx(0.2)
+
+
+def test_warnings_are_printed_stored_and_fail_a_strict_run(tmp_path, capsys):
+    from testbed.cli import main
+    args = ["run", str(DEMO), "--duration", "0.2", "--no-progress", "--set", "coverage.enabled=true"]
+    assert main([*args, "--out", str(tmp_path / "a")]) == 0
+    err = capsys.readouterr().err
+    assert "warnings (1):" in err and "no robot runs the coverage controller" in err
+    assert json.loads((tmp_path / "a" / "metrics.json").read_text())["warnings"] == [
+        line.removeprefix("  - ") for line in err.splitlines() if line.startswith("  - ")]
+    assert main([*args, "--out", str(tmp_path / "b"), "--strict"]) == 4
+    assert main(["run", str(DEMO), "--duration", "0.2", "--no-progress", "--strict", "--out", str(tmp_path / "c")]) == 0
+    assert json.loads((tmp_path / "c" / "metrics.json").read_text())["warnings"] == []
 
 
 def test_bad_scenario_exits_2_with_the_field_named(tmp_path):

@@ -12,10 +12,12 @@ def launch(tmp_path):
     """Start `testbed run` as its own OS process (like a user would); kill it at the end."""
     procs = []
 
-    def start(scenario, *extra, out=None):
+    def start(scenario, *extra, out=None, progress=False):
+        """progress=True keeps the progress bar on stderr, for runtime_helpers.SimClock."""
         out = out or tmp_path / "run"
         p = subprocess.Popen([sys.executable, "-m", "testbed.cli", "run", str(scenario), "--out", str(out),
-                              "--no-progress", *extra], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                              *([] if progress else ["--no-progress"]), *extra], cwd=ROOT,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
         procs.append(p)
         return p, out
     yield start

@@ -8,7 +8,7 @@ import time
 import numpy as np
 import pytest
 
-from runtime_helpers import SCENARIOS, processes_mentioning, wait_for
+from runtime_helpers import SCENARIOS, SimClock, processes_mentioning, wait_for
 from testbed.recording.readback import scalar_series
 from testbed.runner import run_scenario
 from testbed.scenario import load_scenario
@@ -86,58 +86,46 @@ def test_mocap_stall_halts_every_robot_within_500ms(tmp_path):
         assert np.all(v[t >= 4.0 + 0.5 + 0.011] == 0.0), rid
 
 
-def wait_until_running(out):
-    """Return once the run is under way, whatever the machine's load: the recording grows with
-    each flush (run with outputs.flush_every_s=1), and start-up logs only the static scene."""
-    rrd = out / "recording.rrd"
-    wait_for(lambda: rrd.exists(), 60, "recording.rrd")
-    time.sleep(0.5)
-    size0 = rrd.stat().st_size
-    wait_for(lambda: rrd.stat().st_size > size0 + 2000, 60, "the first flush")
-
-
 def test_killed_agent_stops_its_robot_and_the_run_goes_on(tmp_path, launch):
-    proc, out = launch(SCENARIOS / "waypoints3.yaml", "--duration", "12", "--set", "outputs.flush_every_s=1")
-    wait_for(lambda: (out / "endpoints.json").exists(), 60, "endpoints.json")
+    proc, out = launch(SCENARIOS / "waypoints3.yaml", "--duration", "12", progress=True)
+    clock = SimClock(proc)
     agent = wait_for(lambda: [p for p in processes_mentioning(str(out)) if b"agent_node" in open(f"/proc/{p}/cmdline", "rb").read()
                               and open(f"/proc/{p}/cmdline", "rb").read().split(b"\0")[-3:-2] == [b"0"]], 60, "agent 0")
-    wait_until_running(out)
-    time.sleep(2.0)  # past calibration, r0 is driving
+    clock.wait_past(3.2)  # past the 2 s calibration: r0 is driving (the bar shows 0.1 s, rounded)
     os.kill(agent[0], signal.SIGKILL)
-    stdout, stderr = proc.communicate(timeout=120)
-    assert proc.returncode == 0, stderr.decode()[-2000:]
+    assert proc.wait(timeout=120) == 0, clock.stderr_text()[-2000:]
+    assert "agent r0 exited with code -9" in clock.stderr_text(), "the warnings block names the dead agent"
     m = json.loads((out / "metrics.json").read_text())
     r0 = m["robots"]["r0"]
     events = r0["agent"]["process_events"]
     assert events and "exited with code -9" in events[0]["event"]
     t_kill = events[0]["t_s"]
-    assert t_kill < 11.0
+    assert 3.0 <= t_kill < 11.0
     # Its robot: no more commands, the firmware watchdog stopped it.
     assert r0["watchdog_trips"] == 1 and r0["final_speed_mps"] < 0.01
-    assert r0["agent"]["deadline_misses"] > 0
+    # The tick it died in may miss; after that it is a dead process, not a miss per tick.
+    assert r0["agent"]["deadline_misses"] <= 2
     for rid in ("r1", "r2"):  # the others carried on
         assert m["robots"][rid]["agent"]["deadline_misses"] == 0
         assert m["robots"][rid]["watchdog_trips"] == 0
+    assert any("agent r0 exited with code -9" in w for w in m["warnings"])
     assert processes_mentioning(str(out)) == []
 
 
 def test_ctrl_c_ends_every_process_and_leaves_outputs(tmp_path, launch):
-    proc, out = launch(SCENARIOS / "waypoints3.yaml", "--duration", "600", "--set", "outputs.flush_every_s=1")
-    wait_for(lambda: (out / "endpoints.json").exists(), 60, "endpoints.json")
+    proc, out = launch(SCENARIOS / "waypoints3.yaml", "--duration", "600", "--set", "outputs.flush_every_s=1", progress=True)
+    clock = SimClock(proc)
     wait_for(lambda: len(processes_mentioning(str(out))) >= 5, 60, "all processes")  # launcher, mocap, 3 agents
-    wait_until_running(out)
-    time.sleep(1.0)
+    clock.wait_past(1.5)  # past the first flush of the recording
     # A terminal's Ctrl-C reaches the whole process group; here it reaches the launcher only,
     # the harder case: the children must be shut down by it.
     proc.send_signal(signal.SIGINT)
-    stdout, stderr = proc.communicate(timeout=60)
-    assert proc.returncode == 130, stderr.decode()[-2000:]
+    assert proc.wait(timeout=120) == 130, clock.stderr_text()[-2000:]
     m = json.loads((out / "metrics.json").read_text())
     assert m["interrupted"] and 0 < m["sim_time_s"] < 600
     from rerun.chunk import RrdReader
     assert any(c.entity_path == "/world/estimates/r1" for c in RrdReader(str(out / "recording.rrd")).stream())
-    wait_for(lambda: processes_mentioning(str(out)) == [] or None, 10, "children to exit") if processes_mentioning(str(out)) else None
-    assert processes_mentioning(str(out)) == []
+    wait_for(lambda: processes_mentioning(str(out)) == [], 30, "children to exit")
 
 
 def test_launcher_killed_outright_leaves_no_orphans(tmp_path, launch):
@@ -146,4 +134,21 @@ def test_launcher_killed_outright_leaves_no_orphans(tmp_path, launch):
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     # The children learn from the kernel (parent-death signal) and exit.
-    wait_for(lambda: processes_mentioning(str(out)) == [] or None, 10, "orphans to exit")
+    wait_for(lambda: processes_mentioning(str(out)) == [] or None, 60, "orphans to exit")
+
+
+def test_a_child_asks_to_die_with_its_parent_before_any_heavy_import():
+    """The launcher can be killed while its children are still importing (a second or more on
+    a busy machine): the parent-death signal must be set before those imports, so the entry
+    module imports only the standard library, and a child whose parent is already gone exits."""
+    import subprocess
+    import sys
+    probe = ("import sys, testbed.runtime.process; "
+             "heavy = sorted(m for m in ('numpy', 'scipy', 'cv2', 'rerun', 'pybullet', 'pydantic', 'yaml') if m in sys.modules); "
+             "print(heavy)")
+    res = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
+    assert res.stdout.strip() == "[]"
+    # A parent pid that is not our parent: the child exits at once, before importing its node.
+    res = subprocess.run([sys.executable, "-m", "testbed.runtime.process", "agent_node", "/nonexistent", "0", "1"],
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode == 143 and "Traceback" not in res.stderr

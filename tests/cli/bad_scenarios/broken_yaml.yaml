@@ -1,0 +1,2 @@
+# error: not valid YAML
+robots: [{id: r0, pose: [1, 1, 0]

@@ -1,0 +1,2 @@
+# error: robots: required key is missing
+

@@ -1,0 +1,3 @@
+# error: mocap\.extra_destinations: .*expected 'host:port'
+mocap: {extra_destinations: [localhost]}
+robots: [{id: r0, pose: [1, 1, 0]}]

@@ -1,0 +1,1 @@
+robots: [{id: ré, pose: [1, 1, 0]}]

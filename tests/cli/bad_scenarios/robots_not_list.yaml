@@ -1,0 +1,2 @@
+# error: robots: expected a list
+robots: {id: r0}

@@ -1,0 +1,3 @@
+# error: expected a mapping at the top level, got list
+- a
+- b
