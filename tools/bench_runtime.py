@@ -32,7 +32,9 @@ def scenario(n: int, seconds: float, recording: bool = True):
         robots.append({"id": f"r{k}", "pose": [x, y, 0.0], "drive": "agent",
                        "agent": {"controller": "waypoint", "settle_s": 1.0,
                                  "params": {"region": [0.5, 4.5, 0.5, 4.5], "min_step_m": 1.0}}})
+    size = max(5.0, 1.4 + 1.2 * (cols - 1))
     return validate_scenario({"name": f"bench_runtime_{n}", "seed": 1, "duration_s": seconds, "robots": robots,
+                              "arena": {"size_m": [size, size]},
                               "outputs": {"recording": recording}})
 
 

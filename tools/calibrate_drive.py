@@ -21,7 +21,8 @@ from testbed.sim.simulator import Simulator
 
 
 def run(overrides: list[str]) -> dict:
-    data = {"name": "calibrate", "robots": [{"id": "r0", "pose": [0, 0, 0]}]}
+    # An open floor: the robot starts in the middle of a 20 m arena; figures are relative to the start.
+    data = {"name": "calibrate", "arena": {"size_m": [20, 20]}, "robots": [{"id": "r0", "pose": [10, 10, 0]}]}
     for o in overrides:
         data = apply_override(data, o)
     scn = validate_scenario(data)
@@ -38,7 +39,7 @@ def run(overrides: list[str]) -> dict:
 
     v_cmd = 0.3
     states = hold(v_cmd, 0.0, 2.0 / v_cmd + 0.5)
-    x, y, _ = states[-1].pose[0]
+    x, y = states[-1].pose[0, :2] - (10.0, 10.0)
     speeds = [np.hypot(*s.velocity[0, :2]) for s in states[-100:]]
     result = {"straight": {"commanded_mps": v_cmd, "speed_ratio": float(np.mean(speeds) / v_cmd),
                            "distance_m": float(x), "lateral_drift_m": float(y)}, "turn_in_place": []}

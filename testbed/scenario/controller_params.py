@@ -54,7 +54,7 @@ class ObstacleOverride(_Strict):
 
 class Region(_Strict):
     rect: tuple[float, float, float, float] = Field(description="[x_min, x_max, y_min, y_max] [m].")
-    weight: NonNeg
+    weight: NonNeg = Field(description="phi inside the rectangle [-].")
 
     @field_validator("rect")
     @classmethod
@@ -67,8 +67,8 @@ class Region(_Strict):
 class Preference(_Strict):
     """The preference map phi (T 13): `default` everywhere, then each region's weight (later wins)."""
 
-    default: NonNeg = 1.0
-    regions: tuple[Region, ...] = ()
+    default: NonNeg = Field(1.0, description="phi everywhere outside the regions [-].")
+    regions: tuple[Region, ...] = Field((), description="Rectangles with their own weight; later regions win.")
 
     @model_validator(mode="after")
     def _some_weight(self):
@@ -90,14 +90,14 @@ class CoverageParams(_Strict):
     R_hat_m: Positive = Field(3.0, description="Proximity radius R-hat [m] (DSP code 3.0; the thesis text says 1.5); also the map-merging distance.")
     gamma_p: NonNeg = Field(0.075, description="Weight of proximity in the delta-norm [-].")
     delta: float = Field(2.0, ge=1, allow_inf_nan=False, description="Exponent of the delta-norm [-].")
-    avoid_robots: bool = True
-    avoid_obstacles: bool = True
-    proximity: bool = True
+    avoid_robots: bool = Field(True, description="Avoid the other robots (the avoidance objective towards robots on).")
+    avoid_obstacles: bool = Field(True, description="Avoid the obstacles.")
+    proximity: bool = Field(True, description="Keep within R_hat_m of the other robots (the proximity objective on).")
     heading: Literal["resultant", "thesis_angle_sum"] = Field("resultant", description="Reference heading: the resultant vector, or the thesis's sum of desired angles.")
     inner_value: Literal["thesis", "modified"] = Field("thesis", description="Avoidance value inside r: 0 (thesis) or k r kept (modified).")
-    pairs: dict[str, PairOverride] = Field(default_factory=dict, description="Per peer robot id: overrides.")
-    obstacle_pairs: dict[str, ObstacleOverride] = Field(default_factory=dict, description="Per obstacle id: overrides.")
-    preference: Preference | None = None
+    pairs: dict[str, PairOverride] = Field(default_factory=dict, description="Per other robot, by its id: any of R_m, r_m, inner_factor, gamma_a, R_hat_m, gamma_p, avoid, proximity, inner_value, overriding the values above towards that robot.")
+    obstacle_pairs: dict[str, ObstacleOverride] = Field(default_factory=dict, description="Per obstacle, by its id: any of R_m, r_m, inner_factor, gamma_a, avoid, inner_value, overriding the values above towards that obstacle.")
+    preference: Preference | None = Field(None, description="The preference map phi (T 13); default none (phi = 1 everywhere).")
 
     @model_validator(mode="after")
     def _radii_ordered(self):

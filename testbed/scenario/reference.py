@@ -11,8 +11,12 @@ from .schema import Scenario
 
 
 def reference_markdown() -> str:
+    from .controller_params import CoverageParams
     lines = ["| key | type | default | meaning |", "| --- | --- | --- | --- |"]
     _walk(Scenario, "", lines, seen=set())
+    lines += ["", "Coverage controller parameters (`robots[].agent.params` with `controller: coverage`):", "",
+              "| key | type | default | meaning |", "| --- | --- | --- | --- |"]
+    _walk(CoverageParams, "", lines, seen=set())
     return "\n".join(lines)
 
 
@@ -26,7 +30,7 @@ def _model_of(annotation):
 def _walk(model, prefix, lines, seen):
     for name, f in model.model_fields.items():
         key = prefix + name
-        sub = _model_of(f.annotation)
+        sub = None if typing.get_origin(f.annotation) is dict else _model_of(f.annotation)
         is_list = typing.get_origin(f.annotation) is tuple and sub is not None
         if sub is not None:
             doc = (f.description or (sub.__doc__ or "").strip().split("\n")[0]).replace("|", "\\|")
@@ -35,9 +39,25 @@ def _walk(model, prefix, lines, seen):
                 seen.add((key, sub))
                 _walk(sub, key + ("[]." if is_list else "."), lines, seen)
             continue
-        default = "required" if f.default is PydanticUndefined else f"`{_fmt(f.default)}`"
-        tname = getattr(f.annotation, "__name__", str(f.annotation)).replace("typing.", "")
+        if f.default_factory is not None:
+            default = f"`{_fmt(f.default_factory())}`"
+        else:
+            default = "required" if f.default is PydanticUndefined else f"`{_fmt(f.default)}`"
+        tname = _type_name(f.annotation)
         lines.append(f"| `{key}` | {tname} | {default} | {(f.description or '').replace('|', chr(92) + '|')} |")
+
+
+def _type_name(annotation) -> str:
+    if typing.get_origin(annotation) is typing.Literal:
+        return "one of " + ", ".join(f"`{a}`" for a in typing.get_args(annotation))
+    if typing.get_origin(annotation) is dict:
+        return "mapping"
+    if typing.get_origin(annotation) is tuple:
+        return "list"
+    args = [a for a in typing.get_args(annotation) if a is not type(None)]
+    if args and typing.get_origin(annotation) in (typing.Union, getattr(__import__("types"), "UnionType", None)):
+        return _type_name(args[0]) + " or null"
+    return getattr(annotation, "__name__", str(annotation)).replace("typing.", "")
 
 
 def _fmt(v):

@@ -203,7 +203,7 @@ class Agent(_Frozen):
     """The controller process of a robot (drive: agent or external)."""
 
     controller: Literal["waypoint", "idle", "coverage"] = Field("idle", description="Controller plug-in: 'waypoint' (PI go-to-point, thesis xy_control), 'coverage' (the thesis's safe coverage control with avoidance and proximity) or 'idle'.")
-    params: dict = Field(default_factory=dict, description="Controller parameters. waypoint: exactly one of `waypoints` [[x, y], ...] [m] (with `cycle`) or `region` [x_min, x_max, y_min, y_max] [m] (random waypoints), plus gains (`v_max_mps`, `k_p_per_s`, ...). coverage: see testbed/control/coverage.py (`k_c`, `k_hat`, `k_omega`, `R_m`, `r_m`, `R_hat_m`, `gamma_a`, `gamma_p`, `avoid_robots`, `avoid_obstacles`, `proximity`, `heading`, `inner_value`). Sensor robots of a tracking run: `goals: messages`.")
+    params: dict = Field(default_factory=dict, description="Controller parameters. waypoint: exactly one of `waypoints` [[x, y], ...] [m] (with `cycle`) or `region` [x_min, x_max, y_min, y_max] [m] (random waypoints), plus gains (`v_max_mps`, `k_p_per_s`, ...). coverage: the coverage controller parameters (table below the scenario reference). Sensor robots of a tracking run: `goals: messages`.")
     host: str = Field("127.0.0.1", description="Address the agent listens on (for external: where the outside program listens).")
     port: int = Field(0, ge=0, le=65535, description="UDP port the agent listens on; 0 picks a free one (external agents need a fixed port).")
     settle_s: float = Field(2.0, ge=0, le=60, allow_inf_nan=False, description="Gyro-zero calibration at the start [s]: the robot stands still and the estimate follows the mocap (thesis: 6 s).")

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from sim_helpers import coast, drive, forward_speed, one_robot
+from sim_helpers import coast, drive, forward_speed, local, one_robot
 
 
 @pytest.mark.parametrize("heading", [0.0, 0.3, np.pi / 4, 2.0, -2.5])
@@ -11,7 +11,7 @@ def test_straight_drive_drifts_under_1cm_over_2m(make_sim, heading):
     """At any heading: the contact friction frame must not prefer the world axes."""
     sim = make_sim(one_robot(pose=(0.0, 0.0, heading)))
     states = drive(sim, 0.3, 0.0, 2.0 / 0.3 + 0.5)
-    x, y, yaw = states[-1].pose[0]
+    x, y, yaw = local(states[-1].pose[0])
     c, s = np.cos(heading), np.sin(heading)
     along, across = c * x + s * y, -s * x + c * y
     assert along > 2.0, "did not cover 2 m"
@@ -34,7 +34,7 @@ def test_turn_in_place_reaches_80_percent_of_commanded_rate(make_sim, heading):
     still = coast(sim, 2.0)
     assert np.hypot(*(still[-1].pose[0, :2] - still[50].pose[0, :2])) < 0.002
     # Turning in place: the centre stays put (a few cm of scrub wander at most).
-    assert np.hypot(*states[-1].pose[0, :2]) < 0.1
+    assert np.hypot(*local(states[-1].pose[0])[:2]) < 0.1
 
 
 def test_acceleration_is_torque_limited_when_the_motor_is_the_limit(make_sim):
@@ -102,7 +102,7 @@ def test_an_obstacle_stops_the_robot(make_sim):
     obstacle = {"id": "wall", "position_m": [1.0, 0.0], "radius_m": 0.2}
     sim = make_sim(one_robot(obstacles=[obstacle]))
     states = drive(sim, 0.3, 0.0, 8.0)
-    x = states[-1].pose[0, 0]
+    x = local(states[-1].pose[0])[0]
     # Chassis front is 0.14 m ahead of the centre: it stops against the cylinder's face.
     assert x < 1.0 - 0.2 - 0.1, f"robot passed through the obstacle (x = {x:.3f})"
     assert x > 0.5
