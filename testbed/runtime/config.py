@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..estimation.fusion import FusionConfig
-from ..estimation.kalman import KalmanConfig
 from ..mocap.camera import CameraConfig, OverheadCamera
 from ..mocap.faults import FaultConfig, LinkFault, StallWindow
 from ..mocap.frames import MocapTransform
@@ -20,7 +18,12 @@ def _covariance(diag) -> tuple:
     return tuple(map(tuple, _CORRELATION * np.outer(s, s)))
 
 
-def fusion_config(scn, robot) -> FusionConfig:
+def fusion_config(scn, robot):
+    """The agent's fusion set-up (a FusionConfig)."""
+    # Imported here: the estimation modules pull in filterpy (and with it scipy.stats, about 1 s
+    # of start-up) that the mocap process, which also reads this module, never needs.
+    from ..estimation.fusion import FusionConfig
+    from ..estimation.kalman import KalmanConfig
     a = robot.agent
     return FusionConfig(
         kalman=KalmanConfig(q=_covariance(a.kalman.q_diag), r=_covariance(a.kalman.r_diag)),
