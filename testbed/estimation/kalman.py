@@ -1,4 +1,4 @@
-"""The thesis Kalman filter (SPEC §5; thesis §5.3 and its DSP code), on filterpy.
+"""The thesis Kalman filter (SPEC §5; thesis §5.3 and its DSP code).
 
 State x = [x_m, y_m, θ_rad] in the arena frame (θ unwrapped: it accumulates turns, as the
 thesis's ``theta_kal`` does). Prediction with u = [v_mps, ω_radps] and step Δt (s)::
@@ -10,8 +10,13 @@ Update with a mocap pose z = [x, y, θ] (H = I; θ already unwrapped against the
 
     K = P (P + R)⁻¹,   x ← x + K (z − x),   P ← (I − K) P
 
-(filterpy writes the last step in Joseph form, (I−K)P(I−K)ᵀ + KRKᵀ, equal for the optimal K
-and numerically safer.)
+(written in Joseph form, (I−K)P(I−K)ᵀ + KRKᵀ, equal for the optimal K and numerically safer,
+as filterpy's ``KalmanFilter`` does.)
+
+These few lines are written out rather than run on filterpy's ``KalmanFilter``: importing
+filterpy imports scipy.stats, about 1.2 s of start-up in every agent process (and N agents
+start at once on a small machine), for a 3-state linear filter. The tests hold this filter
+equal, step by step, to filterpy's.
 
 Q is per prediction step at the thesis rate: the DSP adds Q once per 1 ms tick. So that the
 filter behaves the same at another odometry rate, ``Q_step = Q · Δt / q_reference_dt_s`` with
@@ -24,7 +29,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from filterpy.kalman import KalmanFilter
 
 _SHAPE = np.array([[1.0, 0.0, 0.1], [0.0, 1.0, 0.1], [0.1, 0.1, 1.0]])
 THESIS_Q = 1e-4 * _SHAPE  # ProcUncert 0.0001, CovScalar 10
@@ -66,59 +70,62 @@ class KalmanConfig:
 
 @dataclass
 class ThesisKalman:
-    """The thesis filter. ``state`` (3,) and ``covariance`` (3, 3) are views of filterpy's."""
+    """The thesis filter: ``state`` (3,) and ``covariance`` (3, 3), both returned as copies."""
 
     config: KalmanConfig = field(default_factory=KalmanConfig)
 
     def __post_init__(self) -> None:
-        self.kf = KalmanFilter(dim_x=3, dim_z=3, dim_u=2)
-        self.kf.F = np.eye(3)
-        self.kf.H = np.eye(3)
         self._q = np.array(self.config.q, dtype=float)
-        self.kf.R = np.array(self.config.r, dtype=float)
-        self.kf.P = np.array(self.config.p0, dtype=float)
-        self.kf.x = np.zeros((3, 1))
+        self._r = np.array(self.config.r, dtype=float)
+        self._P = np.array(self.config.p0, dtype=float)
+        self._x = np.zeros(3)
+        self._K = np.zeros((3, 3))
 
     @property
     def state(self) -> np.ndarray:
         """(3,) [x_m, y_m, θ_rad] (a copy)."""
-        return self.kf.x[:, 0].copy()
+        return self._x.copy()
 
     @property
     def covariance(self) -> np.ndarray:
         """(3, 3) P (a copy)."""
-        return self.kf.P.copy()
+        return self._P.copy()
 
     @property
     def gain(self) -> np.ndarray:
         """(3, 3) the last update's K."""
-        return np.array(self.kf.K, dtype=float)
+        return self._K.copy()
 
     def reset(self, pose: np.ndarray, covariance: np.ndarray | None = None) -> None:
         """Set the state to ``pose`` (3,); the covariance to ``covariance`` (default: keep P)."""
         p = np.asarray(pose, dtype=float).reshape(3)
         if not np.all(np.isfinite(p)):
             raise ValueError(f"ThesisKalman.reset: pose must be finite, got {p.tolist()}")
-        self.kf.x = p.reshape(3, 1).copy()
+        self._x = p.copy()
         if covariance is not None:
-            self.kf.P = _matrix3("covariance", covariance)
+            self._P = _matrix3("covariance", covariance)
 
     def control_matrix(self, dt_s: float) -> np.ndarray:
         """(3, 2) B at the current heading."""
-        th = self.kf.x[2, 0]
+        th = self._x[2]
         return np.array([[math.cos(th) * dt_s, 0.0], [math.sin(th) * dt_s, 0.0], [0.0, dt_s]])
 
     def predict(self, v_mps: float, omega_radps: float, dt_s: float) -> None:
         """Dead-reckoning step over ``dt_s`` (s) with speed ``v_mps`` and turn rate ``omega_radps``."""
         if not (dt_s > 0.0 and math.isfinite(dt_s)):
             raise ValueError(f"ThesisKalman.predict: dt_s must be positive, got {dt_s!r}")
-        u = np.array([[v_mps], [omega_radps]], dtype=float)
-        q_step = self._q * (dt_s / self.config.q_reference_dt_s)
-        self.kf.predict(u=u, B=self.control_matrix(dt_s), Q=q_step)
+        th = self._x[2]
+        self._x = self._x + np.array([math.cos(th) * v_mps * dt_s, math.sin(th) * v_mps * dt_s, omega_radps * dt_s])
+        self._P = self._P + self._q * (dt_s / self.config.q_reference_dt_s)
 
     def update(self, z: np.ndarray) -> None:
         """Mocap update with z (3,) [x_m, y_m, θ_rad], θ already unwrapped against the state."""
         zz = np.asarray(z, dtype=float).reshape(3)
         if not np.all(np.isfinite(zz)):
             raise ValueError(f"ThesisKalman.update: z must be finite, got {zz.tolist()}")
-        self.kf.update(zz.reshape(3, 1))
+        P, R = self._P, self._r
+        K = np.linalg.solve((P + R).T, P.T).T  # P (P + R)^-1, both symmetric
+        I_K = np.eye(3) - K
+        self._x = self._x + K @ (zz - self._x)
+        self._P = I_K @ P @ I_K.T + K @ R @ K.T
+        self._K = K

@@ -19,7 +19,6 @@ from ..estimation.fusion import AgentEstimator, FusionConfig
 from ..mocap.frames import MocapTransform
 from ..protocol.codec import (MAX_MAP_CELLS, CommandMsg, CoverageMapMsg, GoalMsg, HaltReason, MeasurementMsg,
                               StateMsg, TelemetryMsg, TrackMsg, covariance_upper)
-from .tracking_link import measurement_vector
 
 
 class AgentCore:
@@ -128,6 +127,9 @@ class AgentCore:
         if not due:
             return []
         self.pending_measurements = [m for m in self.pending_measurements if m.tick > tick]
+        # Imported here: the tracking library pulls in filterpy and scipy (about 1 s of start-up)
+        # that only a fusion centre's agent needs.
+        from .tracking_link import measurement_vector
         fc = self.fusion_centre
         latest = {m.sensor_index: m for m in sorted(due, key=lambda m: m.tick)}
         poses = {}

@@ -82,3 +82,30 @@ def test_bad_inputs():
         ThesisKalman().predict(0.1, 0.0, 0.0)
     with pytest.raises(ValueError, match="finite"):
         ThesisKalman().update(np.array([0.0, np.nan, 0.0]))
+
+
+def test_equal_step_by_step_to_filterpys_kalman_filter():
+    """The filter is written out (filterpy's import costs every agent about a second); it must
+    stay the same filter as filterpy's KalmanFilter with F = H = I and B u as the thesis's."""
+    from filterpy.kalman import KalmanFilter
+
+    from testbed.estimation.kalman import KalmanConfig, ThesisKalman
+    cfg = KalmanConfig(q=tuple(map(tuple, 1e-3 * np.array([[1, 0, 0.1], [0, 1, 0.1], [0.1, 0.1, 1]]))),
+                       r=tuple(map(tuple, 0.05 * np.array([[1, 0, 0.1], [0, 1, 0.1], [0.1, 0.1, 1]]))))
+    ours = ThesisKalman(cfg)
+    ref = KalmanFilter(dim_x=3, dim_z=3, dim_u=2)
+    ref.F, ref.H, ref.R, ref.P = np.eye(3), np.eye(3), np.array(cfg.r), np.array(cfg.p0)
+    ref.x = np.zeros((3, 1))
+    rng = np.random.default_rng(4)
+    for k in range(400):
+        v, w, dt = rng.uniform(-0.5, 0.5), rng.uniform(-2, 2), rng.uniform(0.001, 0.02)
+        B = ours.control_matrix(dt)
+        ours.predict(v, w, dt)
+        ref.predict(u=np.array([[v], [w]]), B=B, Q=np.array(cfg.q) * dt / cfg.q_reference_dt_s)
+        if k % 7 == 0:
+            z = ours.state + rng.normal(0, 0.2, 3)
+            ours.update(z)
+            ref.update(z.reshape(3, 1))
+            np.testing.assert_allclose(ours.gain, ref.K, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(ours.state, ref.x[:, 0], rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(ours.covariance, ref.P, rtol=1e-12, atol=1e-15)
