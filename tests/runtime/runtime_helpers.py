@@ -30,6 +30,15 @@ def processes_mentioning(text: str) -> list[int]:
     return pids
 
 
+def free_port() -> int:
+    """A UDP port free right now on loopback: tests never use fixed ports, so two suites can
+    run at once on one machine."""
+    import socket
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
 def wait_for(pred, timeout_s: float, what: str):
     deadline = time.time() + timeout_s
     while time.time() < deadline:

@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from runtime_helpers import SCENARIOS, processes_mentioning, wait_for
+from runtime_helpers import SCENARIOS, free_port, processes_mentioning, wait_for
 
 HEADER = struct.Struct("<4sHBBI")          # magic, version, type, reserved, seq
 SENSOR = struct.Struct("<HQdqqH")          # robot, tick, time_s, left, right, n gyro
@@ -81,7 +81,7 @@ class OutsideAgent:
 
 
 def test_external_agent_drives_its_robot_to_a_goal(launch):
-    proc, out = launch(SCENARIOS / "external_robot.yaml", "--duration", "25")
+    proc, out = launch(SCENARIOS / "external_robot.yaml", "--duration", "25", "--set", f"robots.r0.agent.port={free_port()}")
     wait_for(lambda: (out / "endpoints.json").exists(), 60, "endpoints.json")
     agent = OutsideAgent(out, 0)
     goal_arena = (3.0, 1.6)
@@ -216,7 +216,7 @@ def test_external_sensor_robot_follows_the_fusion_centres_goals(launch):
     fusion centre's GOALs over UDP and drives to them; the team still tracks the target."""
     tracking = SCENARIOS.parent / "tracking" / "two_sensors.yaml"
     proc, out = launch(tracking, "--duration", "20", "--set", "robots.s2.drive=external",
-                       "--set", "robots.s2.agent.port=47311", "--set", "runtime.external_wait_s=60")
+                       "--set", f"robots.s2.agent.port={free_port()}", "--set", "runtime.external_wait_s=60")
     wait_for(lambda: (out / "endpoints.json").exists(), 60, "endpoints.json")
     agent = OutsideAgent(out, 2)
     sim, fusion = agent.sim, agent.eps[("agent", 1)]
@@ -276,7 +276,7 @@ def test_outside_fusion_centre_with_a_singular_covariance_is_counted_not_fatal(l
     simulator scores the good ones, counts the others, and the run ends normally."""
     tracking = SCENARIOS.parent / "tracking" / "two_sensors.yaml"
     proc, out = launch(tracking, "--duration", "5", "--set", "robots.s1.drive=external",
-                       "--set", "robots.s1.agent.port=47312", "--set", "runtime.external_wait_s=60")
+                       "--set", f"robots.s1.agent.port={free_port()}", "--set", "runtime.external_wait_s=60")
     wait_for(lambda: (out / "endpoints.json").exists(), 60, "endpoints.json")
     agent = OutsideAgent(out, 1)
     recorder = agent.eps[("recorder", None)]

@@ -2,17 +2,19 @@
 
 import sys
 
-from runtime_helpers import SCENARIOS, SimClock, processes_mentioning, wait_for
+from runtime_helpers import SCENARIOS, SimClock, free_port, processes_mentioning, wait_for
 
 
 def test_a_missing_outside_program_is_announced_then_named(launch):
-    proc, out = launch(SCENARIOS / "external_robot.yaml", "--set", "runtime.external_wait_s=4", progress=True)
+    port = free_port()
+    proc, out = launch(SCENARIOS / "external_robot.yaml", "--set", "runtime.external_wait_s=4",
+                       "--set", f"robots.r0.agent.port={port}", progress=True)
     clock = SimClock(proc)
     assert proc.wait(timeout=180) == 3
     err = clock.stderr_text()
     # While waiting: for whom, where to send HELLO, where it must listen, how long is left.
     assert "waiting for the outside program of robot r0: HELLO to the simulator at 127.0.0.1:" in err
-    assert "listening on 127.0.0.1:47310" in err and "s left" in err
+    assert f"listening on 127.0.0.1:{port}" in err and "s left" in err
     assert "external agent(s) ['r0'] did not say HELLO within 4 s" in err and "runtime.external_wait_s" in err
     assert "Traceback" not in err
     wait_for(lambda: processes_mentioning(str(out)) == [], 60, "the spawned processes to exit")
