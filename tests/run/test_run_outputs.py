@@ -20,6 +20,7 @@ def run_cli(*args, **kw):
     return subprocess.run([sys.executable, "-m", "testbed.cli", *args], capture_output=True, text=True, cwd=ROOT, **kw)
 
 
+from progress_helpers import SimClock
 from testbed.recording.readback import entity_rows as read_entities
 
 
@@ -65,30 +66,20 @@ def test_rerunning_the_resolved_scenario_reproduces_the_run(tmp_path):
     assert ma["robots"] == mb["robots"]
 
 
-def _wait_for(pred, timeout_s, what):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if pred():
-            return
-        time.sleep(0.05)
-    raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
-
-
 def test_ctrl_c_leaves_a_readable_recording_and_metrics(tmp_path):
     """Started the way `cmd &` in a script starts it, with SIGINT inherited as ignored: the run
     installs its own handler, so Ctrl-C still ends it cleanly."""
     out = tmp_path / "run"
     proc = subprocess.Popen([sys.executable, "-m", "testbed.cli", "run", str(DEMO), "--out", str(out),
-                             "--duration", "600", "--no-progress", "--set", "outputs.flush_every_s=1"], cwd=ROOT,
+                             "--duration", "600", "--set", "outputs.flush_every_s=1"], cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
     try:
-        rrd = out / "recording.rrd"
-        _wait_for(rrd.exists, 120, "recording.rrd")
-        size0 = rrd.stat().st_size  # the static scene; each flush (1 s of sim time) adds to it
-        _wait_for(lambda: rrd.stat().st_size > size0, 120, "the first flush")
+        clock = SimClock(proc)
+        clock.wait_past(1.5)  # past the first flush of the recording
         proc.send_signal(signal.SIGINT)
-        stdout, stderr = proc.communicate(timeout=120)
+        proc.wait(timeout=120)
+        stderr = clock.stderr_text()
     finally:
         if proc.poll() is None:
             proc.kill()

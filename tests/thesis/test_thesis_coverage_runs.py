@@ -1,5 +1,6 @@
-"""The thesis's coverage experiments on the full stack, short versions (the long ones are
-tools/run_thesis.py and the slow-marked test)."""
+"""The thesis's coverage experiments on the full stack, short versions (25-30 s of sim time,
+marked long: `pytest -m long`, which CI runs after `pytest`); the full-length ones are
+tools/run_thesis.py and the slow-marked test."""
 
 from pathlib import Path
 
@@ -13,6 +14,7 @@ from testbed.scenario import load_scenario
 THESIS = Path(__file__).resolve().parents[2] / "scenarios" / "thesis"
 
 
+@pytest.mark.long
 def test_exp1_short_run_is_safe_and_covers(tmp_path):
     scn = load_scenario(THESIS / "exp1.yaml", ["duration_s=25"])
     m = run_scenario(scn, tmp_path, progress=False)
@@ -48,6 +50,7 @@ def test_exp1_short_run_is_safe_and_covers(tmp_path):
         assert own.sum() > 0.8 * covered.sum(), f"{rid}'s map lacks what its peers covered"
 
 
+@pytest.mark.long
 def test_proximity_recovers_after_a_violation(tmp_path):
     # r3 starts 5.4 m from r1, beyond the proximity radius R-hat = 3 m: the proximity objective
     # must bring the pair back within R-hat, and keep it there.

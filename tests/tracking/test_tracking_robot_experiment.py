@@ -23,6 +23,7 @@ def run30(tmp_path_factory):
     return out, run_scenario(load_scenario(SCN), out, progress=False)
 
 
+@pytest.mark.long
 def test_error_falls_below_a_decimetre_and_stays(run30):
     out, m = run30
     assert m["error"] is None and m["contact_events"] == []
@@ -38,6 +39,7 @@ def test_error_falls_below_a_decimetre_and_stays(run30):
     assert all(0.005 < s < 0.05 for s in tr["steady_state_sigma_m"])
 
 
+@pytest.mark.long
 def test_estimate_is_consistent(run30):
     _, m = run30
     tr = m["tracking"]
@@ -45,6 +47,7 @@ def test_estimate_is_consistent(run30):
     assert tr["inside_3sigma_fraction"] >= 0.9  # paper: the truth inside the 3-sigma ellipse
 
 
+@pytest.mark.long
 def test_sensors_follow_the_plan_and_keep_their_distance(run30):
     out, m = run30
     rows = entity_rows(out / "recording.rrd")
@@ -62,6 +65,7 @@ def test_sensors_follow_the_plan_and_keep_their_distance(run30):
     assert abs(np.median(d2[30:]) - 1.0) < 0.1  # the optimum is on the rho circle
 
 
+@pytest.mark.long
 def test_lockstep_run_is_repeatable(run30, tmp_path):
     out, m = run30
     short = run_scenario(load_scenario(SCN, ["duration_s=8"]), tmp_path, progress=False)
