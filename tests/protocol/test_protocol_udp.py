@@ -76,8 +76,9 @@ def test_mocap_and_project_datagrams_on_one_port():
         tx.send(SensorMsg(2, 5, 0.05, 10, 12), rx.address)  # robot 2 of a 2-robot run
         tx.send(encode_mocap(np.zeros((3, 3)), 5, 1), rx.address)  # 3 trackables
         got = _drain(rx, 2)
-        time.sleep(0.05)
-        got += rx.recv_all()
+        deadline = time.monotonic() + 30  # until all four were read, however busy the machine
+        while rx.counters["received"] < 4 and time.monotonic() < deadline:
+            got += rx.poll(0.1)
         assert got[0].message.frame == 5 and got[0].seq is None
         assert got[1].message.robot_index == 1 and len(got) == 2
         assert rx.counters["value"] == 1 and rx.counters["mocap"] == 1
