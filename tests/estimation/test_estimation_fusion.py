@@ -111,16 +111,19 @@ def test_yaw_jump_rejected_and_counted():
 
 
 def test_untracked_and_halt_after_500_ms():
+    """The halt rule is on the newest *accepted* pose: a stream that keeps coming but without a
+    usable pose of this robot is as stale as a silent one (the thesis counted any packet)."""
     est = AgentEstimator(FusionConfig(settle_s=0.01))
     assert est.mocap_age_s(1.0) == math.inf
     est.add_mocap(0.0, np.array([1.0, 1.0, 0.3]))
     for k in range(20):
         est.add_odometry(0.001 * k, 0, 0, 0.0)
     assert not est.should_halt(0.4)
-    est.add_mocap(0.4, None)  # packet without our pose still proves the stream is alive
-    assert est.mocap_unusable == 1
-    assert not est.should_halt(0.85)
-    assert est.mocap_age_s(0.95) == pytest.approx(0.55)
-    assert est.should_halt(0.95)
+    est.add_mocap(0.4, None)
+    assert est.mocap_unusable == 1 and est.mocap_received == 2
+    assert est.mocap_age_s(0.45) == pytest.approx(0.45)
+    assert not est.should_halt(0.5) and est.should_halt(0.51)
     est.add_mocap(1.0, np.array([np.nan, np.nan, np.nan]))
-    assert est.mocap_unusable == 2 and not est.should_halt(1.0)
+    assert est.mocap_unusable == 2 and est.should_halt(1.0)
+    est.add_mocap(1.01, np.array([1.0, 1.0, 0.3]))
+    assert not est.should_halt(1.01)
