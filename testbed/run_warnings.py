@@ -33,7 +33,11 @@ def run_warnings(result: dict, advisories: list[str] = ()) -> list[str]:
             end = f", halted at the end ({a['halt_reason_at_end']})" if a["halted_at_end"] else ""
             out.append(f"robot {rid}: its agent halted it {a['halts']} time(s){end}")
         if a["yaw_rejections"]:
-            out.append(f"robot {rid}: {a['yaw_rejections']} mocap frames rejected by the agent's gate")
+            out.append(f"robot {rid}: {a['yaw_rejections']} mocap poses rejected by the agent's yaw gate")
+        if a.get("mocap_gate_rejections"):
+            out.append(f"robot {rid}: {a['mocap_gate_rejections']} mocap poses rejected by the agent's innovation gate")
+        if a.get("relocks"):
+            out.append(f"robot {rid}: the agent lost its mocap lock and relocked {a['relocks']} time(s)")
         if r.get("watchdog_trips"):
             out.append(f"robot {rid}: firmware watchdog stopped it {r['watchdog_trips']} time(s) (no fresh command for its watchdog_s)")
     if result.get("stale_commands_dropped"):

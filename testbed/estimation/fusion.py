@@ -12,9 +12,10 @@ update, unless a gate rejects it (each counted):
 - the innovation gate: the normalised innovation squared of the whole pose,
   ``nu^T S^-1 nu`` with ``nu = z - x``, above ``gate_chi2`` (a chi-square quantile for 3
   degrees of freedom). ``S`` is the gate's own, consistent model of how far a true pose can be
-  from the prediction: the camera's accuracy plus the odometry's drift since the newest
-  accepted pose, ``S = diag(sigma_m^2, sigma_m^2, sigma_rad^2) + age * diag(drift_m^2,
-  drift_m^2, drift_rad^2)``. Not the filter's ``P + R``: the thesis's Q (0.1 m^2 per second of
+  from the prediction: the camera's accuracy, the odometry's drift since the newest accepted
+  pose, and the robot's motion during the mocap's latency (the pose is applied as if it were
+  current, as the thesis does), ``S = diag(sigma_m^2, sigma_m^2, sigma_rad^2) + age *
+  diag(drift_m^2, drift_m^2, drift_rad^2) + diag((v tau)^2, (v tau)^2, (omega tau)^2)``. Not the filter's ``P + R``: the thesis's Q (0.1 m^2 per second of
   prediction) and R (1 m^2) are tunings that make the filter trust dead reckoning, its P (about
   0.03 m^2 at 100 Hz) is far larger than its real error (millimetres), and a gate on it would
   pass another robot's pose half a metre away. This catches a reflection, a swapped marker or
@@ -61,6 +62,8 @@ class FusionConfig:
     gate_sigma_m, gate_sigma_rad: the mocap's own accuracy per position axis (m) and in yaw (rad).
     gate_drift_m, gate_drift_rad: the odometry's drift (m/sqrt(s), rad/sqrt(s)) that widens the
         gate with the time since the newest accepted pose.
+    gate_latency_s: the mocap latency (s) the gate allows for at the robot's current speed and
+        turn rate.
     relock_after: consecutive rejected poses after which the lock is lost (None: never).
     relock_frames: consecutive mutually consistent poses that re-initialise a lost estimate.
     relock_step_m, relock_step_rad: largest change between consecutive poses counted as consistent.
@@ -78,6 +81,7 @@ class FusionConfig:
     gate_sigma_rad: float = 0.02
     gate_drift_m: float = 0.05
     gate_drift_rad: float = 0.05
+    gate_latency_s: float = 0.05
     relock_after: int | None = 50
     relock_frames: int = 10
     relock_step_m: float = 0.05
@@ -234,7 +238,9 @@ class AgentEstimator:
         """Normalised innovation squared of pose z (yaw unwrapped) at t_s under the gate's S."""
         nu = np.asarray(z, dtype=float) - self.filter.state
         age = max(0.0, t_s - self.last_accepted_t_s) if self.last_accepted_t_s is not None else 0.0
-        return float(np.sum(nu * nu / (self._gate_r + age * self._gate_drift)))
+        tau = self.config.gate_latency_s
+        moved = np.array([(self.v_mps * tau) ** 2, (self.v_mps * tau) ** 2, (self.omega_radps * tau) ** 2])
+        return float(np.sum(nu * nu / (self._gate_r + age * self._gate_drift + moved)))
 
     def _rejected(self) -> bool:
         self.consecutive_rejections += 1

@@ -93,13 +93,15 @@ class AgentCore:
 
         if self.est.calibrating:
             reason = HaltReason.CALIBRATING
+        elif self.est.lock_lost:
+            reason = HaltReason.MOCAP_LOST
         elif self.est.should_halt(t):
             reason = HaltReason.MOCAP_STALE
         else:
             reason = HaltReason.NONE
-        if reason != self.halt_reason and reason == HaltReason.MOCAP_STALE:
+        if reason != self.halt_reason and reason in (HaltReason.MOCAP_STALE, HaltReason.MOCAP_LOST):
             self.halts += 1
-            self.halt_log.append((t, "mocap stale"))
+            self.halt_log.append((t, reason.name.lower()))
         self.halt_reason = reason
         x, y, yaw = (float(v) for v in self.est.state)
         if reason == HaltReason.NONE:
@@ -115,7 +117,8 @@ class AgentCore:
         telemetry = TelemetryMsg(
             self.index, msg.tick, t, x, y, yaw, cov, float(mz[0]), float(mz[1]), float(mz[2]), v, w,
             mocap_received=self.est.mocap_received, yaw_rejections=self.est.yaw_rejections,
-            deadline_misses=self.deadline_misses, halts=self.halts, halt_reason=reason,
+            deadline_misses=self.deadline_misses, halts=self.halts, gate_rejections=self.est.gate_rejections,
+            relocks=self.est.relocks, halt_reason=reason,
             calibrating=self.est.calibrating,
         )
         return command, state, telemetry

@@ -25,10 +25,14 @@ def fusion_config(scn, robot):
     from ..estimation.fusion import FusionConfig
     from ..estimation.kalman import KalmanConfig
     a = robot.agent
+    g = a.mocap_gate
     return FusionConfig(
         kalman=KalmanConfig(q=_covariance(a.kalman.q_diag), r=_covariance(a.kalman.r_diag)),
         counts_per_m=robot.model.encoder.counts_per_m,
         settle_s=a.settle_s, yaw_gate_rad=a.yaw_gate_rad, halt_after_s=a.halt_after_s,
+        gate_chi2=g.chi2, gate_sigma_m=g.sigma_m, gate_sigma_rad=g.sigma_rad, gate_drift_m=g.drift_m,
+        gate_drift_rad=g.drift_rad, gate_latency_s=g.latency_s, relock_after=g.relock_after, relock_frames=g.relock_frames,
+        relock_step_m=g.relock_step_m, relock_step_rad=g.relock_step_rad,
     )
 
 

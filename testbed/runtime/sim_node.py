@@ -493,6 +493,8 @@ class _Run:
                 # is never used; realtime: one frame per tick of wall time.
                 "mocap_packets_expected": max(0, ticks - 1) if scn.runtime.clock == "lockstep" else ticks,
                 "yaw_rejections": tel.yaw_rejections if tel else 0,
+                "mocap_gate_rejections": tel.gate_rejections if tel else 0,
+                "relocks": tel.relocks if tel else 0,
                 "deadline_misses": r.deadline_misses,
                 "commands_received": r.commands,
                 "halts": tel.halts if tel else 0,

@@ -199,6 +199,21 @@ class Kalman(_Frozen):
         return _variances(v, 3, "[x, y, yaw] variances")
 
 
+class MocapGate(_Frozen):
+    """How the agent's estimator screens its own mocap poses (see testbed/estimation/fusion.py)."""
+
+    chi2: float | None = Field(16.27, gt=0, allow_inf_nan=False, description="Reject a pose whose normalised innovation squared exceeds this [-] (default: the 99.9 % point of chi-square with 3 degrees of freedom); null turns the gate off (the thesis's filter).")
+    sigma_m: PositiveFloat = Field(0.01, le=10, description="The mocap's accuracy per position axis [m], in the gate's covariance.")
+    sigma_rad: PositiveFloat = Field(0.02, le=3.2, description="The mocap's accuracy in yaw [rad].")
+    drift_m: PositiveFloat = Field(0.05, le=10, description="Odometry drift [m/sqrt(s)] that widens the gate with the time since the newest accepted pose.")
+    drift_rad: PositiveFloat = Field(0.05, le=10, description="Odometry heading drift [rad/sqrt(s)].")
+    latency_s: float = Field(0.05, ge=0, le=5, allow_inf_nan=False, description="Mocap latency [s] the gate allows for: the robot's motion at its current speed and turn rate over this time widens the gate.")
+    relock_after: int | None = Field(50, ge=1, le=1000000, description="Consecutive rejected poses after which the lock is lost: the robot halts until it relocks; null: never.")
+    relock_frames: int = Field(10, ge=1, le=100000, description="Consecutive mutually consistent poses that re-initialise a lost estimate.")
+    relock_step_m: PositiveFloat = Field(0.05, le=10, description="Largest position change between consecutive poses counted as consistent [m].")
+    relock_step_rad: PositiveFloat = Field(0.1, le=3.2, description="Largest yaw change between consecutive poses counted as consistent [rad].")
+
+
 class Agent(_Frozen):
     """The controller process of a robot (drive: agent or external)."""
 
@@ -207,10 +222,11 @@ class Agent(_Frozen):
     host: str = Field("127.0.0.1", description="Address the agent listens on (for external: where the outside program listens).")
     port: int = Field(0, ge=0, le=65535, description="UDP port the agent listens on; 0 picks a free one (external agents need a fixed port).")
     settle_s: float = Field(2.0, ge=0, le=60, allow_inf_nan=False, description="Gyro-zero calibration at the start [s]: the robot stands still and the estimate follows the mocap (thesis: 6 s).")
-    halt_after_s: PositiveFloat = Field(0.5, le=10, description="Halt when the newest usable mocap pose is older than this [s] (thesis: 500 ms).")
+    halt_after_s: PositiveFloat = Field(0.5, le=10, description="Halt when the newest accepted mocap pose is older than this [s] (thesis: 500 ms after the last packet; here a stream of rejected or untracked poses counts as stale too).")
     yaw_gate_rad: PositiveFloat = Field(0.25, le=3.2, description="Reject (and count) a mocap yaw further than this from the estimate [rad].")
     share_hz: float = Field(10.0, gt=0, le=1000, allow_inf_nan=False, description="Rate [Hz] at which the agent sends its estimate (STATE) to every peer; at most physics.control_hz. Every datagram wakes a process, and peers also see each other in every mocap frame.")
     kalman: Kalman = Kalman()
+    mocap_gate: MocapGate = MocapGate()
 
     @model_validator(mode="after")
     def _controller_params(self):

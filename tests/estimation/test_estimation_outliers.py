@@ -119,3 +119,27 @@ def test_only_rejected_poses_are_as_stale_as_no_mocap():
 def test_gate_off_is_the_thesis_filter():
     s = Stand(gate_chi2=None, relock_after=None)
     assert s.tick([3.0, 1.0, 0.3]) is True  # a 2 m jump is fused, as the thesis's filter does
+
+
+def fast_turn_seen_late(**config):
+    """Turning at 3 rad/s and driving at 0.5 m/s, each pose three frames (30 ms) old when used."""
+    est = AgentEstimator(FusionConfig(settle_s=0.05, **config))
+    truth, t, history, counts = np.array([1.0, 1.0, 0.0]), 0.0, [], np.zeros(2)
+    for k in range(300):
+        t += DT
+        v, w = (0.5, 3.0) if k >= 20 else (0.0, 0.0)
+        truth = truth + [v * math.cos(truth[2]) * DT, v * math.sin(truth[2]) * DT, w * DT]
+        history.append(truth.copy())
+        counts += np.array([v - w * 0.145, v + w * 0.145]) * DT * est.config.counts_per_m
+        est.add_odometry(t, counts[0], counts[1], w)
+        seen = history[max(0, len(history) - 4)]
+        est.add_mocap(t, np.array([seen[0], seen[1], (seen[2] + math.pi) % (2 * math.pi) - math.pi]))
+    return est
+
+
+def test_a_fast_turn_seen_with_latency_is_not_an_outlier():
+    """The gate allows for the motion during the latency: no real pose is rejected..."""
+    est = fast_turn_seen_late()
+    assert est.gate_rejections == 0 and est.yaw_rejections == 0 and est.relocks == 0
+    # ... some of which it would reject without that allowance (0.09 rad behind at 3 rad/s).
+    assert fast_turn_seen_late(gate_latency_s=0.0).gate_rejections > 0

@@ -32,6 +32,7 @@ def test_waypoint_robots_on_the_full_stack(tmp_path):
         assert a["mocap_packets_received"] == a["mocap_packets_expected"] == 599, rid
         assert a["deadline_misses"] == 0 and a["commands_received"] == 600
         assert a["halts"] == 0 and a["yaw_rejections"] == 0
+        assert a["mocap_gate_rejections"] == 0 and a["relocks"] == 0, "a real pose was taken for an outlier"
         # Kalman fusion of odometry, gyro and a millimetre-accurate camera.
         assert a["estimation_rms_position_m"] < 0.01 and a["estimation_rms_yaw_rad"] < 0.02
         # After the 2 s calibration the waypoint controller drives the robot.
