@@ -8,7 +8,10 @@ The pipeline for one camera frame k captured at time t_k (see ``testbed.mocap.sy
 3. stall: a frame whose publication time falls in a stall window is not published at all (the
    stream is silent; frames captured meanwhile are lost, not buffered, as when the streaming
    program hangs), and the frame counter keeps counting camera frames, so receivers see a gap;
-4. per receiver: a link fault (from ``start_s`` robot k gets nothing: the thesis's Experiment 5,
+4. corruption (deterministic, for tests of the receivers): between ``start_s`` and ``end_s`` of
+   capture time a robot's pose is replaced by a fixed outlier (a reflection, a bad solve), two
+   robots' poses are swapped (a marker swap), or every pose is offset (the mocap origin moved);
+5. per receiver: a link fault (from ``start_s`` robot k gets nothing: the thesis's Experiment 5,
    where robot 2's link to the OptiTrack broadcaster broke) or a random packet loss
    (``packet_loss_prob``) withholds that robot's datagram.
 
@@ -59,6 +62,44 @@ class StallWindow:
 
 
 @dataclass(frozen=True)
+class Corruption:
+    """Poses reported wrong for ``start_s <= t < end_s`` of capture time (s).
+
+    kind ``outlier``: robot ``robots[0]`` reported at ``pose`` ([x_m, y_m, yaw_rad], mocap frame);
+    ``swap``: robots ``robots[0]`` and ``robots[1]`` exchange poses; ``offset``: every tracked
+    pose shifted by ``offset_m`` ([dx, dy], mocap frame).
+    """
+
+    kind: str
+    start_s: float
+    end_s: float
+    robots: tuple[int, ...] = ()
+    pose: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    offset_m: tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        need = {"outlier": 1, "swap": 2, "offset": 0}
+        if self.kind not in need:
+            raise ValueError(f"Corruption: kind must be one of {sorted(need)}, got {self.kind!r}")
+        if len(self.robots) != need[self.kind] or any(r < 0 for r in self.robots):
+            raise ValueError(f"Corruption: a {self.kind} names {need[self.kind]} robot(s), got {self.robots!r}")
+        if not self.end_s > self.start_s:
+            raise ValueError(f"Corruption: end_s ({self.end_s}) must be after start_s ({self.start_s})")
+
+    def apply(self, t_s: float, poses: np.ndarray) -> None:
+        """Corrupt ``poses`` (N, 3, mocap frame) in place when active at capture time ``t_s``."""
+        if not self.start_s <= t_s < self.end_s:
+            return
+        if self.kind == "outlier":
+            poses[self.robots[0]] = self.pose
+        elif self.kind == "swap":
+            a, b = self.robots
+            poses[[a, b]] = poses[[b, a]]
+        else:
+            poses[:, :2] += self.offset_m  # NaN rows stay NaN
+
+
+@dataclass(frozen=True)
 class FaultConfig:
     """Mocap fault parameters; all default to a perfect stream.
 
@@ -68,6 +109,7 @@ class FaultConfig:
     packet_loss_prob: probability one receiver's datagram of one frame is lost.
     link_faults: per-robot broken links.
     stalls: whole-stream stall windows.
+    corruptions: windows of wrong poses (outliers, swaps, origin offsets).
     """
 
     latency_frames: int = 0
@@ -76,6 +118,7 @@ class FaultConfig:
     packet_loss_prob: float = 0.0
     link_faults: tuple[LinkFault, ...] = ()
     stalls: tuple[StallWindow, ...] = ()
+    corruptions: tuple[Corruption, ...] = ()
 
     def __post_init__(self) -> None:
         if int(self.latency_frames) != self.latency_frames or self.latency_frames < 0:
@@ -118,6 +161,11 @@ class MocapFaults:
         self.trackables_dropped += int((lost & ~np.isnan(out[:, 0])).sum())
         out[lost] = np.nan
         return out
+
+    def corrupt(self, t_s: float, poses: np.ndarray) -> None:
+        """Apply every corruption window active at capture time ``t_s`` to poses, in place."""
+        for c in self.config.corruptions:
+            c.apply(t_s, poses)
 
     def delay(self, item: object) -> object | None:
         """Delay line of ``latency_frames``: push this frame's item (or None for a lost frame),

@@ -81,7 +81,8 @@ class MocapSystem:
             )
         frame = self.next_frame
         self.next_frame += 1
-        measured = self.camera.observe(self.transform.to_mocap(truth), self.rng)
+        measured = np.array(self.camera.observe(self.transform.to_mocap(truth), self.rng), dtype=float)
+        self.fault_state.corrupt(self.frame_time_s(frame), measured)
         kept = self.fault_state.apply_dropout(measured)
         if kept is None:
             return None

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..mocap.camera import CameraConfig, OverheadCamera
-from ..mocap.faults import FaultConfig, LinkFault, StallWindow
+from ..mocap.faults import Corruption, FaultConfig, LinkFault, StallWindow
 from ..mocap.frames import MocapTransform
 from ..mocap.system import MocapSystem
 
@@ -54,6 +54,8 @@ def mocap_system(scn, rng: np.random.Generator) -> MocapSystem:
         trackable_dropout_prob=m.trackable_dropout_prob,
         link_faults=tuple(LinkFault(index[f.robot], f.start_s, f.end_s) for f in m.link_faults),
         stalls=tuple(StallWindow(s.start_s, s.end_s) for s in m.stalls),
+        corruptions=tuple(Corruption(c.kind, c.start_s, c.end_s, tuple(index[r] for r in c.robots), c.pose, c.offset_m)
+                          for c in m.corruptions),
     )
     return MocapSystem(len(scn.robots), rng, camera=camera, transform=mocap_transform(scn), faults=faults,
                        rate_hz=float(scn.physics.control_hz))

@@ -133,6 +133,10 @@ def _mocap(p: Parts):
     for k, f in enumerate(p.mocap.link_faults):
         if f.robot not in ids:
             yield f"mocap.link_faults[{k}].robot", f"no robot {f.robot!r}"
+    for k, c in enumerate(p.mocap.corruptions):
+        for rid in c.robots:
+            if rid not in ids:
+                yield f"mocap.corruptions[{k}].robots", f"no robot {rid!r}"
 
 
 def _coverage_pairs(p: Parts):

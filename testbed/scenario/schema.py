@@ -279,6 +279,36 @@ class StallCfg(_Frozen):
     end_s: PositiveFloat
 
 
+class CorruptionCfg(_Frozen):
+    """Wrong poses in the mocap stream between start_s and end_s (capture time), to test the receivers."""
+
+    kind: Literal["outlier", "swap", "offset"] = Field(description="outlier: one robot reported at `pose`; swap: two robots exchange poses; offset: every pose shifted by `offset_m` (the mocap origin moved).")
+    start_s: NonNegFloat
+    end_s: float = Field(math.inf, description="When the stream is right again [s]; default never.")
+    robots: tuple[str, ...] = Field((), description="Robot ids: one for an outlier, two for a swap, none for an offset.")
+    pose: tuple[float, float, float] = Field((0.0, 0.0, 0.0), description="The outlier's pose [x_m, y_m, yaw_rad] in the mocap frame (finite; e.g. [1e30, 0, 0]).")
+    offset_m: tuple[float, float] = Field((0.0, 0.0), description="The offset [dx, dy] in the mocap frame [m].")
+
+    @field_validator("pose", mode="before")
+    @classmethod
+    def _pose(cls, v):
+        return tuple(_numbers(v, 3, "[x_m, y_m, yaw_rad]"))
+
+    @field_validator("offset_m", mode="before")
+    @classmethod
+    def _offset(cls, v):
+        return tuple(_numbers(v, 2, "[dx, dy]"))
+
+    @model_validator(mode="after")
+    def _shape(self):
+        need = {"outlier": 1, "swap": 2, "offset": 0}[self.kind]
+        if len(self.robots) != need:
+            raise ValueError(f"a {self.kind} names {need} robot(s) in `robots`, got {list(self.robots)}")
+        if not self.end_s > self.start_s:
+            raise ValueError(f"end_s ({self.end_s}) must be after start_s ({self.start_s})")
+        return self
+
+
 class Camera(_Frozen):
     """Overhead pinhole camera looking straight down at the arena centre."""
 
@@ -301,6 +331,7 @@ class Mocap(_Frozen):
     trackable_dropout_prob: float = Field(0.0, ge=0, le=1, description="Probability one robot is missing (NaN) from a frame.")
     link_faults: tuple[LinkFaultCfg, ...] = ()
     stalls: tuple[StallCfg, ...] = ()
+    corruptions: tuple[CorruptionCfg, ...] = Field((), description="Windows of wrong poses (outliers, marker swaps, a moved origin), to test how the agents cope.")
     extra_destinations: tuple[str, ...] = Field((), description="Extra 'host:port' listeners that receive every robot's packets.")
     port: int = Field(0, ge=0, le=65535, description="UDP port of the mocap process; 0 picks a free one.")
 
