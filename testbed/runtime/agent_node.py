@@ -21,6 +21,7 @@ from ..protocol.codec import (CommandMsg, GoalMsg, HelloMsg, MeasurementMsg, Rol
 from ..transport.endpoints import read_endpoints
 from ..transport.udp import Endpoint
 from .agent_core import AgentCore
+from .counters import reporting_counters
 from .config import controller_params, fusion_config, mocap_transform, seeds
 from ..scenario import load_scenario
 
@@ -56,7 +57,8 @@ def main(argv: list[str]) -> int:
     telemetry_every = max(1, round(hz / scn.outputs.record_hz))
     map_every = scn.heatmap_every_ticks
     last_tick = int(round(scn.duration_s * hz)) - 1  # its counters are the run's final figures
-    with Endpoint(me.host, me.port, allow=[e.address for e in eps], accept_mocap=True, n_robots=n, n_trackables=n) as ep:
+    endpoint = Endpoint(me.host, me.port, allow=[e.address for e in eps], accept_mocap=True, n_robots=n, n_trackables=n)
+    with reporting_counters(endpoint, run_dir, f"agent-{robot.id}") as ep:
         gc.freeze()  # start-up objects live for the whole run: keep the cyclic GC off them
         started = False
         cpu_at_start = time.process_time()

@@ -20,6 +20,7 @@ from ..protocol.codec import Role, ShutdownMsg, StartMsg, TickDoneMsg, TruthMsg,
 from ..transport.endpoints import read_endpoints
 from ..transport.udp import Endpoint
 from .clock import DeadlineClock
+from .counters import reporting_counters
 from .config import mocap_system, seeds
 from ..scenario import load_scenario
 
@@ -39,7 +40,8 @@ def main(argv: list[str]) -> int:
     extras = [(h, int(p)) for h, _, p in (d.rpartition(":") for d in scn.mocap.extra_destinations)]
     system = mocap_system(scn, np.random.default_rng(seeds(scn)["mocap"]))
     realtime = scn.runtime.clock == "realtime"
-    with Endpoint(me.host, me.port, allow=[e.address for e in eps], n_robots=len(scn.robots)) as ep:
+    with reporting_counters(Endpoint(me.host, me.port, allow=[e.address for e in eps], n_robots=len(scn.robots)),
+                            run_dir, "mocap") as ep:
 
         def publish(truth: np.ndarray) -> None:
             pub = system.step(truth)

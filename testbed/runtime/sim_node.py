@@ -45,6 +45,7 @@ from ..transport.endpoints import EndpointInfo, write_endpoints
 from ..transport.udp import Endpoint
 from .clock import DeadlineClock
 from .config import seeds
+from .counters import read_counters
 from .ports import resolve
 
 
@@ -509,7 +510,8 @@ class _Run:
             "physics_hz": scn.physics.hz, "control_hz": scn.physics.control_hz,
             "process_events": self.events,
             "stale_commands_dropped": self.stale_commands,
-            "datagram_counters": {"sim": self.ep.counters, "recorder": self.rec_ep.counters},
+            # Every process's: the children wrote theirs when they ended (before this).
+            "datagram_counters": {"sim": self.ep.counters, "recorder": self.rec_ep.counters, **read_counters(self.out)},
             "final_poses": {r.id: [float(v) for v in sim.poses()[i]] for i, r in enumerate(scn.robots)},
             **summary,
         }

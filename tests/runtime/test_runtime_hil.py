@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from runtime_helpers import SCENARIOS, free_port, processes_mentioning, wait_for
+from runtime_helpers import SCENARIOS, SimClock, free_port, processes_mentioning, wait_for
 
 HEADER = struct.Struct("<4sHBBI")          # magic, version, type, reserved, seq
 SENSOR = struct.Struct("<HQdqqH")          # robot, tick, time_s, left, right, n gyro
@@ -168,9 +168,9 @@ def test_realtime_mocap_stream_is_100hz_and_accurate(launch, tmp_path):
 
 
 def test_hostile_datagrams_at_every_port_are_dropped(launch):
-    proc, out = launch(SCENARIOS / "waypoints3.yaml", "--duration", "8")
-    wait_for(lambda: (out / "endpoints.json").exists(), 60, "endpoints.json")
-    wait_for(lambda: len(processes_mentioning(str(out))) >= 5, 60, "all processes")
+    proc, out = launch(SCENARIOS / "waypoints3.yaml", "--duration", "8", progress=True)
+    clock = SimClock(proc)
+    clock.wait_past(0.5)  # every process has bound its socket and the run is under way
     targets = list(read_endpoints(out).values())
     rng = random.Random(1)
     valid_cmd = HEADER.pack(b"TBED", 1, T_COMMAND, 0, 0) + COMMAND.pack(0, 5, 9.0, 9.0, 0, 0)
@@ -192,12 +192,15 @@ def test_hostile_datagrams_at_every_port_are_dropped(launch):
                 sent += 1
             if sent % 200 == 0:
                 time.sleep(0.005)
-    stdout, stderr = proc.communicate(timeout=120)
-    assert proc.returncode == 0, stderr.decode()[-2000:]
+    assert proc.wait(timeout=120) == 0, clock.stderr_text()[-2000:]
     m = json.loads((out / "metrics.json").read_text())
     assert m["process_events"] == [], "a process died"
-    dropped = m["datagram_counters"]["sim"]
-    assert dropped["foreign"] > 0 and dropped["accepted"] + dropped["foreign"] <= dropped["received"]
+    # Every process counted what reached it: the simulator, the recorder, the mocap and each agent.
+    counters = m["datagram_counters"]
+    assert sorted(counters) == ["agent-r0", "agent-r1", "agent-r2", "mocap", "recorder", "sim"]
+    for who, c in counters.items():
+        assert c["foreign"] > 0 and c["accepted"] + c["foreign"] <= c["received"], who
+    assert any(w.startswith("agent-r1: datagrams dropped") for w in m["warnings"])
     for rid, r in m["robots"].items():
         # The foreign COMMAND (9 m/s) never reached robot 0's firmware, and nobody missed a tick.
         assert r["peak_speed_mps"] < 0.5, rid
