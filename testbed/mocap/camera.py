@@ -77,7 +77,8 @@ class CameraConfig:
     height_m: height of the optical centre above the floor (m).
     position_xy_m: camera (x, y) in the mocap frame (m).
     pixel_noise_px: standard deviation of the Gaussian corner noise, per image axis (pixels).
-    quantisation_px: corners are rounded to multiples of this (pixels); 0 disables rounding.
+    quantisation_px: corners are rounded to multiples of this (pixels) before the detection
+        noise is added; 0 disables rounding.
     method: pose recovery, "plane" or "ippe_square" (see module doc).
     """
 
@@ -177,7 +178,7 @@ class OverheadCamera:
         return uv.reshape(-1, 4, 2)
 
     def measure_corners(self, poses: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-        """Noisy, quantised corners and visibility.
+        """Quantised, then noisy corners, and visibility.
 
         Returns corners (N, 4, 2) in pixels and visible (N,) bool: True when all four corners
         fall inside the image (a partly visible plate is not tracked, as with a real marker).
@@ -185,10 +186,15 @@ class OverheadCamera:
         """
         c = self.config
         uv = self.project(poses)
-        if c.pixel_noise_px > 0.0:
-            uv = uv + rng.normal(0.0, c.pixel_noise_px, size=uv.shape)
+        # The image samples the plate on the pixel grid, then the corner detector estimates each
+        # corner to sub-pixel precision with its own noise: rounding first keeps the grid's
+        # systematic error, and the noise after it keeps the output continuous, as a real
+        # camera's is (rounding last would report the same corners frame after frame, and a
+        # robot standing on a mocap axis at exactly 0.0, which the thesis receiver discards).
         if c.quantisation_px > 0.0:
             uv = np.round(uv / c.quantisation_px) * c.quantisation_px
+        if c.pixel_noise_px > 0.0:
+            uv = uv + rng.normal(0.0, c.pixel_noise_px, size=uv.shape)
         with np.errstate(invalid="ignore"):
             inside = (
                 (uv[..., 0] >= 0.0)

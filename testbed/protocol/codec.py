@@ -427,12 +427,13 @@ class TelemetryMsg(Message):
     last mocap pose the agent accepted (arena frame), all NaN when none yet (all three finite or
     all three NaN); v_mps, omega_radps: the command sent this tick; counters since start (uint32):
     mocap_received, yaw_rejections, deadline_misses, halts, gate_rejections (poses rejected by the
-    innovation gate), relocks (re-initialisations after a lost lock); halt_reason: NONE unless
+    innovation gate), relocks (re-initialisations after a lost lock), mocap_unusable (packets whose
+    own entry was untracked or dropped by the thesis receiver rule); halt_reason: NONE unless
     halted now.
     """
 
     TYPE: ClassVar[MsgType] = MsgType.TELEMETRY
-    _S: ClassVar[struct.Struct] = struct.Struct("<" + _HDR + "HBBQdddd6ddddddIIIIII")
+    _S: ClassVar[struct.Struct] = struct.Struct("<" + _HDR + "HBBQdddd6ddddddIIIIIII")
 
     robot_index: int
     tick: int
@@ -452,6 +453,7 @@ class TelemetryMsg(Message):
     halts: int = 0
     gate_rejections: int = 0
     relocks: int = 0
+    mocap_unusable: int = 0
     halt_reason: HaltReason = HaltReason.NONE
     calibrating: bool = False
 
@@ -468,7 +470,8 @@ class TelemetryMsg(Message):
         else:
             for name in ("mocap_x_m", "mocap_y_m", "mocap_yaw_rad"):
                 object.__setattr__(self, name, math.nan)
-        for name in ("mocap_received", "yaw_rejections", "deadline_misses", "halts", "gate_rejections", "relocks"):
+        for name in ("mocap_received", "yaw_rejections", "deadline_misses", "halts", "gate_rejections", "relocks",
+                     "mocap_unusable"):
             _int(self, name, 0, _U32)
         _enum(self, "halt_reason", HaltReason)
         _bool(self, "calibrating")
@@ -492,7 +495,7 @@ class TelemetryMsg(Message):
                 self.x_m, self.y_m, self.yaw_rad, *self.covariance,
                 self.mocap_x_m, self.mocap_y_m, self.mocap_yaw_rad, self.v_mps, self.omega_radps,
                 self.mocap_received, self.yaw_rejections, self.deadline_misses, self.halts,
-                self.gate_rejections, self.relocks)
+                self.gate_rejections, self.relocks, self.mocap_unusable)
 
     def robot_indices(self) -> tuple[int, ...]:
         return (self.robot_index,)
@@ -912,7 +915,7 @@ def _decode_body(h: Header, data: bytes) -> Message:  # noqa: C901 - one branch 
         if any(math.isnan(v) for v in f[14:17]) and not all(math.isnan(v) for v in f[14:17]):
             raise FieldValueError(f"TelemetryMsg: mocap pose {f[14:17]} is partly NaN")
         msg = TelemetryMsg(f[0], f[3], f[4], f[5], f[6], f[7], f[8:14], f[14], f[15], f[16], f[17], f[18],
-                           f[19], f[20], f[21], f[22], f[23], f[24], halt_reason=f[2],
+                           f[19], f[20], f[21], f[22], f[23], f[24], f[25], halt_reason=f[2],
                            calibrating=bool(f[1] & FLAG_CALIBRATING))
         if bool(f[1] & FLAG_HALTED) != msg.halted:
             raise FieldValueError(f"TelemetryMsg: halted flag disagrees with halt_reason {f[2]}")

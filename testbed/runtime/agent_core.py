@@ -118,7 +118,7 @@ class AgentCore:
             self.index, msg.tick, t, x, y, yaw, cov, float(mz[0]), float(mz[1]), float(mz[2]), v, w,
             mocap_received=self.est.mocap_received, yaw_rejections=self.est.yaw_rejections,
             deadline_misses=self.deadline_misses, halts=self.halts, gate_rejections=self.est.gate_rejections,
-            relocks=self.est.relocks, halt_reason=reason,
+            relocks=self.est.relocks, mocap_unusable=self.est.mocap_unusable, halt_reason=reason,
             calibrating=self.est.calibrating,
         )
         return command, state, telemetry

@@ -496,6 +496,8 @@ class _Run:
                 "yaw_rejections": tel.yaw_rejections if tel else 0,
                 "mocap_gate_rejections": tel.gate_rejections if tel else 0,
                 "relocks": tel.relocks if tel else 0,
+                # own entry untracked, or dropped by the thesis receiver rule (an exact 0.0)
+                "mocap_unusable": tel.mocap_unusable if tel else 0,
                 "deadline_misses": r.deadline_misses,
                 "commands_received": r.commands,
                 "halts": tel.halts if tel else 0,

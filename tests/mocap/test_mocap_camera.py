@@ -143,3 +143,16 @@ def test_bad_configs_rejected():
         OverheadCamera(CameraConfig(height_m=0.1), FiducialPlate(height_m=0.15))
     with pytest.raises(ValueError, match=r"\(N, 4, 2\)"):
         OverheadCamera().recover(np.zeros((4, 2)))
+
+
+def test_a_robot_on_a_mocap_axis_is_not_reported_at_exactly_zero():
+    """The thesis receiver drops any entry with an exact 0.0. A real camera's sub-pixel output is
+    continuous, so a robot standing still on the mocap y axis (x = 0) keeps its stream."""
+    from testbed.mocap.frames import MocapTransform
+    from testbed.mocap.packet import decode
+    from testbed.mocap.system import MocapSystem
+    system = MocapSystem(n_trackables=1, rng=np.random.default_rng(0), camera=OverheadCamera(),
+                         transform=MocapTransform(offset_m=(2.5, 2.5)))
+    dropped = sum(decode(system.step(np.array([[2.5, 1.0, 0.0]])).datagrams[0]).own_pose() is None
+                  for _ in range(1000))
+    assert dropped == 0

@@ -51,7 +51,7 @@ EXAMPLES = {
     "TELEMETRY": TelemetryMsg(robot_index=0, tick=250, time_s=2.5, x_m=1.0, y_m=2.0, yaw_rad=0.5,
                               covariance=_COV, mocap_x_m=math.nan, mocap_y_m=math.nan,
                               mocap_yaw_rad=math.nan, v_mps=0.0, omega_radps=0.0, mocap_received=0,
-                              yaw_rejections=0, deadline_misses=3, halts=1, gate_rejections=4, relocks=1,
+                              yaw_rejections=0, deadline_misses=3, halts=1, gate_rejections=4, relocks=1, mocap_unusable=2,
                               halt_reason=HaltReason.CALIBRATING, calibrating=True),
     "TRUTH": TruthMsg(tick=250, time_s=2.5, poses=((1.0, 2.0, 0.5), (3.0, 4.0, -1.0))),
     "GOAL": GoalMsg(robot_index=1, time_s=5.0, goal_x_m=2.5, goal_y_m=1.25),
