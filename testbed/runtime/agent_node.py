@@ -16,7 +16,7 @@ import numpy as np
 
 from ..control.registry import create
 from ..mocap.packet import MocapPacket
-from ..protocol.codec import (CommandMsg, GoalMsg, HelloMsg, MeasurementMsg, Role, SensorMsg, ShutdownMsg, StartMsg,
+from ..protocol.codec import (CommandMsg, GoalMsg, HaltReason, HelloMsg, MeasurementMsg, Role, SensorMsg, ShutdownMsg, StartMsg,
                               StateMsg)
 from ..transport.endpoints import read_endpoints
 from ..transport.udp import Endpoint
@@ -25,7 +25,6 @@ from .counters import reporting_counters
 from .config import controller_params, fusion_config, mocap_transform, seeds
 from ..scenario import load_scenario
 
-SIM_SILENT_S = 30.0  # no datagram from the simulator for this long (wall) and the agent exits
 
 
 def main(argv: list[str]) -> int:
@@ -36,7 +35,8 @@ def main(argv: list[str]) -> int:
     robot = scn.robots[index]
     eps = read_endpoints(run_dir / "endpoints.json")
     # Before START the simulator may be waiting for external agents: silence is expected that long.
-    handshake_s = SIM_SILENT_S + scn.runtime.startup_timeout_s + scn.runtime.external_wait_s
+    silent_s = scn.runtime.sim_silent_s
+    handshake_s = silent_s + scn.runtime.startup_timeout_s + scn.runtime.external_wait_s
     me = next(e for e in eps if e.role == Role.AGENT and e.robot_id == index)
     sim = next(e for e in eps if e.role == Role.SIM).address
     recorder = next(e for e in eps if e.role == Role.RECORDER).address
@@ -61,6 +61,7 @@ def main(argv: list[str]) -> int:
     with reporting_counters(endpoint, run_dir, f"agent-{robot.id}") as ep:
         gc.freeze()  # start-up objects live for the whole run: keep the cyclic GC off them
         started = False
+        last_sensor_tick = 0
         cpu_at_start = time.process_time()
         last_heard = time.monotonic()
         next_hello = 0.0
@@ -69,7 +70,7 @@ def main(argv: list[str]) -> int:
             if not started and now >= next_hello:
                 ep.send(HelloMsg(Role.AGENT, index, ep.port), sim)
                 next_hello = now + 0.2
-            if now - last_heard > (SIM_SILENT_S if started else handshake_s):
+            if now - last_heard > (silent_s if started else handshake_s):
                 return 3
             for d in ep.poll(0.2):
                 msg = d.message
@@ -80,6 +81,8 @@ def main(argv: list[str]) -> int:
                         cpu_at_start = time.process_time()
                     started = True
                 elif isinstance(msg, ShutdownMsg):
+                    # Stop the robot: a halted COMMAND (reason shutdown) for the newest tick seen.
+                    ep.send(CommandMsg(index, last_sensor_tick, 0.0, 0.0, halt_reason=HaltReason.SHUTDOWN), sim)
                     cpu = time.process_time()
                     print(f"agent {index}: {core.est.mocap_received} mocap packets, {core.goals_applied} goals, cpu {cpu:.2f} s "
                           f"({cpu - cpu_at_start:.2f} s after START)", flush=True)
@@ -88,6 +91,7 @@ def main(argv: list[str]) -> int:
                     if msg.robot_index != index:
                         continue
                     started = True
+                    last_sensor_tick = msg.tick
                     command, state, telemetry = core.on_sensor(msg)
                     # GOALs first: queued at the sensors before the simulator can start the next tick.
                     for out in core.outbox:

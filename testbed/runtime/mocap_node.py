@@ -24,7 +24,6 @@ from .counters import reporting_counters
 from .config import mocap_system, seeds
 from ..scenario import load_scenario
 
-SIM_SILENT_S = 30.0
 
 
 def main(argv: list[str]) -> int:
@@ -33,7 +32,8 @@ def main(argv: list[str]) -> int:
     scn = load_scenario(run_dir / "scenario.resolved.yaml")
     eps = read_endpoints(run_dir / "endpoints.json")
     # Before START the simulator may be waiting for external agents: silence is expected that long.
-    handshake_s = SIM_SILENT_S + scn.runtime.startup_timeout_s + scn.runtime.external_wait_s
+    silent_s = scn.runtime.sim_silent_s
+    handshake_s = silent_s + scn.runtime.startup_timeout_s + scn.runtime.external_wait_s
     me = next(e for e in eps if e.role == Role.MOCAP)
     sim = next(e for e in eps if e.role == Role.SIM).address
     agents = {e.robot_id: e.address for e in eps if e.role == Role.AGENT}
@@ -61,7 +61,7 @@ def main(argv: list[str]) -> int:
             if not started and now >= next_hello:
                 ep.send(HelloMsg(Role.MOCAP, NO_ROBOT, ep.port), sim)
                 next_hello = now + 0.2
-            if now - last_heard > (SIM_SILENT_S if started else handshake_s):
+            if now - last_heard > (silent_s if started else handshake_s):
                 return 3
             wait = 0.2 if clock is None else max(0.0, clock.t0 + (clock.k + 1) * clock.period - now)
             for d in ep.poll(wait):

@@ -53,6 +53,10 @@ class RunError(RuntimeError):
     """The run could not start (a process did not come up) or lost a vital process."""
 
 
+class StartupTimeout(RunError):
+    """A process did not say HELLO within its wait (SHUTDOWN reason 3, timeout)."""
+
+
 class _Robot:
     """Per-robot bookkeeping of the simulator for agent-driven robots."""
 
@@ -123,6 +127,7 @@ class _Run:
         self.stale_commands = 0
         self.tracking = None          # TrackingMetrics of a tracking run
         self.fusion_addr = None       # the fusion centre's address (tracking)
+        self.start_msg = None         # sent again to a process whose HELLO comes after it
 
     # ------------------------------------------------------------------ start-up
     def _spawn(self, module: str, *args) -> subprocess.Popen:
@@ -158,12 +163,12 @@ class _Run:
             elapsed = now - t0
             if need_spawned and elapsed > rt.startup_timeout_s:
                 names = ", ".join("mocap" if k == "mocap" else f"agent {self.robots[i].id}" for k, i in need_spawned)
-                raise RunError(f"{len(need_spawned)} of {len(self.procs)} spawned processes did not say HELLO within "
+                raise StartupTimeout(f"{len(need_spawned)} of {len(self.procs)} spawned processes did not say HELLO within "
                                f"{rt.startup_timeout_s:g} s: {names}. On a busy or small machine, raise "
                                f"runtime.startup_timeout_s (e.g. --set runtime.startup_timeout_s=120); their logs are in {self.out}")
             if need_external and elapsed > rt.external_wait_s:
                 missing = [self.robots[i].id for _, i in need_external]
-                raise RunError(f"external agent(s) {missing} did not say HELLO within {rt.external_wait_s:g} s "
+                raise StartupTimeout(f"external agent(s) {missing} did not say HELLO within {rt.external_wait_s:g} s "
                                f"(they must listen where endpoints.json says and send HELLO to the sim); "
                                f"raise runtime.external_wait_s to wait longer")
             if need_external and not need_spawned and now >= next_note:
@@ -176,6 +181,7 @@ class _Run:
                           file=sys.stderr, flush=True)
                 next_note = now + 10.0
             for d in self.ep.poll(0.1):
+                self._check_shutdown(d)
                 if isinstance(d.message, HelloMsg):
                     m = d.message
                     key = ("mocap", None) if m.role == Role.MOCAP else ("agent", m.robot_index)
@@ -218,9 +224,10 @@ class _Run:
             with interrupts_as_keyboard_interrupt():
                 self._start_processes()
                 self._await_hellos()
-                self._broadcast(StartMsg(scn.seed & 0xFFFFFFFF, ClockMode.LOCKSTEP if lockstep else ClockMode.REALTIME,
-                                         len(scn.robots), 0, 0.0, float(scn.physics.control_hz), float(scn.physics.hz),
-                                         float(scn.physics.control_hz), scn.runtime.tick_timeout_s))
+                self.start_msg = StartMsg(scn.seed & 0xFFFFFFFF, ClockMode.LOCKSTEP if lockstep else ClockMode.REALTIME,
+                                          len(scn.robots), 0, 0.0, float(scn.physics.control_hz), float(scn.physics.hz),
+                                          float(scn.physics.control_hz), scn.runtime.tick_timeout_s)
+                self._broadcast(self.start_msg)
                 # Everything allocated so far lives for the whole run: keep the cyclic GC from
                 # rescanning it (the recorder's and PyBullet's heaps) in every collection.
                 gc.freeze()
@@ -289,7 +296,8 @@ class _Run:
         except KeyboardInterrupt:
             interrupted, reason = True, ShutdownReason.INTERRUPTED
         except RunError as exc:
-            error, reason = str(exc), ShutdownReason.ERROR
+            error = str(exc)
+            reason = ShutdownReason.TIMEOUT if isinstance(exc, StartupTimeout) else ShutdownReason.ERROR
         finally:
             wall = time.perf_counter() - wall0
             sim_t = sim.t_s
@@ -335,10 +343,27 @@ class _Run:
         mocap's progress, COMMANDs queue for _await_commands; nothing else is taken here."""
         for d in self.ep.poll(timeout_s):
             m = d.message
+            self._check_shutdown(d)
             if isinstance(m, TickDoneMsg) and d.addr == self.mocap_addr:
                 self.mocap_done = max(self.mocap_done, m.tick)
             elif isinstance(m, CommandMsg) and d.addr == self.agent_addr.get(m.robot_index):
                 self._inbox.append(m)
+            elif isinstance(m, HelloMsg) and self.start_msg is not None:
+                # Its START was lost (or it restarted): START again, to where it listens.
+                addr = self.mocap_addr if m.role == Role.MOCAP else self.agent_addr.get(m.robot_index)
+                if addr == d.addr:
+                    self.ep.send(self.start_msg, addr)
+
+    def _check_shutdown(self, d) -> None:
+        """Any process of the run may end it with SHUTDOWN (reason error) when it fails."""
+        m = d.message
+        if isinstance(m, ShutdownMsg) and m.reason == ShutdownReason.ERROR and d.addr in self._run_addrs():
+            who = "mocap" if d.addr == self.mocap_addr else next(
+                (f"agent {self.robots[i].id}" for i, a in self.agent_addr.items() if a == d.addr), str(d.addr))
+            raise RunError(f"{who} ended the run with SHUTDOWN (error) at tick {m.tick}")
+
+    def _run_addrs(self) -> set:
+        return {self.mocap_addr, *self.agent_addr.values()}
 
     def _await_mocap(self, k: int) -> None:
         rt = self.scn.runtime

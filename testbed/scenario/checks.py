@@ -90,6 +90,10 @@ def _timing(p: Parts):
     if p.outputs is not None and p.outputs.record_hz > hz:
         yield "outputs.record_hz", f"{p.outputs.record_hz} must not exceed physics.control_hz ({hz})"
     for k, r in p.robots.items():
+        if r.drive == "agent" and r.agent.settle_s * hz < 10 - 1e-9:
+            # The gyro zero is averaged over the middle of the stand-still: it needs samples.
+            yield (f"robots[{k}].agent.settle_s",
+                   f"{r.agent.settle_s} s is shorter than 10 control periods ({10 / hz:g} s), too short to calibrate the gyro")
         if r.agent.share_hz > hz:
             yield f"robots[{k}].agent.share_hz", f"{r.agent.share_hz} must not exceed physics.control_hz ({hz})"
 

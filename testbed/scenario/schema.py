@@ -221,7 +221,7 @@ class Agent(_Frozen):
     params: dict = Field(default_factory=dict, description="Controller parameters. waypoint: exactly one of `waypoints` [[x, y], ...] [m] (with `cycle`) or `region` [x_min, x_max, y_min, y_max] [m] (random waypoints), plus gains (`v_max_mps`, `k_p_per_s`, ...). coverage: the coverage controller parameters (table below the scenario reference). Sensor robots of a tracking run: `goals: messages`.")
     host: str = Field("127.0.0.1", description="Address the agent listens on (for external: where the outside program listens).")
     port: int = Field(0, ge=0, le=65535, description="UDP port the agent listens on; 0 picks a free one (external agents need a fixed port).")
-    settle_s: float = Field(2.0, ge=0, le=60, allow_inf_nan=False, description="Gyro-zero calibration at the start [s]: the robot stands still and the estimate follows the mocap (thesis: 6 s).")
+    settle_s: float = Field(2.0, gt=0, le=60, allow_inf_nan=False, description="Gyro-zero calibration at the start [s]: the robot stands still and the estimate follows the mocap (thesis: 6 s).")
     halt_after_s: PositiveFloat = Field(0.5, le=10, description="Halt when the newest accepted mocap pose is older than this [s] (thesis: 500 ms after the last packet; here a stream of rejected or untracked poses counts as stale too).")
     yaw_gate_rad: PositiveFloat = Field(0.25, le=3.2, description="Reject (and count) a mocap yaw further than this from the estimate [rad].")
     share_hz: float = Field(10.0, gt=0, le=1000, allow_inf_nan=False, description="Rate [Hz] at which the agent sends its estimate (STATE) to every peer; at most physics.control_hz. Every datagram wakes a process, and peers also see each other in every mocap frame.")
@@ -361,6 +361,7 @@ class Runtime(_Frozen):
     silent_after_misses: int = Field(20, ge=1, le=100000, description="Lockstep: after this many consecutive deadline misses a process is treated as silent and no longer waited for (it is waited for again once it answers).")
     startup_timeout_s: PositiveFloat = Field(30.0, le=600, description="Longest wait for spawned processes to say HELLO [s].")
     external_wait_s: PositiveFloat = Field(60.0, le=3600, description="Longest wait for external agents to say HELLO [s].")
+    sim_silent_s: PositiveFloat = Field(30.0, le=3600, description="A spawned agent or mocap that hears nothing from the simulator for this long [s] of wall time (after START; before it, this plus both start-up waits) stops its robot and exits.")
 
 
 class TrackingSensor(_Frozen):

@@ -301,3 +301,66 @@ def test_outside_fusion_centre_with_a_singular_covariance_is_counted_not_fatal(l
     assert sent == 10
     assert m["tracking"]["tracks_rejected"] == sent and m["tracking"]["estimates"] == sent
     assert processes_mentioning(str(out)) == []
+
+
+# Rules of docs/protocol.md section 6.1, each tested as an outside program sees it.
+SHUTDOWN = struct.Struct("<BQ")              # reason, tick
+
+
+def _outside_robot_run(launch, *extra):
+    """external_robot.yaml with r0 as the outside program (a free port), returned bound."""
+    proc, out = launch(SCENARIOS / "external_robot.yaml", "--duration", "20", "--set",
+                       f"robots.r0.agent.port={free_port()}", *extra, progress=True)
+    clock = SimClock(proc)
+    wait_for(lambda: (out / "endpoints.json").exists(), 60, "endpoints.json")
+    return proc, out, clock, OutsideAgent(out, 0)
+
+
+def _wait_type(agent, mtype, timeout_s, hello=False):
+    """Receive until a datagram of mtype arrives (sending HELLO every 0.2 s if asked); its body."""
+    deadline = time.time() + timeout_s
+    while time.time() < deadline:
+        if hello:
+            agent.send(T_HELLO, HELLO.pack(ROLE_AGENT, 0, agent.me[1]), agent.sim)
+        try:
+            data, _ = agent.sock.recvfrom(65536)
+        except socket.timeout:
+            continue
+        if data[:4] == b"TBED" and HEADER.unpack_from(data)[2] == mtype:
+            return data[HEADER.size:]
+    raise AssertionError(f"no datagram of type {mtype} within {timeout_s} s")
+
+
+def test_the_simulator_sends_start_again_if_a_hello_arrives_after_it(launch):
+    proc, out, clock, agent = _outside_robot_run(launch)
+    _wait_type(agent, T_START, 120, hello=True)
+    # As if that START had been lost: HELLO again, and START comes again.
+    agent.send(T_HELLO, HELLO.pack(ROLE_AGENT, 0, agent.me[1]), agent.sim)
+    _wait_type(agent, T_START, 30)
+    agent.send(T_SHUTDOWN, SHUTDOWN.pack(2, 0), agent.sim)
+    proc.wait(timeout=120)
+    agent.sock.close()
+
+
+def test_any_process_may_end_the_run_with_shutdown_reason_error(launch):
+    proc, out, clock, agent = _outside_robot_run(launch)
+    _wait_type(agent, T_START, 120, hello=True)
+    _wait_type(agent, T_SENSOR, 30)
+    agent.send(T_SHUTDOWN, SHUTDOWN.pack(2, 0), agent.sim)
+    body = _wait_type(agent, T_SHUTDOWN, 60)  # the simulator ends the run for everyone
+    assert SHUTDOWN.unpack_from(body)[0] == 2
+    assert proc.wait(timeout=120) == 3, clock.stderr_text()[-2000:]
+    agent.sock.close()
+    m = json.loads((out / "metrics.json").read_text())
+    assert "agent r0 ended the run with SHUTDOWN (error)" in m["error"] and m["sim_time_s"] < 20
+
+
+def test_a_handshake_timeout_ends_the_run_with_shutdown_reason_timeout(launch):
+    # r1 is an outside program too, and never says HELLO; r0 (us) does, and is told why it ends.
+    proc, out, clock, agent = _outside_robot_run(launch, "--set", "robots.r1.drive=external", "--set",
+                                                 f"robots.r1.agent.port={free_port()}", "--set",
+                                                 "runtime.external_wait_s=3")
+    body = _wait_type(agent, T_SHUTDOWN, 120, hello=True)
+    assert SHUTDOWN.unpack_from(body)[0] == 3
+    assert proc.wait(timeout=120) == 3
+    agent.sock.close()
