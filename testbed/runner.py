@@ -78,6 +78,7 @@ def run_scenario(scn: Scenario, out_dir: str | Path, progress: bool = True) -> d
             "scenario": scn.name,
             "seed": scn.seed,
             "interrupted": interrupted,
+            "error": None,  # an in-process run has no processes to lose (same key as the full stack)
             "sim_time_s": sim_t,
             "wall_time_s": wall,
             "real_time_factor": sim_t / wall if wall > 0 else None,

@@ -139,9 +139,9 @@ SCENARIOS = sorted(p for p in (ROOT / "scenarios").rglob("*.yaml") if "drive: ex
 def test_every_shipped_scenario_runs_headless(tmp_path, path):
     from testbed.runner import run_scenario
     from testbed.scenario import load_scenario
-    scn = load_scenario(path, ["duration_s=1.0"])
+    scn = load_scenario(path, ["duration_s=0.5"])
     m = run_scenario(scn, tmp_path, progress=False)
-    assert m["sim_time_s"] == pytest.approx(1.0) and not m["interrupted"]
+    assert m["sim_time_s"] == pytest.approx(0.5) and not m["interrupted"] and m["error"] is None
     assert (tmp_path / "recording.rrd").stat().st_size > 0
 
 

@@ -332,7 +332,7 @@ def _wait_type(agent, mtype, timeout_s, hello=False):
 
 
 def test_the_simulator_sends_start_again_if_a_hello_arrives_after_it(launch):
-    proc, out, clock, agent = _outside_robot_run(launch)
+    proc, out, clock, agent = _outside_robot_run(launch, "--set", "robots.r1.drive=idle")
     _wait_type(agent, T_START, 120, hello=True)
     # As if that START had been lost: HELLO again, and START comes again.
     agent.send(T_HELLO, HELLO.pack(ROLE_AGENT, 0, agent.me[1]), agent.sim)
@@ -343,7 +343,7 @@ def test_the_simulator_sends_start_again_if_a_hello_arrives_after_it(launch):
 
 
 def test_any_process_may_end_the_run_with_shutdown_reason_error(launch):
-    proc, out, clock, agent = _outside_robot_run(launch)
+    proc, out, clock, agent = _outside_robot_run(launch, "--set", "robots.r1.drive=idle")
     _wait_type(agent, T_START, 120, hello=True)
     _wait_type(agent, T_SENSOR, 30)
     agent.send(T_SHUTDOWN, SHUTDOWN.pack(2, 0), agent.sim)
