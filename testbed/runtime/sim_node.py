@@ -153,7 +153,7 @@ class _Run:
         need_spawned = [("mocap", None)] + [("agent", r.index) for r in self.robots if r.drive == "agent"]
         need_external = [("agent", r.index) for r in self.robots if r.drive == "external"]
         t0 = time.monotonic()
-        next_note = t0 + 2.0
+        next_note = t0  # say at once what an outside program must do, then every 10 s
         while need_spawned or need_external:
             for name, proc in self.procs:
                 if proc.poll() is not None:
@@ -161,6 +161,15 @@ class _Run:
                                    f"(see its log in {self.out})")
             now = time.monotonic()
             elapsed = now - t0
+            if need_external and now >= next_note:
+                # The run is waiting on someone else's program: say for whom, where and how long.
+                for _, i in need_external:
+                    host, port = self.agent_addr[i]
+                    print(f"waiting for the outside program of robot {self.robots[i].id}: HELLO to the simulator at "
+                          f"{self.sim_addr[0]}:{self.sim_addr[1]}, listening on {host}:{port} "
+                          f"({max(0.0, rt.external_wait_s - elapsed):.0f} s left; see {self.out / 'endpoints.json'})",
+                          file=sys.stderr, flush=True)
+                next_note = now + 10.0
             if need_spawned and elapsed > rt.startup_timeout_s:
                 names = ", ".join("mocap" if k == "mocap" else f"agent {self.robots[i].id}" for k, i in need_spawned)
                 raise StartupTimeout(f"{len(need_spawned)} of {len(self.procs)} spawned processes did not say HELLO within "
@@ -171,15 +180,6 @@ class _Run:
                 raise StartupTimeout(f"external agent(s) {missing} did not say HELLO within {rt.external_wait_s:g} s "
                                f"(they must listen where endpoints.json says and send HELLO to the sim); "
                                f"raise runtime.external_wait_s to wait longer")
-            if need_external and not need_spawned and now >= next_note:
-                # The run is waiting on someone else's program: say for whom, where and how long.
-                for _, i in need_external:
-                    host, port = self.agent_addr[i]
-                    print(f"waiting for the outside program of robot {self.robots[i].id}: HELLO to the simulator at "
-                          f"{self.sim_addr[0]}:{self.sim_addr[1]}, listening on {host}:{port} "
-                          f"({rt.external_wait_s - elapsed:.0f} s left; see {self.out / 'endpoints.json'})",
-                          file=sys.stderr, flush=True)
-                next_note = now + 10.0
             for d in self.ep.poll(0.1):
                 self._check_shutdown(d)
                 if isinstance(d.message, HelloMsg):
