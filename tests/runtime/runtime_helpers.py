@@ -1,11 +1,10 @@
 """Helpers for tests of whole runs: processes, files, waiting."""
 
 import os
-import signal
-import subprocess
-import sys
-import time
 from pathlib import Path
+
+from progress_helpers import SimClock, wait_for  # noqa: F401  (re-exported for the runtime tests)
+from testbed.runtime.ports import free_udp_port
 
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -31,11 +30,7 @@ def processes_mentioning(text: str) -> list[int]:
 def free_port() -> int:
     """A UDP port free right now on loopback: tests never use fixed ports, so two suites can
     run at once on one machine."""
-    import socket
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+    return free_udp_port("127.0.0.1")
 
 
-from progress_helpers import SimClock, wait_for  # noqa: F401  (re-exported for the runtime tests)
 
