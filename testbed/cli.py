@@ -62,6 +62,11 @@ def main(argv: list[str] | None = None) -> int:
     except ScenarioError as exc:
         print(exc, file=sys.stderr)
         return exit_codes.BAD_INPUT
+    from .runtime.run_signing import key_problem
+    problem = key_problem(scn)
+    if problem:
+        print(f"{args.scenario}: {problem}", file=sys.stderr)
+        return exit_codes.BAD_INPUT
     from .run_folder import RunFolderError, prepare_run_folder
     out = args.out or Path("runs") / scn.name
     try:

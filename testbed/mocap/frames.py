@@ -68,6 +68,11 @@ class MocapTransform:
         """The thesis lab's mapping: shift by +2.5 m and flip y (yaw reflected with it)."""
         return cls(offset_m=(2.5, 2.5), flip_y=True)
 
+    def to_json(self) -> dict:
+        """As endpoints.json's "mocap_to_arena" carries it."""
+        return {"offset_m": [float(v) for v in self.offset_m], "rotation_rad": float(self.rotation_rad),
+                "flip_y": bool(self.flip_y)}
+
     @property
     def _sign(self) -> float:
         return -1.0 if self.flip_y else 1.0

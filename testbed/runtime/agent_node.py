@@ -18,11 +18,13 @@ from ..control.registry import create
 from ..mocap.packet import MocapPacket
 from ..protocol.codec import (CommandMsg, GoalMsg, HaltReason, HelloMsg, MeasurementMsg, Role, SensorMsg, ShutdownMsg, StartMsg,
                               StateMsg)
-from ..transport.endpoints import read_endpoints
+from ..protocol.acceptance import Peer
+from ..transport.endpoints import read_run_info
 from ..transport.udp import Endpoint
 from .agent_core import AgentCore
 from .counters import reporting_counters
 from .config import controller_params, fusion_config, mocap_transform, seeds
+from .run_signing import child_signing
 from ..scenario import load_scenario
 
 
@@ -33,7 +35,8 @@ def main(argv: list[str]) -> int:
     run_dir = Path(run_dir)
     scn = load_scenario(run_dir / "scenario.resolved.yaml")
     robot = scn.robots[index]
-    eps = read_endpoints(run_dir / "endpoints.json")
+    info = read_run_info(run_dir / "endpoints.json")
+    eps = info.endpoints
     # Before START the simulator may be waiting for external agents: silence is expected that long.
     silent_s = scn.runtime.sim_silent_s
     handshake_s = silent_s + scn.runtime.startup_timeout_s + scn.runtime.external_wait_s
@@ -44,9 +47,8 @@ def main(argv: list[str]) -> int:
     peers = [a for i, a in agents.items() if i != index]
     n = len(scn.robots)
     rng = np.random.default_rng(seeds(scn)[f"agent{index}"])
-    fc, fusion_addr = None, None
+    fc = None
     if scn.tracking.enabled:
-        fusion_addr = agents.get(scn.fusion_index)
         if index == scn.fusion_index:
             from .tracking_link import fusion_centre
             fc = fusion_centre(scn, np.random.default_rng(seeds(scn)["tracking"].spawn(1)[0]))
@@ -57,7 +59,11 @@ def main(argv: list[str]) -> int:
     telemetry_every = max(1, round(hz / scn.outputs.record_hz))
     map_every = scn.heatmap_every_ticks
     last_tick = int(round(scn.duration_s * hz)) - 1  # its counters are the run's final figures
-    endpoint = Endpoint(me.host, me.port, allow=[e.address for e in eps], accept_mocap=True, n_robots=n, n_trackables=n)
+    # The endpoint takes from each run process only what it may send here (protocol.acceptance),
+    # signed when the run signs: everything below acts on its sender's word.
+    endpoint = Endpoint(me.host, me.port, accept_mocap=True, n_robots=n, n_trackables=n, me=Peer(Role.AGENT, index),
+                        peers=info.peers(), fusion_index=scn.fusion_index if scn.tracking.enabled else None,
+                        signing=child_signing(info))
     with reporting_counters(endpoint, run_dir, f"agent-{robot.id}") as ep:
         gc.freeze()  # start-up objects live for the whole run: keep the cyclic GC off them
         started = False
@@ -74,9 +80,12 @@ def main(argv: list[str]) -> int:
                 return 3
             for d in ep.poll(0.2):
                 msg = d.message
-                if d.addr == sim:
+                if d.sender.role == Role.SIM:
                     last_heard = time.monotonic()
                 if isinstance(msg, StartMsg):
+                    if msg.run_id != info.run_id:  # a START of another run, replayed
+                        ep.discard("replay")
+                        continue
                     if not started:
                         cpu_at_start = time.process_time()
                     started = True
@@ -88,8 +97,6 @@ def main(argv: list[str]) -> int:
                           f"({cpu - cpu_at_start:.2f} s after START)", flush=True)
                     return 0
                 elif isinstance(msg, SensorMsg):
-                    if msg.robot_index != index:
-                        continue
                     started = True
                     last_sensor_tick = msg.tick
                     command, state, telemetry = core.on_sensor(msg)
@@ -112,13 +119,9 @@ def main(argv: list[str]) -> int:
                 elif isinstance(msg, StateMsg):
                     core.on_state(msg)
                 elif isinstance(msg, MeasurementMsg):
-                    if d.addr == sim:
-                        core.on_measurement(msg)
+                    core.on_measurement(msg)
                 elif isinstance(msg, GoalMsg):
-                    if d.addr == fusion_addr:
-                        core.on_goal(msg)
-                elif isinstance(msg, CommandMsg):
-                    continue
+                    core.on_goal(msg)
                 elif isinstance(msg, MocapPacket):
                     core.on_mocap(msg)
 

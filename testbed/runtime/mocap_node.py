@@ -17,11 +17,13 @@ from pathlib import Path
 import numpy as np
 
 from ..protocol.codec import Role, ShutdownMsg, StartMsg, TickDoneMsg, TruthMsg, HelloMsg, NO_ROBOT
-from ..transport.endpoints import read_endpoints
+from ..protocol.acceptance import Peer
+from ..transport.endpoints import read_run_info
 from ..transport.udp import Endpoint
 from .clock import DeadlineClock
 from .counters import reporting_counters
 from .config import mocap_system, seeds
+from .run_signing import child_signing
 from ..scenario import load_scenario
 
 
@@ -30,7 +32,8 @@ def main(argv: list[str]) -> int:
     (run_dir,) = argv
     run_dir = Path(run_dir)
     scn = load_scenario(run_dir / "scenario.resolved.yaml")
-    eps = read_endpoints(run_dir / "endpoints.json")
+    info = read_run_info(run_dir / "endpoints.json")
+    eps = info.endpoints
     # Before START the simulator may be waiting for external agents: silence is expected that long.
     silent_s = scn.runtime.sim_silent_s
     handshake_s = silent_s + scn.runtime.startup_timeout_s + scn.runtime.external_wait_s
@@ -40,8 +43,9 @@ def main(argv: list[str]) -> int:
     extras = [(h, int(p)) for h, _, p in (d.rpartition(":") for d in scn.mocap.extra_destinations)]
     system = mocap_system(scn, np.random.default_rng(seeds(scn)["mocap"]))
     realtime = scn.runtime.clock == "realtime"
-    with reporting_counters(Endpoint(me.host, me.port, allow=[e.address for e in eps], n_robots=len(scn.robots)),
-                            run_dir, "mocap") as ep:
+    endpoint = Endpoint(me.host, me.port, n_robots=len(scn.robots), me=Peer(Role.MOCAP), peers=info.peers(),
+                        signing=child_signing(info))
+    with reporting_counters(endpoint, run_dir, "mocap") as ep:
 
         def publish(truth: np.ndarray) -> None:
             pub = system.step(truth)
@@ -51,7 +55,8 @@ def main(argv: list[str]) -> int:
                 if rid in agents:
                     ep.send(data, agents[rid])
                 for x in extras:
-                    ep.send(data, x)
+                    # Outside the run: the thesis format as it is (such a listener cannot verify).
+                    ep.send(data, x, sign=False)
 
         gc.freeze()  # start-up objects live for the whole run: keep the cyclic GC off them
         started, latest, last_heard, next_hello = False, None, time.monotonic(), 0.0
@@ -68,6 +73,9 @@ def main(argv: list[str]) -> int:
                 msg = d.message
                 last_heard = time.monotonic()
                 if isinstance(msg, StartMsg):
+                    if msg.run_id != info.run_id:  # a START of another run, replayed
+                        ep.discard("replay")
+                        continue
                     started = True
                     if realtime and clock is None:
                         clock = DeadlineClock(1.0 / scn.physics.control_hz)

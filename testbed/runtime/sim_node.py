@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import gc
 import os
+import secrets
 import subprocess
 import sys
 import time
@@ -41,10 +42,13 @@ from ..protocol.codec import (ClockMode, CommandMsg, HelloMsg, Role, SensorMsg, 
                               StartMsg, TelemetryMsg, TickDoneMsg, CoverageMapMsg, GoalMsg, TrackMsg, TruthMsg, covariance_matrix, MAX_GYRO_SAMPLES)
 from ..scenario import Scenario, dump_scenario
 from ..sim.simulator import Simulator
+from ..protocol.acceptance import Peer
+from ..protocol.signing import Signing
 from ..transport.endpoints import EndpointInfo, write_endpoints
 from ..transport.udp import Endpoint
 from .clock import DeadlineClock
-from .config import seeds
+from .config import mocap_transform, seeds
+from .run_signing import CHILD_ENV, run_key, signing_doc
 from .counters import read_counters
 from .ports import resolve
 
@@ -101,18 +105,26 @@ def run_distributed(scn: Scenario, out_dir: str | Path, progress: bool = True) -
         if r.drive in ("agent", "external"):
             agent_addr[r.index] = (spec.agent.host, resolve(spec.agent.host, spec.agent.port, taken))
             infos.append(EndpointInfo(Role.AGENT, r.index, *agent_addr[r.index]))
-    write_endpoints(out / "endpoints.json", infos)
-    allow = [i.address for i in infos]
+    # Random, not the seed: a run's datagrams must not pass for another run's (START, signatures).
+    run_id = secrets.randbits(32)
+    key = run_key(scn, out)
+    write_endpoints(out / "endpoints.json", infos, run_id=run_id, signing=signing_doc(scn),
+                    mocap_to_arena=mocap_transform(scn).to_json())
+    peers = {i.address: Peer(i.role, i.robot_id) for i in infos}
     n = len(scn.robots)
-    run = _Run(scn, out, robots, sim_addr, agent_addr, mocap_addr, progress)
-    with Endpoint(*sim_addr, allow=allow, n_robots=n) as ep, Endpoint(*rec_addr, allow=allow, n_robots=n) as rec_ep:
+    signing = None if key is None else Signing(key, run_id, scn.runtime.signing.replay_window_s)
+    fusion = scn.fusion_index if scn.tracking.enabled else None
+    run = _Run(scn, out, robots, sim_addr, agent_addr, mocap_addr, progress, run_id, key)
+    with Endpoint(*sim_addr, me=Peer(Role.SIM), peers=peers, n_robots=n, signing=signing) as ep, \
+            Endpoint(*rec_addr, me=Peer(Role.RECORDER), peers=peers, n_robots=n, fusion_index=fusion, signing=signing) as rec_ep:
         run.ep, run.rec_ep = ep, rec_ep
         return run.execute()
 
 
 class _Run:
-    def __init__(self, scn, out, robots, sim_addr, agent_addr, mocap_addr, progress):
+    def __init__(self, scn, out, robots, sim_addr, agent_addr, mocap_addr, progress, run_id=0, key=None):
         self.scn, self.out, self.robots, self.sim_addr = scn, out, robots, sim_addr
+        self.run_id, self.key = run_id, key
         self.agent_addr, self.mocap_addr = agent_addr, mocap_addr
         self.progress = progress
         self.procs: list[tuple[str, subprocess.Popen]] = []
@@ -137,7 +149,8 @@ class _Run:
             # Developer aid: each child runs under cProfile and leaves DIR/<name>.prof.
             cmd[1:3] = ["-m", "cProfile", "-o", str(self.out / f"{name}.prof"), "-m", "testbed.runtime.process"]
         log = open(self.out / f"{name}.log", "wb")
-        return subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT)
+        env = None if self.key is None else {**os.environ, CHILD_ENV: self.key.hex()}
+        return subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT, env=env)
 
     def _start_processes(self) -> None:
         self.mocap_proc = self._spawn("mocap_node")
@@ -224,7 +237,7 @@ class _Run:
             with interrupts_as_keyboard_interrupt():
                 self._start_processes()
                 self._await_hellos()
-                self.start_msg = StartMsg(scn.seed & 0xFFFFFFFF, ClockMode.LOCKSTEP if lockstep else ClockMode.REALTIME,
+                self.start_msg = StartMsg(self.run_id, ClockMode.LOCKSTEP if lockstep else ClockMode.REALTIME,
                                           len(scn.robots), 0, 0.0, float(scn.physics.control_hz), float(scn.physics.hz),
                                           float(scn.physics.control_hz), scn.runtime.tick_timeout_s)
                 self._broadcast(self.start_msg)
@@ -344,26 +357,26 @@ class _Run:
         for d in self.ep.poll(timeout_s):
             m = d.message
             self._check_shutdown(d)
-            if isinstance(m, TickDoneMsg) and d.addr == self.mocap_addr:
+            # The endpoint let through only what each sender may send (protocol.acceptance).
+            if isinstance(m, TickDoneMsg) and m.role == Role.MOCAP:
                 self.mocap_done = max(self.mocap_done, m.tick)
-            elif isinstance(m, CommandMsg) and d.addr == self.agent_addr.get(m.robot_index):
+            elif isinstance(m, CommandMsg):
                 self._inbox.append(m)
             elif isinstance(m, HelloMsg) and self.start_msg is not None:
                 # Its START was lost (or it restarted): START again, to where it listens.
                 addr = self.mocap_addr if m.role == Role.MOCAP else self.agent_addr.get(m.robot_index)
-                if addr == d.addr:
+                if addr is not None:
                     self.ep.send(self.start_msg, addr)
+            else:
+                self.ep.discard()
 
     def _check_shutdown(self, d) -> None:
         """Any process of the run may end it with SHUTDOWN (reason error) when it fails."""
         m = d.message
-        if isinstance(m, ShutdownMsg) and m.reason == ShutdownReason.ERROR and d.addr in self._run_addrs():
-            who = "mocap" if d.addr == self.mocap_addr else next(
-                (f"agent {self.robots[i].id}" for i, a in self.agent_addr.items() if a == d.addr), str(d.addr))
+        if isinstance(m, ShutdownMsg) and m.reason == ShutdownReason.ERROR:
+            s = d.sender
+            who = f"agent {self.robots[s.robot_index].id}" if s.robot_index is not None else str(s)
             raise RunError(f"{who} ended the run with SHUTDOWN (error) at tick {m.tick}")
-
-    def _run_addrs(self) -> set:
-        return {self.mocap_addr, *self.agent_addr.values()}
 
     def _await_mocap(self, k: int) -> None:
         rt = self.scn.runtime
@@ -385,6 +398,7 @@ class _Run:
         i = msg.robot_index
         if lockstep and msg.tick != k:
             self.stale_commands += 1
+            self.ep.discard()
             return False
         r = self.robots[i]
         sim.set_command(i, msg.v_mps, msg.omega_radps)
@@ -449,7 +463,8 @@ class _Run:
         datagrams = self.rec_ep.poll(wait_s) if wait_s else self.rec_ep.recv_all()
         for d in datagrams:
             m = d.message
-            if type(m) is TrackMsg and d.addr == self.fusion_addr:
+            # Each only from the process that may send it: the endpoint checked (protocol.acceptance).
+            if type(m) is TrackMsg:
                 truth = self.truth_ring.get(m.tick)
                 P = m.matrix()[:2, :2]
                 sensor_xy = None if truth is None else truth[self.scn.sensor_indices, :2]
@@ -459,15 +474,15 @@ class _Run:
                     dist = dict(zip(self.tracking.sensor_ids, np.hypot(*(sensor_xy - truth[m.target_index, :2]).T).tolist()))
                     recorder.add_track(m.time_s, np.array([m.x_m, m.y_m]), P, *scored, m.objective_m2, dist)
                 continue
-            if type(m) is GoalMsg and d.addr == self.fusion_addr:
+            if type(m) is GoalMsg:
                 if recorder:
                     recorder.add_goal(m.time_s, self.robots[m.robot_index].id, m.robot_index, (m.goal_x_m, m.goal_y_m))
                 continue
-            if type(m) is CoverageMapMsg and d.addr == self.agent_addr.get(m.robot_index):
+            if type(m) is CoverageMapMsg:
                 if recorder:
                     recorder.log_heatmap(m.time_s, m.levels(), entity=f"coverage/robots/{self.robots[m.robot_index].id}")
                 continue
-            if not isinstance(m, TelemetryMsg) or d.addr != self.agent_addr.get(m.robot_index):
+            if not isinstance(m, TelemetryMsg):
                 continue
             r = self.robots[m.robot_index]
             r.telemetry = m

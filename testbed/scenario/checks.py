@@ -12,6 +12,7 @@ among its warnings (and `--strict` fails on them).
 
 from __future__ import annotations
 
+import ipaddress
 import math
 from dataclasses import dataclass, field
 
@@ -47,13 +48,17 @@ class Parts:
 
 def problems(p: Parts) -> list[Problem]:
     out: list[Problem] = []
-    for check in (_ids, _timing, _per_robot, _placement, _mocap, _coverage_pairs, _tracking):
+    for check in (_ids, _timing, _per_robot, _placement, _mocap, _coverage_pairs, _tracking, _exposure):
         out.extend(check(p))
     return out
 
 
 def advisories(scn) -> list[str]:
     out = []
+    for where, host in _bound_hosts(Parts.of(scn)):
+        if not _loopback(host):
+            how = "signed" if scn.runtime.signing.enabled else "UNSIGNED: anyone who can reach them can drive the robots"
+            out.append(f"{where} is {host}: the run's ports are reachable from other machines ({how})")
     if scn.coverage.enabled and not any(r.agent.controller == "coverage" and r.drive == "agent" for r in scn.robots):
         out.append("coverage.enabled is true but no robot runs the coverage controller: the coverage "
                    "figures score robots that do not try to cover")
@@ -197,6 +202,35 @@ def _tracking(p: Parts):
 
 
 # ---------------------------------------------------------------- geometry
+
+def _loopback(host: str) -> bool:
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
+def _bound_hosts(p: Parts):
+    """(path, host) of every address a process of the run binds."""
+    if p.runtime is not None:
+        yield "runtime.host", p.runtime.host
+    for k, r in sorted(p.robots.items()):
+        if r.drive in ("agent", "external"):
+            yield f"robots[{k}].agent.host", r.agent.host
+
+
+def _exposure(p: Parts):
+    """Binding beyond loopback without signing hands the robots to the network: refused unless
+    the scenario says it means it."""
+    if p.runtime is None or p.runtime.signing.enabled or p.runtime.allow_unsigned_exposure:
+        return
+    for where, host in _bound_hosts(p):
+        if not _loopback(host):
+            yield where, (f"{host} is not a loopback address and the run does not sign its datagrams: set "
+                          f"runtime.signing.enabled: true (or runtime.allow_unsigned_exposure: true to accept the risk)")
+
 
 def _xy(v) -> str:
     return f"({v[0]:.2f}, {v[1]:.2f})"

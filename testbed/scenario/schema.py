@@ -350,11 +350,20 @@ class Mocap(_Frozen):
         return v
 
 
+class Signing(_Frozen):
+    """Authenticated datagrams (docs/protocol.md section 3.1), modelled on MAVLink 2 signing: every datagram of the run carries a truncated HMAC-SHA256, its sender, the run id and a timestamp; unsigned, forged and replayed ones are dropped and counted."""
+
+    enabled: bool = Field(False, description="Sign every datagram of the run and require signatures (outside programs must sign too).")
+    key: Literal["run", "env"] = Field("run", description="run: a fresh random 32-byte key per run, written (hex, owner-only) to DIR/signing.key for outside programs; env: the key in hex from the environment variable key_env, for outside programs that must know it before the run.")
+    key_env: str = Field("TESTBED_SIGNING_KEY", pattern=r"^[A-Za-z_][A-Za-z0-9_]*$", description="Environment variable holding the key (hex, at least 16 bytes) when key is env.")
+    replay_window_s: PositiveFloat = Field(60.0, le=3600, description="A sender's first signed datagram may be at most this old [s] (the hosts' clocks must agree to within it); after that each must be newer than the last.")
+
+
 class Runtime(_Frozen):
     """How the processes run and talk (used when any robot has drive: agent or external)."""
 
     clock: Literal["lockstep", "realtime"] = Field("lockstep", description="lockstep: the simulator is the master clock and waits (bounded) for every command, reproducible and faster than real time; realtime: every process paces itself on the wall clock.")
-    host: str = Field("127.0.0.1", description="Address the simulator, mocap and recorder bind (loopback unless you mean otherwise).")
+    host: str = Field("127.0.0.1", description="Address the simulator, mocap and recorder bind (loopback unless you mean otherwise; 0.0.0.0 binds every interface and needs signing or allow_unsigned_exposure).")
     sim_port: int = Field(0, ge=0, le=65535, description="UDP port of the simulator; 0 picks a free one.")
     recorder_port: int = Field(0, ge=0, le=65535, description="UDP port of the recorder; 0 picks a free one.")
     tick_timeout_s: PositiveFloat = Field(1.0, le=60, description="Lockstep: longest wall-clock wait for a tick's mocap frame and commands [s]; a missing command is a deadline miss.")
@@ -362,6 +371,8 @@ class Runtime(_Frozen):
     startup_timeout_s: PositiveFloat = Field(30.0, le=600, description="Longest wait for spawned processes to say HELLO [s].")
     external_wait_s: PositiveFloat = Field(60.0, le=3600, description="Longest wait for external agents to say HELLO [s].")
     sim_silent_s: PositiveFloat = Field(30.0, le=3600, description="A spawned agent or mocap that hears nothing from the simulator for this long [s] of wall time (after START; before it, this plus both start-up waits) stops its robot and exits.")
+    signing: Signing = Field(default_factory=Signing, description="Message authentication.")
+    allow_unsigned_exposure: bool = Field(False, description="Allow a host other than loopback without signing (anyone on the network could then drive the robots).")
 
 
 class TrackingSensor(_Frozen):

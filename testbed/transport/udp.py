@@ -2,19 +2,23 @@
 bad input.
 
 An ``Endpoint`` binds one UDP socket (default 127.0.0.1, port 0 = an ephemeral port; ``port``
-reports the bound one). ``send`` encodes a message (or sends raw bytes); ``recv_all`` drains what
-is queued without blocking; ``poll(timeout_s)`` waits with ``selectors`` (no busy waiting) until at
-least one valid datagram arrived or the timeout passed. Every datagram read is decoded with the
-codec; a malformed one is dropped and counted under its error kind, one from an address outside
-the optional allow-list is dropped and counted as ``"foreign"``. Counters (``counters``):
+reports the bound one). ``send`` encodes a message (or sends raw bytes), signing it when the run
+signs; ``recv_all`` drains what is queued without blocking; ``poll(timeout_s)`` waits with
+``selectors`` (no busy waiting) until at least one accepted datagram arrived or the timeout
+passed. Every datagram read goes through the receiver rules of ``docs/protocol.md`` section 5,
+in this order, and is dropped and counted under the first one it breaks:
 
-    received  datagrams read from the socket
-    accepted  decoded and returned
-    foreign   from an address not in the allow-list (not decoded)
-    <kind>    one per ``testbed.protocol.ERROR_KINDS``: malformed, dropped
-    sent, send_errors, recv_errors
+    foreign    the source address is not a run endpoint (allow-list or ``peers``)
+    <codec>    the header: magic, length, version, type, flags (``testbed.protocol.ERROR_KINDS``)
+    unsigned / signature / replay   the signature trailer, when the run signs (``signing.py``)
+    <codec>    the body: length, count, field values, robot indices
+    replay     (run endpoints) a seq not newer than the last one from that address
+    role       (run endpoints) a message its sender may not send here (``acceptance.py``)
 
-so ``received == accepted + foreign + sum(kinds)`` always holds.
+``accepted`` counts what was returned; a node that then finds an accepted message of no use
+(a COMMAND for another tick) calls ``discard(kind)``, so ``accepted`` means used and
+``received == accepted + foreign + sum(kinds)`` always holds. Also: sent, send_errors,
+recv_errors.
 """
 
 from __future__ import annotations
@@ -22,11 +26,13 @@ from __future__ import annotations
 import selectors
 import socket
 import time
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
-from testbed.protocol.codec import Message, MocapPacket, decode_mocap, decode_with_header, MAGIC
-from testbed.protocol.errors import ERROR_KINDS, ProtocolError
+from testbed.protocol.acceptance import Peer, refusal
+from testbed.protocol.codec import HEADER_SIZE, MAGIC, HelloMsg, Message, MocapPacket, decode_header, decode_mocap, decode_with_header
+from testbed.protocol.errors import ERROR_KINDS, FieldValueError, ProtocolError
+from testbed.protocol.signing import FLAG_SIGNED, FLAGS_OFFSET, SIGNING_ERROR_KINDS, Signer, Signing, Verifier
 
 Address = tuple[str, int]
 
@@ -34,6 +40,10 @@ DEFAULT_HOST = "127.0.0.1"
 DEFAULT_RCVBUF_BYTES = 4 * 1024 * 1024
 MAX_DATAGRAM_BYTES = 65535  # larger than any IPv4 UDP payload: nothing is ever truncated
 MAX_BATCH = 4096  # datagrams read per recv_all call, so one flood cannot starve the caller
+ANY_HOST = "0.0.0.0"  # a peer bound to every interface: its datagrams may come from any of them
+#: every drop kind, in a fixed order (``Endpoint.counters`` has one key each)
+DROP_KINDS: tuple[str, ...] = ("foreign", *ERROR_KINDS, *SIGNING_ERROR_KINDS, "role", "unused")
+_SEQ_HALF = 2**31
 
 
 @dataclass(frozen=True, slots=True)
@@ -42,13 +52,23 @@ class Datagram:
 
     message: the decoded project message or thesis ``MocapPacket``.
     addr: (host, port) it came from. seq: header sequence number (None for a mocap packet).
-    t_recv_s: ``time.monotonic()`` when it was read.
+    t_recv_s: ``time.monotonic()`` when it was read. sender: the run process it came from (from
+    its signature when the run signs, else its address), None on an endpoint without ``peers``.
     """
 
     message: Message | MocapPacket
     addr: Address
     seq: int | None
     t_recv_s: float
+    sender: Peer | None = None
+
+
+class _RoleError(ProtocolError):
+    kind = "role"
+
+
+class _ReplayedSeq(ProtocolError):
+    kind = "replay"
 
 
 class Endpoint:
@@ -59,22 +79,45 @@ class Endpoint:
     thesis mocap packets (datagrams without the magic); n_trackables fixes their N. n_robots:
     robot indices must be below it (see ``testbed.protocol.decode``). rcvbuf_bytes: SO_RCVBUF
     requested (the kernel may cap it; ``rcvbuf_bytes_actual`` says what it granted).
+
+    A run endpoint also gets ``me`` (this process) and ``peers`` (address -> process, from
+    endpoints.json; a peer whose host is 0.0.0.0 is matched on its port), which turn on the seq
+    and role rules (``fusion_index``: the tracking fusion centre's robot, for GOAL and TRACK),
+    and ``signing`` when the run signs: then every datagram sent is signed and every one received
+    must be.
     """
 
     def __init__(self, host: str = DEFAULT_HOST, port: int = 0, *,
                  allow: Iterable[str | Address] | None = None, accept_mocap: bool = False,
                  n_robots: int | None = None, n_trackables: int | None = None,
-                 rcvbuf_bytes: int = DEFAULT_RCVBUF_BYTES) -> None:
+                 rcvbuf_bytes: int = DEFAULT_RCVBUF_BYTES, me: Peer | None = None,
+                 peers: Mapping[Address, Peer] | None = None, fusion_index: int | None = None,
+                 signing: Signing | None = None) -> None:
         self._accept_mocap = accept_mocap
         self._n_robots = n_robots
         self._n_trackables = n_trackables
         self._allow_hosts: set[str] = set()
         self._allow_addrs: set[Address] = set()
-        self._allow_all = allow is None
+        self._allow_all = allow is None and peers is None
         for entry in allow or ():
             self.allow(entry)
+        if (peers is not None or signing is not None) and me is None:
+            raise ValueError("Endpoint: a run endpoint (peers or signing) needs me, the process it belongs to")
+        self._me = me
+        self._fusion_index = fusion_index
+        self._peers: dict[Address, Peer] = {}
+        self._peers_by_port: dict[int, Peer] = {}
+        for (h, p), peer in (peers or {}).items():
+            if h == ANY_HOST:
+                self._peers_by_port[int(p)] = peer
+            else:
+                self._peers[(socket.gethostbyname(h), int(p))] = peer
+        self._run_rules = peers is not None
+        self._last_seq: dict[Address, int] = {}
+        self._signer = None if signing is None else Signer(signing.key, me.role, me.wire_index, signing.run_id)
+        self._verifier = None if signing is None else Verifier(signing.key, signing.run_id, signing.window_s)
         self._counters: dict[str, int] = dict.fromkeys(
-            ("received", "accepted", "foreign", *ERROR_KINDS, "sent", "send_errors", "recv_errors"), 0)
+            ("received", "accepted", *DROP_KINDS, "sent", "send_errors", "recv_errors"), 0)
         self._seq = 0
         self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
@@ -110,10 +153,23 @@ class Endpoint:
         """A copy of the counters (see the module docstring for the keys)."""
         return dict(self._counters)
 
+    @property
+    def signs(self) -> bool:
+        """True when this endpoint signs what it sends and requires signatures."""
+        return self._signer is not None
+
     def dropped(self) -> int:
-        """Datagrams dropped so far: foreign + every malformed kind."""
+        """Datagrams dropped so far, over every drop kind."""
         c = self._counters
-        return c["foreign"] + sum(c[k] for k in ERROR_KINDS)
+        return sum(c[k] for k in DROP_KINDS)
+
+    def discard(self, kind: str = "unused") -> None:
+        """An accepted datagram turned out to be of no use (e.g. a COMMAND for another tick):
+        count it under ``kind`` instead of ``accepted``."""
+        if kind not in DROP_KINDS:
+            raise ValueError(f"Endpoint.discard: kind {kind!r} is not one of {DROP_KINDS}")
+        self._counters["accepted"] -= 1
+        self._counters[kind] += 1
 
     def fileno(self) -> int:
         """The socket's descriptor, for callers that multiplex several endpoints."""
@@ -130,9 +186,10 @@ class Endpoint:
 
     # ------------------------------------------------------------------ sending
 
-    def send(self, msg: Message | bytes, addr: Address) -> bool:
-        """Send one datagram (a message is encoded with this endpoint's next seq); returns False
-        and counts ``send_errors`` when the kernel refuses it (buffer full, no route)."""
+    def send(self, msg: Message | bytes, addr: Address, *, sign: bool = True) -> bool:
+        """Send one datagram (a message is encoded with this endpoint's next seq; signed when the
+        run signs, unless ``sign`` is False: a thesis packet to a listener outside the run);
+        returns False and counts ``send_errors`` when the kernel refuses it (buffer full, no route)."""
         if self._closed:
             raise RuntimeError(f"Endpoint {self._address}: send on a closed endpoint")
         if isinstance(msg, Message):
@@ -140,6 +197,8 @@ class Endpoint:
             self._seq = (self._seq + 1) & 0xFFFFFFFF
         else:
             data = bytes(msg)
+        if self._signer is not None and sign:
+            data = self._signer.sign(data, project=data[:4] == MAGIC)
         try:
             self._sock.sendto(data, addr)
         except OSError:
@@ -153,18 +212,23 @@ class Endpoint:
     def _allowed(self, addr: Address) -> bool:
         return self._allow_all or addr[0] in self._allow_hosts or (addr[0], addr[1]) in self._allow_addrs
 
+    def _peer(self, addr: Address) -> Peer | None:
+        return self._peers.get((addr[0], addr[1])) or self._peers_by_port.get(addr[1])
+
     def _decode(self, data: bytes, addr: Address, now: float) -> Datagram | None:
         c = self._counters
         c["received"] += 1
-        if not self._allowed(addr):
+        peer = None
+        if self._run_rules:
+            peer = self._peer(addr)
+            if peer is None:
+                c["foreign"] += 1
+                return None
+        elif not self._allowed(addr):
             c["foreign"] += 1
             return None
         try:
-            if self._accept_mocap and data[:4] != MAGIC:
-                out = Datagram(decode_mocap(data, self._n_trackables), addr, None, now)
-            else:
-                h, msg = decode_with_header(data, n_robots=self._n_robots)
-                out = Datagram(msg, addr, h.seq, now)
+            out = self._read(data, addr, now, peer)
         except ProtocolError as e:
             c[e.kind if e.kind in c else "value"] += 1
             return None
@@ -173,6 +237,45 @@ class Endpoint:
             return None
         c["accepted"] += 1
         return out
+
+    def _read(self, data: bytes, addr: Address, now: float, peer: Peer | None) -> Datagram:
+        """Apply the receiver rules after the address (module docstring); raises ProtocolError."""
+        project = not self._accept_mocap or data[:4] == MAGIC
+        sender = peer
+        if self._verifier is not None:
+            if project and len(data) >= HEADER_SIZE:
+                head = bytearray(data[:HEADER_SIZE])
+                head[FLAGS_OFFSET] &= ~FLAG_SIGNED & 0xFF
+                decode_header(bytes(head))  # header rules come before the signature's
+            data, signed_by = self._verifier.check(data, project=project)
+            try:
+                sender = Peer.from_wire(signed_by.role, signed_by.robot_index)
+            except ValueError:
+                raise FieldValueError(f"signature trailer: unknown sender role {signed_by.role}") from None
+            if peer is not None and sender != peer:
+                raise _RoleError(f"signed by {sender} but sent from the address of {peer}")
+        if not project:
+            msg, seq = decode_mocap(data, self._n_trackables), None
+        else:
+            h, msg = decode_with_header(data, n_robots=self._n_robots)
+            seq = h.seq
+            if self._run_rules:
+                self._check_seq(addr, seq, type(msg) is HelloMsg)
+        if self._run_rules:
+            why = refusal(self._me, sender, msg, fusion_index=self._fusion_index, sender_port=addr[1])
+            if why is not None:
+                raise _RoleError(why)
+        return Datagram(msg, addr, seq, now, sender)
+
+    def _check_seq(self, addr: Address, seq: int, hello: bool) -> None:
+        """Each sender's seq must move forward (modulo 2**32, by less than half the range): a
+        datagram replayed from earlier in the run, or arriving after a newer one, is dropped. A
+        HELLO is exempt and starts the count afresh: it is what a restarted sender, whose seq
+        starts again at 0, sends first."""
+        last = self._last_seq.get(addr)
+        if not hello and last is not None and not 0 < (seq - last) % 2**32 < _SEQ_HALF:
+            raise _ReplayedSeq(f"seq {seq} from {addr} is not newer than {last}")
+        self._last_seq[addr] = seq
 
     def recv_all(self, max_batch: int = MAX_BATCH) -> list[Datagram]:
         """Every valid datagram queued now (at most ``max_batch`` read), without blocking."""
