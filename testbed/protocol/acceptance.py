@@ -111,8 +111,6 @@ def refusal(receiver: Peer, sender: Peer, msg: object, *, fusion_index: int | No
         return f"{type(msg).__name__} says role {Role(msg.role).name.lower()}, sent by {sender}"
     if isinstance(msg, _OWN_INDEX) and sender.role == Role.AGENT and msg.robot_index != sender.robot_index:
         return f"{type(msg).__name__} about robot {msg.robot_index} sent by {sender}"
-    if isinstance(msg, (HelloMsg, TickDoneMsg)) and sender.role != Role.AGENT and msg.robot_index != NO_ROBOT:
-        return f"{type(msg).__name__} from {sender} names robot {msg.robot_index}"
     if isinstance(msg, HelloMsg) and msg.listen_port not in (0, sender_port):
         return f"HELLO listen port {msg.listen_port} is not the port it was sent from ({sender_port})"
     if isinstance(msg, (GoalMsg, TrackMsg)) and sender.robot_index != fusion_index:

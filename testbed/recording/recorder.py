@@ -4,12 +4,19 @@ Each Rerun call costs far more than appending to a numpy buffer, so ticks are bu
 sent as columns (`send_columns`) once per `outputs.flush_every_s` of sim time. The file sink
 writes as it goes: an interrupted run keeps everything up to its last flush.
 
+What stays on screen is budgeted: the arena view shows every entity at the time cursor only
+(latest-at: one pose, one estimate, one 3-sigma ellipse), except the paths, which are drawn
+with their history from segments of `TRAIL_SEGMENT_S` (about a thousand rows per robot for a
+500 s run, not one point per tick). One colour per robot (`robot_color`) is used everywhere.
+
 Entity layout (timeline `sim_time`, seconds):
-  world/arena                      arena outline (static)
+  world/arena                      arena outline (static); world/axes its metre ticks (static)
   world/obstacles                  cylinders (static)
   world/robots/<id>                Transform3D: true pose; children body (footprint box) and heading
-  world/trajectories/<id>          Points3D per logged tick (the blueprint shows all past points)
-  world/trajectories/<id>/path     LineStrips3D of the whole path, logged at the end
+  world/trajectories/<id>          LineStrips3D: the path, one segment per TRAIL_SEGMENT_S (each
+                                   starts where the previous one ended; the view shows all past ones)
+  world/trajectories/<id>/path     LineStrips3D of the whole path, logged at the end (not in views)
+  world/markers/{start,end}        trajectory start (circle, static) and end (cross, at the end)
   plots/speed/<id>                 forward speed [m/s]
   plots/yaw_rate/<id>              yaw rate [rad/s]
   plots/wheel_speed/<id>/{left,right}   side wheel speed [rad/s]
@@ -20,25 +27,32 @@ With agents (the full stack), from their TELEMETRY:
   plots/command/<id>/{v,omega}     the command the agent sent [m/s, rad/s]
   plots/est_error/<id>             |estimate - truth| [m]
 With coverage enabled:
-  coverage/global                  global coverage heat map from the true poses (8-bit grey PNG,
-                                   0 = empty, 255 = C*; y up), every coverage.record_every_s
+  coverage/global                  global coverage heat map from the true poses (GridMap: 8-bit
+                                   cells, 0 = empty, 255 = C*, row 0 at y = 0, placed on the arena,
+                                   shown with the viridis colour map), every coverage.record_every_s
   coverage/robots/<id>             each coverage robot's own map, as its agent knows it (merges
-                                   included), from its COVERAGE_MAP datagrams
-  plots/coverage_error             normalised coverage error
+                                   included), from its COVERAGE_MAP datagrams; /frame its outline
+  coverage/scale                   the colour scale (static), with /labels
+  plots/coverage_error             normalised coverage error, with /satisfactory
+  plots/coverage_error_log10       its decimal logarithm (the viewer has no log axis), with /satisfactory
   plots/robot_distances/<a>-<b>    robot-robot distance, with plots/robot_distances/level_{r,R,R_hat}
   plots/obstacle_distances/<a>-<o> robot-obstacle distance, with level_{r,R}
-  world/markers                    trajectory start (circle) and end (cross) markers
 With tracking enabled, from the fusion centre's TRACK and GOAL datagrams (once per period):
   world/tracking/estimate          target estimate, with /ellipse its 3-sigma position ellipse
+  world/tracking/estimate_trail    the estimates so far, joined (one segment per estimate)
   world/tracking/goals/<id>        each sensor's planned next sensing location
   plots/tracking/error             |estimate - true target position| [m]
   plots/tracking/trace             tr(P_pp) of the estimate [m^2], with /planned the plan's prediction
-  plots/tracking/nees              e^T P_pp^-1 e (2 degrees of freedom)
-  plots/tracking/distance/<id>     true sensor-target distance [m] (rho is the planner's minimum)
+  plots/tracking/nees              e^T P_pp^-1 e (2 degrees of freedom), with /expected (2) and
+                                   /band_low, /band_high (the 95 % interval of one sample)
+  plots/tracking/distance/<id>     true sensor-target distance [m]; /rho (or /rho_<id>) the minimum
+Reference lines (levels, rho, NEES) are logged every `duration_s / REF_MARKS` of sim time, with
+markers, so that they read as styled lines distinct from the data.
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -47,8 +61,20 @@ import rerun.blueprint as rrb
 
 TIMELINE = "sim_time"
 PATH_MAX_POINTS = 5000
+TRAIL_SEGMENT_S = 0.5      # sim time per path segment in the arena view
+REF_MARKS = 25             # markers along a reference line over the run
 _PALETTE = np.array([[31, 119, 180], [255, 127, 14], [44, 160, 44], [214, 39, 40], [148, 103, 189],
                      [140, 86, 75], [227, 119, 194], [127, 127, 127], [188, 189, 34], [23, 190, 207]], dtype=np.uint8)
+ESTIMATE_COLOR = [255, 0, 255]          # the tracking estimate: its point, ellipse, error, trace
+PLANNED_COLOR = [255, 200, 0]           # the planner's predicted trace
+OBSTACLE_COLOR = [150, 150, 150]
+#                 name: (colour, width, marker, what it is)
+LEVELS = {"r": ([255, 255, 255], 2.0, "cross", "safety"),
+          "R": ([190, 190, 190], 1.5, "diamond", "detection"),
+          "R_hat": ([120, 120, 120], 1.5, "square", "proximity")}
+LEVEL_SYMBOL = {"r": "r", "R": "R", "R_hat": "R\u0302"}
+NEES_BAND = (0.0506, 7.378)             # chi-square, 2 dof: 2.5 % and 97.5 % points
+COLORMAP = "viridis"
 
 
 def sigma3_ellipsoids(cov_xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -66,107 +92,299 @@ def robot_color(i: int) -> np.ndarray:
     return _PALETTE[i % len(_PALETTE)]
 
 
+def shade(c, f: float) -> list[int]:
+    """A colour scaled towards black (f < 1) or towards white (f > 1)."""
+    c = np.asarray(c, dtype=float)
+    out = c * f if f <= 1 else c + (255 - c) * (f - 1)
+    return [int(v) for v in np.clip(np.rint(out), 0, 255)]
+
+
+def pair_color(a, b) -> list[int]:
+    """A robot pair's line colour: the mean of the two robots' colours."""
+    return [int(v) for v in (np.asarray(a, dtype=int) + np.asarray(b, dtype=int)) // 2]
+
+
+def _topdown(w: float, h: float, margin: float = 0.35) -> rrb.EyeControls3D:
+    """An eye straight down on the centre of a w x h arena, high enough to show all of it (and
+    the colour scale right of it) in a roughly square view."""
+    span = max(w, h) + 2 * margin
+    height = 0.5 * span / math.tan(math.radians(55.0) / 2)
+    return rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=[w / 2, h / 2 - 1e-3, height],
+                             look_target=[w / 2, h / 2, 0.0], eye_up=[0.0, 1.0, 0.0])
+
+
 class Recorder:
     """Buffers tick states and writes them to `path` as a Rerun recording."""
 
     def __init__(self, path: Path, scn, geometry, recording_id: str, coverage=None):
         self.scn = scn
         self.ids = [r.id for r in scn.robots]
+        self._index = {rid: i for i, rid in enumerate(self.ids)}
         self.rec = rr.RecordingStream(f"testbed_{scn.name}", recording_id=recording_id)
         self.rec.save(str(path))
         self.every = max(1, round(scn.physics.control_hz / scn.outputs.record_hz))
         self.flush_ticks = max(1, round(scn.outputs.flush_every_s * scn.physics.control_hz))
+        self.seg_rows = max(1, round(TRAIL_SEGMENT_S * scn.physics.control_hz / self.every))
         self.coverage = coverage  # a CoverageMonitor, or None
         self._cov: list = []
-        self._levels_logged = False
         self._starts = None
         self._buf: list = []
         self._tel: dict[int, list] = {}
         self._path: list[list[np.ndarray]] = [[] for _ in self.ids]
+        self._trail_last: list[np.ndarray | None] = [None for _ in self.ids]
         self._pending = 0
+        self._maps_styled: set[str] = set()
+        self._track_last: np.ndarray | None = None
+        self._ref_step = max(scn.duration_s / REF_MARKS, 1e-3)
+        self._ref_next = 0.0
+        self._refs: dict[str, float] = {}   # reference line entity -> value
         self._static(geometry)
         self.rec.send_blueprint(self.blueprint())
 
+    # ------------------------------------------------------------------ layout
+    def _has_agents(self) -> bool:
+        return any(r.drive in ("agent", "external") for r in self.scn.robots)
+
+    def _plot(self, origin: str, name: str, contents=None, y_range=None, legend="RightTop") -> rrb.TimeSeriesView:
+        """A time series over the whole run (0 to duration_s), legend in a corner away from the start."""
+        axis_x = rrb.TimeAxis(view_range=rr.TimeRange(start=rrb.TimeRangeBoundary.absolute(seconds=0.0),
+                                                      end=rrb.TimeRangeBoundary.absolute(seconds=float(self.scn.duration_s))),
+                              link="Independent")
+        kw = {} if contents is None else {"contents": contents}
+        return rrb.TimeSeriesView(origin=origin, name=name, axis_x=axis_x,
+                                  axis_y=None if y_range is None else rrb.ScalarAxis(range=y_range, zoom_lock=False),
+                                  plot_legend=rrb.PlotLegend(corner=legend, visible=legend is not None), **kw)
+
+    def _arena_view(self, name: str) -> rrb.Spatial3DView:
+        """Top-down on the arena; everything at the time cursor except the paths (with history)."""
+        w, h = self.scn.arena.size_m
+        trail = rrb.VisibleTimeRanges(timeline=TIMELINE, start=rrb.TimeRangeBoundary.infinite(),
+                                      end=rrb.TimeRangeBoundary.cursor_relative())
+        trails = [f"/world/trajectories/{rid}" for rid in self.ids]
+        if self.scn.tracking.enabled:
+            trails.append("/world/tracking/estimate_trail")
+        return rrb.Spatial3DView(
+            origin="/world", name=name,
+            contents=["+ $origin/**", *[f"- /world/trajectories/{rid}/path" for rid in self.ids]],
+            overrides={e: trail for e in trails},
+            eye_controls=_topdown(w, h),
+            line_grid=rrb.LineGrid3D(visible=True, spacing=1.0, color=[70, 70, 70, 255], stroke_width=1.0),
+        )
+
+    def _map_view(self, entity: str, name: str) -> rrb.Spatial3DView:
+        """A heat map in arena coordinates, with the arena, obstacles, axes and the colour scale."""
+        w, h = self.scn.arena.size_m
+        return rrb.Spatial3DView(
+            origin="/", name=name,
+            contents=[f"+ /{entity}/**", "+ /coverage/scale/**", "+ /world/arena", "+ /world/axes",
+                      "+ /world/obstacles"],
+            eye_controls=_topdown(w, h), line_grid=False)
+
+    def _robots_tab(self) -> rrb.Container:
+        """The robots' signals: speed, yaw rate, wheels, torques, commands, estimation error."""
+        rows = [rrb.Horizontal(self._plot("plots/speed", "Forward speed [m/s]"),
+                               self._plot("plots/yaw_rate", "Yaw rate [rad/s]")),
+                rrb.Horizontal(self._plot("plots/wheel_speed", "Wheel speed [rad/s] (dark: right)"),
+                               self._plot("plots/torque", "Motor torque [N m] (dark: right)"))]
+        if self._has_agents():
+            rows.append(rrb.Horizontal(
+                self._plot("plots/command", "Command v [m/s]", contents=[f"+ /plots/command/{rid}/v" for rid in self.ids]),
+                self._plot("plots/command", "Command \u03c9 [rad/s]", contents=[f"+ /plots/command/{rid}/omega" for rid in self.ids])))
+            rows.append(self._plot("plots/est_error", "Estimation error |estimate - truth| [m]"))
+        return rrb.Vertical(*rows, name="Robots")
+
     def blueprint(self) -> rrb.Blueprint:
-        trail = rrb.VisibleTimeRange(TIMELINE, start=rrb.TimeRangeBoundary.infinite(), end=rrb.TimeRangeBoundary.cursor_relative())
+        w, h = self.scn.arena.size_m
         if self.coverage is not None:
             # The thesis's five figures per experiment: trajectories, robot-robot distances,
-            # robot-obstacle distances, coverage error, terminal heat map.
-            return rrb.Blueprint(
-                rrb.Horizontal(
-                    rrb.Vertical(
-                        rrb.Spatial3DView(origin="world", name="Trajectories", time_ranges=[trail]),
-                        rrb.Horizontal(
-                            rrb.Spatial2DView(origin="coverage/global", name="Coverage (global map)"),
-                            *[rrb.Spatial2DView(origin=f"coverage/robots/{r.id}", name=f"{r.id}'s own map")
-                              for r in self.scn.robots if r.agent.controller == "coverage"],
-                        ),
-                        row_shares=[3, 2],
-                    ),
-                    rrb.Vertical(
-                        rrb.TimeSeriesView(origin="plots/robot_distances", name="Robot-robot distance [m]"),
-                        rrb.TimeSeriesView(origin="plots/obstacle_distances", name="Robot-obstacle distance [m]"),
-                        rrb.TimeSeriesView(origin="plots/coverage_error", name="Normalised coverage error"),
-                    ),
-                    column_shares=[3, 2],
-                ),
-                collapse_panels=True,
-            )
-        if self.scn.tracking.enabled:
-            return rrb.Blueprint(
-                rrb.Horizontal(
-                    rrb.Spatial3DView(origin="world", name="Target, estimate (3-sigma), sensors and their goals",
-                                      time_ranges=[trail]),
-                    rrb.Vertical(
-                        rrb.TimeSeriesView(origin="plots/tracking/error", name="Tracking error [m]"),
-                        rrb.TimeSeriesView(origin="plots/tracking/trace", name="tr(P_pp) [m^2]"),
-                        rrb.TimeSeriesView(origin="plots/tracking/nees", name="NEES (2 dof)"),
-                        rrb.TimeSeriesView(origin="plots/tracking/distance", name="Sensor-target distance [m]"),
-                    ),
-                    column_shares=[3, 2],
-                ),
-                collapse_panels=True,
-            )
-        return rrb.Blueprint(
-            rrb.Horizontal(
-                rrb.Spatial3DView(origin="world", name="Arena", time_ranges=[trail]),
+            # robot-obstacle distances, coverage error, terminal heat map; and each robot's map.
+            own = [self._map_view(f"coverage/robots/{r.id}", f"{r.id}'s own map")
+                   for r in self.scn.robots if r.agent.controller == "coverage"]
+            diag = math.hypot(w, h)
+            main = rrb.Horizontal(
                 rrb.Vertical(
-                    rrb.TimeSeriesView(origin="plots/speed", name="Forward speed [m/s]"),
-                    rrb.TimeSeriesView(origin="plots/wheel_speed", name="Wheel speed [rad/s]"),
-                    rrb.TimeSeriesView(origin="plots/torque", name="Motor torque [N m]"),
+                    rrb.Horizontal(self._arena_view("Trajectories (o start, x end)"),
+                                   self._map_view("coverage/global", "Coverage (global map)")),
+                    *([rrb.Horizontal(*own)] if own else []),
+                    row_shares=[2, 1] if own else None,
                 ),
-                column_shares=[3, 2],
-            ),
+                rrb.Vertical(
+                    self._plot("plots/robot_distances", "Robot-robot distance [m]",
+                               y_range=[0.0, 1.3 * max(self.coverage.R_hat, 1e-3)]),
+                    self._plot("plots/obstacle_distances", "Robot-obstacle distance [m]", y_range=[0.0, 1.2 * diag]),
+                    rrb.Horizontal(
+                        self._plot("plots/coverage_error", "Normalised coverage error", y_range=[0.0, 1.05],
+                                   legend=None),
+                        self._plot("plots/coverage_error_log10", "log10 coverage error (dots: satisfactory)",
+                                   legend=None)),
+                ),
+                column_shares=[3, 2], name="Coverage",
+            )
+        elif self.scn.tracking.enabled:
+            main = rrb.Horizontal(
+                self._arena_view("Target, estimate (3-sigma), sensors and their goals"),
+                rrb.Vertical(
+                    self._plot("plots/tracking/error", "Tracking error [m]"),
+                    self._plot("plots/tracking/trace", "tr(P_pp) [m^2]: estimate and plan"),
+                    self._plot("plots/tracking/nees", "NEES (2 dof): expected 2, 95 % band", y_range=[0.0, 10.0]),
+                    self._plot("plots/tracking/distance", "Sensor-target distance [m] and \u03c1"),
+                ),
+                column_shares=[3, 2], name="Tracking",
+            )
+        else:
+            main = rrb.Horizontal(
+                self._arena_view("Arena"),
+                rrb.Vertical(
+                    self._plot("plots/speed", "Forward speed [m/s]"),
+                    self._plot("plots/wheel_speed", "Wheel speed [rad/s] (dark: right)"),
+                    self._plot("plots/torque", "Motor torque [N m] (dark: right)"),
+                ),
+                column_shares=[3, 2], name="Arena",
+            )
+        # The file is read as fast as it loads: "following" keeps the time cursor on the newest
+        # data, so the viewer opens at the end of the run (and follows a run still being written).
+        return rrb.Blueprint(
+            rrb.Tabs(main, self._robots_tab(), active_tab=0),
+            rrb.TimePanel(timeline=TIMELINE, play_state="following", state="collapsed"),
             collapse_panels=True,
         )
 
+    # ------------------------------------------------------------------ static parts
     def _static(self, g) -> None:
         rec = self.rec
         w, h = self.scn.arena.size_m
+        rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         rec.log("world/arena", rr.LineStrips3D([[[0, 0, 0], [w, 0, 0], [w, h, 0], [0, h, 0], [0, 0, 0]]],
                                                colors=[[200, 200, 200]], radii=0.01), static=True)
+        xs, ys = np.arange(0, math.floor(w) + 1), np.arange(0, math.floor(h) + 1)
+        ticks = [[x, -0.18, 0] for x in xs] + [[-0.22, y, 0] for y in ys[1:]] + [[w / 2, -0.42, 0], [-0.5, h / 2, 0]]
+        labels = [f"{x:g}" for x in xs] + [f"{y:g}" for y in ys[1:]] + ["x [m]", "y [m]"]
+        rec.log("world/axes", rr.Points3D(ticks, labels=labels, radii=0.001, colors=[[150, 150, 150]],
+                                          show_labels=True), static=True)
         obs = self.scn.obstacles
         if obs:
             scale = [o.radius_m / 0.1 for o in obs]
             rec.log("world/obstacles", rr.Cylinders3D(
                 lengths=[0.5 * s for s in scale], radii=[o.radius_m for o in obs],
                 centers=[[o.position_m[0], o.position_m[1], 0.25 * s] for o, s in zip(obs, scale)],
-                colors=[[140, 140, 140]] * len(obs), labels=[o.id for o in obs]), static=True)
+                colors=[OBSTACLE_COLOR] * len(obs), labels=[o.id for o in obs], fill_mode="solid"), static=True)
         length, width = g.footprint_m
+        agents = {r.id for r in self.scn.robots if r.drive in ("agent", "external")}
         for i, rid in enumerate(self.ids):
             c = robot_color(i)
             rec.log(f"world/robots/{rid}/body", rr.Boxes3D(half_sizes=[[length / 2, width / 2, 0.0625]],
-                    centers=[[0, 0, 0.0625]], colors=[c], labels=[rid], fill_mode="solid"), static=True)
+                    centers=[[0, 0, 0.0625]], colors=[[*c, 200]], labels=[rid], fill_mode="solid"), static=True)
             rec.log(f"world/robots/{rid}/heading", rr.Arrows3D(origins=[[0, 0, 0.13]], vectors=[[0.25, 0, 0]],
-                    colors=[c]), static=True)
+                    colors=[shade(c, 1.5)], radii=0.012), static=True)
+            rec.log(f"world/trajectories/{rid}", rr.LineStrips3D.from_fields(colors=[c], radii=[0.008]), static=True)
             for series in ("speed", "yaw_rate"):
                 rec.log(f"plots/{series}/{rid}", rr.SeriesLines(colors=[c], names=[rid]), static=True)
-            for side, shade in (("left", 1.0), ("right", 0.6)):
+            for side, f in (("left", 1.0), ("right", 0.6)):
                 for series in ("wheel_speed", "torque"):
-                    rec.log(f"plots/{series}/{rid}/{side}", rr.SeriesLines(colors=[(c * shade).astype(np.uint8)],
-                            names=[f"{rid} {side}"]), static=True)
+                    rec.log(f"plots/{series}/{rid}/{side}", rr.SeriesLines(colors=[shade(c, f)], names=[f"{rid} {side}"]),
+                            static=True)
+            if rid in agents:
+                rec.log(f"world/estimates/{rid}", rr.Points3D.from_fields(colors=[shade(c, 1.6)], radii=[0.02]), static=True)
+                rec.log(f"world/estimates/{rid}/ellipse", rr.Ellipsoids3D.from_fields(
+                    colors=[shade(c, 1.3)], fill_mode="majorwireframe", line_radii=[0.004]), static=True)
+                rec.log(f"world/mocap/{rid}", rr.Points3D.from_fields(colors=[[255, 255, 255]], radii=[0.012]), static=True)
+                for name in ("v", "omega"):
+                    rec.log(f"plots/command/{rid}/{name}", rr.SeriesLines(colors=[c], names=[rid]), static=True)
+                rec.log(f"plots/est_error/{rid}", rr.SeriesLines(colors=[c], names=[rid]), static=True)
+        if self.coverage is not None:
+            self._static_coverage()
+        if self.scn.tracking.enabled:
+            self._static_tracking()
 
+    def _reference(self, entity: str, value: float, color, name: str, width: float = 1.5, marker: str = "circle") -> None:
+        """A horizontal reference line: styled here, logged along the run by `_log_refs`."""
+        self.rec.log(entity, rr.SeriesLines(colors=[color], names=[name], widths=[width]),
+                     rr.SeriesPoints(colors=[color], names=[name], markers=[marker], marker_sizes=[3.0]), static=True)
+        self._refs[entity] = float(value)
+
+    def _static_coverage(self) -> None:
+        rec, m = self.rec, self.coverage
+        w, h = self.scn.arena.size_m
+        for i, j in m.pairs:
+            a, b = m.ids[i], m.ids[j]
+            rec.log(f"plots/robot_distances/{a}-{b}", rr.SeriesLines(
+                colors=[pair_color(robot_color(self._index[a]), robot_color(self._index[b]))], names=[f"{a}-{b}"],
+                widths=[1.5]), static=True)
+        for k, name in enumerate(m.obstacle_names()):
+            n_obst = max(1, len(m.obstacle_ids))
+            rid, oid = m.ids[k // n_obst], m.obstacle_ids[k % n_obst]
+            f = (1.0, 0.55, 1.4, 0.35)[(k % n_obst) % 4]
+            rec.log(f"plots/obstacle_distances/{name}", rr.SeriesLines(
+                colors=[shade(robot_color(self._index[rid]), f)], names=[f"{rid}-{oid}"], widths=[1.5]), static=True)
+        for plot, names in (("robot_distances", ("r", "R", "R_hat")), ("obstacle_distances", ("r", "R"))):
+            for name in names:
+                color, width, marker, what = LEVELS[name]
+                value = {"r": m.r, "R": m.R, "R_hat": m.R_hat}[name]
+                self._reference(f"plots/{plot}/level_{name}", value, color,
+                                f"{LEVEL_SYMBOL[name]} = {value:g} m ({what})", width, marker)
+        rec.log("plots/coverage_error", rr.SeriesLines(colors=[[230, 230, 230]], names=["error"], widths=[2.0]), static=True)
+        rec.log("plots/coverage_error_log10", rr.SeriesLines(colors=[[230, 230, 230]], names=["log10 error"], widths=[2.0]),
+                static=True)
+        sat = float(m.satisfactory)
+        self._reference("plots/coverage_error/satisfactory", sat, [255, 200, 0], f"satisfactory = {sat:g}")
+        self._reference("plots/coverage_error_log10/satisfactory", math.log10(sat), [255, 200, 0],
+                        f"satisfactory = {sat:g}")
+        # The colour scale: a bar right of the arena, 0 at the bottom, C* at the top.
+        bar = np.repeat(np.arange(256, dtype=np.uint8)[:, None], 8, axis=1)
+        rec.log("coverage/scale", rr.GridMap(data=bar.tobytes(), format=rr.components.ImageFormat(
+            width=8, height=256, color_model="L", channel_datatype="U8"), cell_size=h / 256,
+            translation=[w + 0.15, 0.0, 0.0], colormap=COLORMAP), static=True)
+        c_star = float(self.scn.coverage.c_star)
+        marks = [0.0, 0.25, 0.5, 0.75, 1.0]
+        rec.log("coverage/scale/labels", rr.Points3D(
+            [[w + 0.15 + 8 * h / 256 + 0.12, f * h, 0] for f in marks],
+            labels=[f"{f * c_star:g}" + (" = C*" if f == 1.0 else "") for f in marks],
+            radii=0.001, colors=[[200, 200, 200]], show_labels=True), static=True)
+
+    def _static_tracking(self) -> None:
+        rec = self.rec
+        rec.log("world/tracking/estimate", rr.Points3D.from_fields(colors=[ESTIMATE_COLOR], radii=[0.03]), static=True)
+        rec.log("world/tracking/estimate/ellipse", rr.Ellipsoids3D.from_fields(
+            colors=[ESTIMATE_COLOR], fill_mode="majorwireframe", line_radii=[0.005]), static=True)
+        rec.log("world/tracking/estimate_trail", rr.LineStrips3D.from_fields(colors=[shade(ESTIMATE_COLOR, 0.7)],
+                                                                            radii=[0.004]), static=True)
+        rec.log("plots/tracking/error", rr.SeriesLines(colors=[ESTIMATE_COLOR], names=["error"], widths=[1.5]), static=True)
+        rec.log("plots/tracking/trace", rr.SeriesLines(colors=[ESTIMATE_COLOR], names=["trace (estimate)"], widths=[1.5]),
+                static=True)
+        rec.log("plots/tracking/trace/planned", rr.SeriesLines(colors=[PLANNED_COLOR], names=["planned"], widths=[1.0]),
+                rr.SeriesPoints(colors=[PLANNED_COLOR], names=["planned"], markers=["circle"], marker_sizes=[2.0]),
+                static=True)
+        rec.log("plots/tracking/nees", rr.SeriesLines(colors=[ESTIMATE_COLOR], names=["NEES"], widths=[1.5]), static=True)
+        self._reference("plots/tracking/nees/expected", 2.0, [255, 255, 255], "expected = 2", 2.0, "cross")
+        self._reference("plots/tracking/nees/band_low", NEES_BAND[0], [150, 150, 150], f"95 % band {NEES_BAND[0]:g}", 1.0,
+                        "square")
+        self._reference("plots/tracking/nees/band_high", NEES_BAND[1], [150, 150, 150], f"95 % band {NEES_BAND[1]:g}", 1.0,
+                        "square")
+        sensors = [(i, r) for i, r in enumerate(self.scn.robots) if r.role == "sensor"]
+        rhos = {r.tracking.rho_m for _, r in sensors}
+        for i, r in sensors:
+            c = robot_color(i)
+            rec.log(f"world/tracking/goals/{r.id}", rr.Points3D.from_fields(colors=[shade(c, 1.4)], radii=[0.025]),
+                    static=True)
+            rec.log(f"plots/tracking/distance/{r.id}", rr.SeriesLines(colors=[c], names=[r.id], widths=[1.5]), static=True)
+            if len(rhos) > 1:
+                self._reference(f"plots/tracking/distance/rho_{r.id}", r.tracking.rho_m, shade(c, 1.5),
+                                f"\u03c1 {r.id} = {r.tracking.rho_m:g} m", 1.5, "cross")
+        if len(rhos) == 1:
+            rho = rhos.pop()
+            self._reference("plots/tracking/distance/rho", rho, [255, 255, 255], f"\u03c1 = {rho:g} m", 1.5, "cross")
+
+    def _log_refs(self, t_s: float, force: bool = False) -> None:
+        """The reference lines at t_s, every _ref_step of sim time (and at the end)."""
+        if not self._refs or not (force or t_s >= self._ref_next):
+            return
+        self._ref_next = t_s + self._ref_step
+        self.rec.set_time(TIMELINE, duration=t_s)
+        for ent, value in self._refs.items():
+            self.rec.log(ent, rr.Scalars([value]))
+
+    # ------------------------------------------------------------------ data
     def add(self, st) -> None:
         """Buffer one TickState (every `every`-th tick is logged)."""
         if st.tick % self.every == 0:
@@ -194,17 +412,17 @@ class Recorder:
             err = np.array([r[5] for r in rows])
             rows.clear()
             idx = [rr.TimeColumn(TIMELINE, duration=t)]
-            ones = np.ones(len(t), dtype=int)
-            xyz = np.column_stack([est[:, 0], est[:, 1], np.full(len(t), 0.01)])
+            # Above the robot's body (0.125 m high) so that a top-down view shows them.
+            xyz = np.column_stack([est[:, 0], est[:, 1], np.full(len(t), 0.15)])
             half, quat = sigma3_ellipsoids(cov[:, :2, :2])
             rr.send_columns(f"world/estimates/{rid}", indexes=idx, recording=rec,
-                            columns=rr.Points3D.columns(positions=xyz).partition(ones))
+                            columns=rr.Points3D.columns(positions=xyz))
             rr.send_columns(f"world/estimates/{rid}/ellipse", indexes=idx, recording=rec,
-                            columns=rr.Ellipsoids3D.columns(centers=xyz, half_sizes=half, quaternions=quat).partition(ones))
+                            columns=rr.Ellipsoids3D.columns(centers=xyz, half_sizes=half, quaternions=quat))
             ok = np.all(np.isfinite(mz), axis=1)
             if ok.any():
                 rr.send_columns(f"world/mocap/{rid}", indexes=[rr.TimeColumn(TIMELINE, duration=t[ok])], recording=rec,
-                                columns=rr.Points3D.columns(positions=np.column_stack([mz[ok, 0], mz[ok, 1], np.full(ok.sum(), 0.02)])).partition(np.ones(ok.sum(), dtype=int)))
+                                columns=rr.Points3D.columns(positions=np.column_stack([mz[ok, 0], mz[ok, 1], np.full(ok.sum(), 0.16)])))
             for name, values in (("command/{}/v", cmd[:, 0]), ("command/{}/omega", cmd[:, 1]), ("est_error/{}", err)):
                 rr.send_columns(f"plots/{name.format(rid)}", indexes=idx, recording=rec,
                                 columns=rr.Scalars.columns(scalars=values))
@@ -215,40 +433,66 @@ class Recorder:
         sensor-target distances at its time."""
         rec = self.rec
         rec.set_time(TIMELINE, duration=t_s)
-        xyz = [est_xy[0], est_xy[1], 0.02]
+        xyz = np.array([est_xy[0], est_xy[1], 0.15])
         half, quat = sigma3_ellipsoids(np.asarray(P_pp)[None])
-        rec.log("world/tracking/estimate", rr.Points3D([xyz], colors=[[255, 0, 255]], radii=0.03, labels=["estimate"]))
-        rec.log("world/tracking/estimate/ellipse", rr.Ellipsoids3D(centers=[xyz], half_sizes=half, quaternions=quat,
-                                                                   colors=[[255, 0, 255]]))
+        rec.log("world/tracking/estimate", rr.Points3D([xyz], labels=["estimate"]))
+        rec.log("world/tracking/estimate/ellipse", rr.Ellipsoids3D(centers=[xyz], half_sizes=half, quaternions=quat))
+        if self._track_last is not None:
+            rec.log("world/tracking/estimate_trail", rr.LineStrips3D([[self._track_last, xyz]]))
+        self._track_last = xyz
         for name, v in (("error", error_m), ("trace", float(np.trace(P_pp))), ("trace/planned", planned_trace_m2),
                         ("nees", nees)):
             rec.log(f"plots/tracking/{name}", rr.Scalars(v))
         for rid, d in sensor_distances.items():
             rec.log(f"plots/tracking/distance/{rid}", rr.Scalars(d))
+        self._log_refs(t_s)
 
     def add_goal(self, t_s: float, rid: str, index: int, goal_xy: tuple[float, float]) -> None:
         self.rec.set_time(TIMELINE, duration=t_s)
-        self.rec.log(f"world/tracking/goals/{rid}", rr.Points3D([[goal_xy[0], goal_xy[1], 0.01]], colors=[robot_color(index)],
-                                                                  radii=0.02))
+        self.rec.log(f"world/tracking/goals/{rid}", rr.Points3D([[goal_xy[0], goal_xy[1], 0.01]]))
 
     def add_coverage(self, t_s: float, error: float, d_pairs: np.ndarray, d_obst: np.ndarray) -> None:
         self._cov.append((t_s, error, d_pairs.copy(), d_obst.ravel().copy()))
 
+    def _map_geometry(self, shape: tuple[int, int]) -> tuple[float, tuple[float, float]]:
+        """(cell size, lower-left corner) of a heat map whose cells are the coverage grid's nodes."""
+        g = getattr(self.coverage, "grid", None)
+        if g is not None and (g.n_rows, g.n_cols) == tuple(shape):
+            s = float(g.spacing_m)
+            return s, (g.origin_m[0] - s / 2, g.origin_m[1] - s / 2)
+        w, _ = self.scn.arena.size_m
+        s = w / shape[1]
+        return s, (0.0, 0.0)
+
     def log_heatmap(self, t_s: float, heat_u8: np.ndarray, entity: str = "coverage/global") -> None:
-        import cv2
-        # 8-bit grey PNG (0 = empty, 255 = C*): a few kB per map. Row 0 is y = 0: flip so y is up.
-        ok, png = cv2.imencode(".png", np.ascontiguousarray(heat_u8[::-1]), [cv2.IMWRITE_PNG_COMPRESSION, 9])
+        """An 8-bit map (0 = empty, 255 = C*; row 0 at y = 0) at t_s, placed on the arena."""
+        heat = np.ascontiguousarray(heat_u8, dtype=np.uint8)
+        if entity not in self._maps_styled:
+            self._maps_styled.add(entity)
+            s, (x0, y0) = self._map_geometry(heat.shape)
+            self.rec.log(entity, rr.GridMap.from_fields(
+                format=rr.components.ImageFormat(width=heat.shape[1], height=heat.shape[0], color_model="L",
+                                                 channel_datatype="U8"),
+                cell_size=s, translation=[x0, y0, -0.002], colormap=COLORMAP), static=True)
+            rid = entity.rsplit("/", 1)[-1]
+            if entity.startswith("coverage/robots/") and rid in self._index:
+                w, h = self.scn.arena.size_m
+                self.rec.log(f"{entity}/frame", rr.LineStrips3D(
+                    [[[-0.05, -0.05, 0], [w + 0.05, -0.05, 0], [w + 0.05, h + 0.05, 0], [-0.05, h + 0.05, 0], [-0.05, -0.05, 0]]],
+                    colors=[robot_color(self._index[rid])], radii=0.025), static=True)
         self.rec.set_time(TIMELINE, duration=t_s)
-        self.rec.log(entity, rr.EncodedImage(contents=png.tobytes(), media_type="image/png"))
+        self.rec.log(entity, rr.GridMap.from_fields(data=heat.tobytes()))
 
     def _flush_coverage(self) -> None:
         if not self._cov:
             return
         cov, self._cov = self._cov, []
         t = np.array([c[0] for c in cov])
+        e = np.array([c[1] for c in cov])
         idx = [rr.TimeColumn(TIMELINE, duration=t)]
-        rr.send_columns("plots/coverage_error", indexes=idx, recording=self.rec,
-                        columns=rr.Scalars.columns(scalars=np.array([c[1] for c in cov])))
+        rr.send_columns("plots/coverage_error", indexes=idx, recording=self.rec, columns=rr.Scalars.columns(scalars=e))
+        rr.send_columns("plots/coverage_error_log10", indexes=idx, recording=self.rec,
+                        columns=rr.Scalars.columns(scalars=np.log10(np.maximum(e, 1e-12))))
         for k, name in enumerate(self.coverage.pair_names()):
             rr.send_columns(f"plots/robot_distances/{name}", indexes=idx, recording=self.rec,
                             columns=rr.Scalars.columns(scalars=np.array([c[2][k] for c in cov])))
@@ -256,27 +500,12 @@ class Recorder:
             rr.send_columns(f"plots/obstacle_distances/{name}", indexes=idx, recording=self.rec,
                             columns=rr.Scalars.columns(scalars=np.array([c[3][k] for c in cov])))
 
-    def _log_levels(self, t_s: float) -> None:
-        """The r, R and R-hat levels as flat lines (two points each: start and now)."""
-        m = self.coverage
-        for plot, levels in (("robot_distances", {"r": m.r, "R": m.R, "R_hat": m.R_hat}),
-                             ("obstacle_distances", {"r": m.r, "R": m.R})):
-            for name, value in levels.items():
-                ent = f"plots/{plot}/level_{name}"
-                if not self._levels_logged:
-                    self.rec.log(ent, rr.SeriesLines(colors=[[128, 128, 128]], names=[f"{name} = {value:g} m"], widths=[1.0]), static=True)
-                self.rec.set_time(TIMELINE, duration=t_s)
-                self.rec.log(ent, rr.Scalars([value]))
-
     def flush(self) -> None:
         """Send everything buffered as one column batch per entity."""
         self._pending = 0
         self._flush_telemetry()
         if self.coverage is not None:
             self._flush_coverage()
-            if not self._levels_logged and self._buf:
-                self._log_levels(self._buf[0][0])
-                self._levels_logged = True
         if not self._buf:
             return
         rec = self.rec
@@ -286,16 +515,28 @@ class Recorder:
         wheel = np.stack([b[3] for b in self._buf])      # (T, N, 2)
         torque = np.stack([b[4] for b in self._buf])
         self._buf.clear()
+        if self.coverage is not None:
+            self._log_refs(float(t[0]))
+            self._log_refs(float(t[-1]))
         idx = [rr.TimeColumn(TIMELINE, duration=t)]
         half = pose[:, :, 2] / 2
+        starts = range(0, len(t), self.seg_rows)
+        seg_t = np.array([t[min(k + self.seg_rows, len(t)) - 1] for k in starts])
         for i, rid in enumerate(self.ids):
             xyz = np.column_stack([pose[:, i, 0], pose[:, i, 1], np.zeros(len(t))])
             quat = np.column_stack([np.zeros(len(t)), np.zeros(len(t)), np.sin(half[:, i]), np.cos(half[:, i])])
             rr.send_columns(f"world/robots/{rid}", indexes=idx,
                             columns=rr.Transform3D.columns(translation=xyz, quaternion=quat), recording=rec)
-            rr.send_columns(f"world/trajectories/{rid}", indexes=idx,
-                            columns=rr.Points3D.columns(positions=xyz + [0, 0, 0.005]).partition(np.ones(len(t), dtype=int)),
-                            recording=rec)
+            # The path as segments, each joined to the end of the previous one.
+            pts = xyz + [0, 0, 0.005]
+            strips = []
+            for k in starts:
+                seg = pts[k:k + self.seg_rows]
+                prev = self._trail_last[i]
+                strips.append(seg if prev is None else np.vstack([prev, seg]))
+                self._trail_last[i] = seg[-1]
+            rr.send_columns(f"world/trajectories/{rid}", indexes=[rr.TimeColumn(TIMELINE, duration=seg_t)],
+                            columns=rr.LineStrips3D.columns(strips=strips), recording=rec)
             self._path[i].append(xyz)
             fwd = vel[:, i, 0] * np.cos(pose[:, i, 2]) + vel[:, i, 1] * np.sin(pose[:, i, 2])
             for name, values in (("speed", fwd), ("yaw_rate", vel[:, i, 2]),
@@ -308,15 +549,20 @@ class Recorder:
         """Flush, log each robot's whole path, and close the file so it is complete on disk."""
         self.flush()
         if self.coverage is not None:
-            self._log_levels(t_end_s)
             self.log_heatmap(t_end_s, self.coverage.heat_u8())
+        self._log_refs(t_end_s, force=True)
         self.rec.set_time(TIMELINE, duration=t_end_s)
-        starts = [p[0][0] for p in self._path if p]
-        ends = [p[-1][-1] for p in self._path if p]
-        if starts:
-            self.rec.log("world/markers/start", rr.Points3D(starts, radii=0.05, colors=[robot_color(i) for i in range(len(starts))]), static=True)
-            self.rec.log("world/markers/end", rr.Points3D(ends, radii=0.05, colors=[robot_color(i) for i in range(len(ends))],
-                                                           labels=[f"{rid} end" for rid in self.ids[:len(ends)]]))
+        have = [i for i, p in enumerate(self._path) if p]
+        if have:
+            starts = [self._path[i][0][0] + [0, 0, 0.01] for i in have]
+            ends = [self._path[i][-1][-1] + [0, 0, 0.01] for i in have]
+            self.rec.log("world/markers/start", rr.Points3D(starts, radii=0.05, colors=[robot_color(i) for i in have]),
+                         static=True)
+            # A cross per robot at its end point (no label: the robot's own label is right there).
+            d = 0.07
+            crosses = [s for e in ends for s in ([e - [d, d, 0], e + [d, d, 0]], [e - [d, -d, 0], e + [d, -d, 0]])]
+            self.rec.log("world/markers/end", rr.LineStrips3D(crosses, radii=0.012,
+                                                               colors=[robot_color(i) for i in have for _ in (0, 1)]))
         for i, rid in enumerate(self.ids):
             if self._path[i]:
                 path = np.concatenate(self._path[i])

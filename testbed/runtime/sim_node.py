@@ -467,9 +467,12 @@ class _Run:
             if type(m) is TrackMsg:
                 truth = self.truth_ring.get(m.tick)
                 P = m.matrix()[:2, :2]
+                rejected_before = self.tracking.rejected
                 sensor_xy = None if truth is None else truth[self.scn.sensor_indices, :2]
                 scored = self.tracking.add(m.time_s, (m.x_m, m.y_m), P, None if truth is None else truth[m.target_index, :2],
                                            sensor_xy)
+                if self.tracking.rejected > rejected_before:
+                    self.rec_ep.discard()
                 if scored and recorder:
                     dist = dict(zip(self.tracking.sensor_ids, np.hypot(*(sensor_xy - truth[m.target_index, :2]).T).tolist()))
                     recorder.add_track(m.time_s, np.array([m.x_m, m.y_m]), P, *scored, m.objective_m2, dist)

@@ -86,7 +86,7 @@ def _doc_examples() -> dict[str, bytes]:
 
 def test_doc_has_an_example_for_every_type():
     names = set(_doc_examples())
-    assert names == set(EXAMPLES) | {"MOCAP"}
+    assert names == set(EXAMPLES) | {"MOCAP", "SHUTDOWN_SIGNED"}  # the signed one: test_protocol_signing.py
     types = {type(m) for m in EXAMPLES.values()}
     assert types == set(MESSAGE_CLASSES.values())
 
