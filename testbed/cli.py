@@ -46,6 +46,12 @@ def main(argv: list[str] | None = None) -> int:
                 print(exc, file=sys.stderr)
                 bad += 1
                 continue
+            from .runtime.run_signing import key_problem
+            problem = key_problem(scn)
+            if problem:
+                print(f"{f}: {problem}", file=sys.stderr)
+                bad += 1
+                continue
             print(f"{f}: ok ({len(scn.robots)} robots, {len(scn.obstacles)} obstacles, {scn.duration_s:g} s)")
             from .scenario.checks import advisories
             for a in advisories(scn):

@@ -4,6 +4,8 @@ These tests deliberately do not import the project's codec: they pack and unpack
 `struct` exactly as the protocol document specifies, like an outside engineer would.
 """
 
+import hashlib
+import hmac
 import json
 import math
 import os
@@ -35,21 +37,47 @@ def decode_thesis_packet(data):
     return [vals[3 * k:3 * k + 3] for k in range(n)], int(vals[3 * n]), int(vals[3 * n + 1])
 
 
+TRAILER = struct.Struct("<BHIQ16s")        # sender role, robot, run id, timestamp us, tag (section 3.1)
+
+
 class OutsideAgent:
     """The socket side of an outside agent for robot `robot`, as docs/protocol.md describes it:
     bind the port endpoints.json gives, say HELLO to the sim until START, then hand over every
-    datagram (thesis mocap packets as type None) until SHUTDOWN or the deadline."""
+    datagram (thesis mocap packets as type None) until SHUTDOWN or the deadline. When
+    endpoints.json says the run signs, it signs what it sends and checks and strips what it gets
+    (section 3.1), counting what fails in `self.refused`."""
 
     def __init__(self, out, robot):
         eps = read_endpoints(out)
         self.eps, self.robot, self.sim, self.me = eps, robot, eps[("sim", None)], eps[("agent", robot)]
+        doc = json.loads((out / "endpoints.json").read_text())
+        self.run_id = doc["run_id"]
+        self.key = bytes.fromhex((out / doc["signing"]["key_file"]).read_text()) if doc["signing"]["required"] else None
+        self.last_us = 0
+        self.refused = 0
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(self.me)
         self.sock.settimeout(0.2)
         self.seq = 0
 
-    def send(self, mtype, body, addr):
-        self.sock.sendto(HEADER.pack(b"TBED", 1, mtype, 0, self.seq) + body, addr)
+    def sign(self, data, project=True, key=None):
+        if project:
+            data = data[:7] + bytes([data[7] | 1]) + data[8:]
+        self.last_us = max(time.time_ns() // 1000, self.last_us + 1)
+        body = data + TRAILER.pack(ROLE_AGENT, self.robot, self.run_id, self.last_us, b"")[:-16]
+        return body + hmac.new(key or self.key, body, hashlib.sha256).digest()[:16]
+
+    def unsign(self, data):
+        """The datagram without its trailer, or None when its tag is wrong."""
+        body, tag = data[:-16], data[-16:]
+        if not hmac.compare_digest(hmac.new(self.key, body, hashlib.sha256).digest()[:16], tag):
+            return None
+        data = data[:-TRAILER.size]
+        return data[:7] + bytes([data[7] & ~1]) + data[8:] if data[:4] == b"TBED" else data
+
+    def send(self, mtype, body, addr, sign=True):
+        data = HEADER.pack(b"TBED", 1, mtype, 0, self.seq) + body
+        self.sock.sendto(self.sign(data) if self.key and sign else data, addr)
         self.seq += 1
 
     def command(self, tick, v, w):
@@ -67,6 +95,11 @@ class OutsideAgent:
                     data, addr = self.sock.recvfrom(65536)
                 except socket.timeout:
                     continue
+                if self.key is not None:
+                    data = self.unsign(data)
+                    if data is None:
+                        self.refused += 1
+                        continue
                 if data[:4] != b"TBED":
                     yield None, data, addr
                     continue
@@ -120,6 +153,53 @@ def test_external_agent_drives_its_robot_to_a_goal(launch):
     # The frame counter counts up by one per frame: no frame lost on loopback.
     assert np.all(np.diff(frames) == 1) and len(frames) == 2500
     assert processes_mentioning(str(out)) == []
+
+
+def test_a_signing_outside_agent_drives_its_robot_and_forgeries_from_its_own_address_change_nothing(launch):
+    """Section 3.1 from the document alone: the outside agent signs; the same socket (the right
+    source address) also sends, each tick, an unsigned COMMAND, one signed with a wrong key and
+    a replay of its previous signed COMMAND, all driving the robot away. None is taken."""
+    proc, out = launch(SCENARIOS / "external_robot.yaml", "--duration", "8", "--set", "robots.r1.drive=idle",
+                       "--set", "runtime.signing.enabled=true", "--set", f"robots.r0.agent.port={free_port()}")
+    wait_for(lambda: (out / "endpoints.json").exists(), 60, "endpoints.json")
+    agent = OutsideAgent(out, 0)
+    goal = (1.8 - 2.5, 1.2 - 2.5)  # mocap frame; the robot starts at (1.0, 1.0) in the arena
+    pose, last, commands = None, None, 0
+    for mtype, data, addr in agent.datagrams(120):
+        if mtype is None:
+            entries, frame, receiver = decode_thesis_packet(data)
+            x, y, yaw_deg = entries[0]
+            if not math.isnan(x) and x != 0 and y != 0 and yaw_deg != 0:
+                pose = (x, y, math.radians(yaw_deg))
+        elif mtype == T_SENSOR:
+            robot, tick, t, left, right, n = SENSOR.unpack_from(data, HEADER.size)
+            v = w = 0.0
+            if pose is not None:
+                dx, dy = goal[0] - pose[0], goal[1] - pose[1]
+                err = (math.atan2(dy, dx) - pose[2] + math.pi) % (2 * math.pi) - math.pi
+                if math.hypot(dx, dy) > 0.05:
+                    w = max(-1.5, min(1.5, 2.5 * err))
+                    v = 0.2 if abs(err) < 0.6 else 0.0
+            away = COMMAND.pack(0, tick, -0.5, 1.5, 0, 0)
+            agent.send(T_COMMAND, away, agent.sim, sign=False)
+            wrong = agent.sign(HEADER.pack(b"TBED", 1, T_COMMAND, 0, agent.seq) + away, key=b"\x01" * 32)
+            agent.sock.sendto(wrong, agent.sim)
+            agent.seq += 1
+            if last is not None:
+                agent.sock.sendto(last, agent.sim)
+            last = agent.sign(HEADER.pack(b"TBED", 1, T_COMMAND, 0, agent.seq) + COMMAND.pack(0, tick, v, w, 0, 0))
+            agent.sock.sendto(last, agent.sim)
+            agent.seq += 1
+            commands += 1
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 0, stderr.decode()[-2000:]
+    m = json.loads((out / "metrics.json").read_text())
+    assert agent.refused == 0, "a datagram of the run failed the outside agent's check"
+    x, y, _ = m["final_poses"]["r0"]
+    assert math.hypot(x - 1.8, y - 1.2) < 0.1, (x, y)
+    c = m["datagram_counters"]["sim"]
+    assert c["unsigned"] == commands and c["signature"] == commands and c["replay"] == commands - 1, c
+    assert m["robots"]["r0"]["agent"]["commands_received"] == commands == 800
 
 
 def test_realtime_mocap_stream_is_100hz_and_accurate(launch, tmp_path):

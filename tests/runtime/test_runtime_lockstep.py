@@ -60,6 +60,27 @@ def test_lockstep_is_reproducible_from_the_seed(tmp_path):
     assert a["final_poses"] != c["final_poses"]
 
 
+def test_a_signed_run_bound_to_every_interface_is_bit_identical_to_a_plain_loopback_run(tmp_path):
+    plain, _ = run(tmp_path, "waypoints3.yaml", "duration_s=3", sub="plain")
+    signed, out = run(tmp_path, "waypoints3.yaml", "duration_s=3", "runtime.host=0.0.0.0",
+                      "runtime.signing.enabled=true", *(f"robots.r{i}.agent.host=0.0.0.0" for i in range(3)), sub="signed")
+    assert signed["error"] is None
+    assert signed["final_poses"] == plain["final_poses"]
+    for rid, r in plain["robots"].items():
+        assert signed["robots"][rid]["distance_travelled_m"] == r["distance_travelled_m"]
+        assert signed["robots"][rid]["agent"]["estimation_rms_position_m"] == r["agent"]["estimation_rms_position_m"]
+    # Every process signed and checked every datagram, and none of the run's own was refused.
+    for who, c in signed["datagram_counters"].items():
+        refused = {k: c[k] for k in ("unsigned", "signature", "replay", "role", "value", "length")}
+        assert not any(refused.values()), (who, refused)
+        assert c["accepted"] > 0, who
+    info = json.loads((out / "endpoints.json").read_text())
+    assert info["signing"] == {"required": True, "key_file": "signing.key", "window_s": 60.0}
+    assert (out / "signing.key").stat().st_mode & 0o077 == 0, "the key file is readable by others"
+    assert len(bytes.fromhex((out / "signing.key").read_text())) == 32
+    assert any("0.0.0.0: the run's ports are reachable from other machines (signed)" in w for w in signed["warnings"])
+
+
 def test_mocap_link_fault_halts_that_robot_only(tmp_path):
     m, _ = run(tmp_path, "mocap_link_fault.yaml", "duration_s=10")
     r1 = m["robots"]["r1"]["agent"]
