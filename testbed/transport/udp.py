@@ -243,9 +243,10 @@ class Endpoint:
         project = not self._accept_mocap or data[:4] == MAGIC
         sender = peer
         if self._verifier is not None:
-            if project and len(data) >= HEADER_SIZE:
+            if project:
                 head = bytearray(data[:HEADER_SIZE])
-                head[FLAGS_OFFSET] &= ~FLAG_SIGNED & 0xFF
+                if len(head) > FLAGS_OFFSET:
+                    head[FLAGS_OFFSET] &= ~FLAG_SIGNED & 0xFF
                 decode_header(bytes(head))  # header rules come before the signature's
             data, signed_by = self._verifier.check(data, project=project)
             try:

@@ -213,3 +213,42 @@ def test_with_signing_a_datagram_signed_as_one_process_from_anothers_address_is_
         assert run.sim.counters["role"] == 1 and run.sim.counters["accepted"] == 0
     finally:
         run.close()
+
+
+def _first_kind(rx, tx, data):
+    before = rx.counters
+    tx.send(data, rx.address, sign=False)
+    deadline = time.monotonic() + 10
+    while rx.counters["received"] == before["received"] and time.monotonic() < deadline:
+        rx.poll(0.05)
+    after = rx.counters
+    changed = [k for k in after if after[k] != before[k] and k != "received"]
+    assert len(changed) == 1, changed
+    return changed[0]
+
+
+def test_a_datagram_breaking_two_rules_is_counted_under_the_first_in_section_5s_order():
+    key = bytes(range(32))
+    cmd = CommandMsg(1, 5, 0.1, 0.0).encode(1)
+    sign = Signer(key, Role.AGENT, 1, 7).sign
+    with Endpoint() as stranger, Endpoint(me=A1, peers={}) as tx, Endpoint(me=A2, peers={}) as other:
+        with Endpoint(me=SIM, peers={tx.address: A1, other.address: A2}, n_robots=2, signing=Signing(key, 7)) as rx:
+            wrong_version = cmd[:4] + b"\x07\x00" + cmd[6:]
+            cases = [
+                (stranger, b"junk", "foreign"),                                   # 1 before everything
+                (tx, b"TBEX" + wrong_version[4:-3], "magic"),                     # 2 before length
+                (tx, cmd[:10], "length"),                                         # 3
+                (tx, wrong_version[:-3], "version"),                              # 4 before the type's length
+                (tx, cmd[:6] + b"\x63" + cmd[7:], "type"),                        # 5
+                (tx, cmd[:7] + b"\x02" + cmd[8:-1], "value"),                     # 6 (flags) before length
+                (tx, cmd[:-1], "unsigned"),                                       # 7 before the type's length
+                (tx, sign(cmd[:-1], project=True)[:-1] + b"\x00", "signature"),   # 7
+                (tx, sign(cmd[:-1], project=True), "length"),                     # 8
+                (tx, sign(CommandMsg(1, 5, 0.1, 0.0).encode(2)[:-1] + b"\x09", project=True), "value"),  # 11
+                (tx, sign(StateMsg(1, 1.0, 0, 0, 0, COV).encode(3), project=True), "role"),            # 14
+                (other, sign(CommandMsg(1, 5, 0.1, 0.0).encode(4), project=True), "role"),  # signed as A1, sent by A2
+                (tx, sign(CommandMsg(1, 5, 0.1, 0.0).encode(3), project=True), "replay"),   # 13: seq 3 again
+            ]
+            for i, (src, data, kind) in enumerate(cases):
+                assert _first_kind(rx, src, data) == kind, (i, kind)
+            assert _first_kind(rx, tx, sign(CommandMsg(1, 6, 0.1, 0.0).encode(9), project=True)) == "accepted"
