@@ -111,3 +111,10 @@ def test_bad_command_lines_exit_2_with_usage(capsys, argv):
 def test_missing_scenario_file(tmp_path, capsys):
     code, _, err = run_main(capsys, "run", tmp_path / "nope.yaml", "--out", tmp_path / "o")
     assert code == exit_codes.BAD_INPUT and "cannot read scenario file" in err and not (tmp_path / "o").exists()
+
+
+def test_an_exposed_unsigned_run_validates_when_the_scenario_accepts_the_risk_and_says_so(capsys):
+    code, _, err = run_main(capsys, "validate", HERE / "bad_scenarios" / "exposed_unsigned.yaml",
+                            "--set", "runtime.allow_unsigned_exposure=true")
+    assert code == exit_codes.OK
+    assert "runtime.host is 0.0.0.0: the run's ports are reachable from other machines (UNSIGNED" in err

@@ -76,6 +76,9 @@ def test_a_signed_run_bound_to_every_interface_is_bit_identical_to_a_plain_loopb
         assert c["accepted"] > 0, who
     info = json.loads((out / "endpoints.json").read_text())
     assert info["signing"] == {"required": True, "key_file": "signing.key", "window_s": 60.0}
+    # An outside agent maps mocap poses to the arena from the same file: the thesis arena's centre.
+    assert info["mocap_to_arena"] == {"offset_m": [2.5, 2.5], "rotation_rad": 0.0, "flip_y": False}
+    assert 0 <= info["run_id"] < 2**32
     assert (out / "signing.key").stat().st_mode & 0o077 == 0, "the key file is readable by others"
     assert len(bytes.fromhex((out / "signing.key").read_text())) == 32
     assert any("0.0.0.0: the run's ports are reachable from other machines (signed)" in w for w in signed["warnings"])
