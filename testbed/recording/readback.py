@@ -43,23 +43,79 @@ def scalar_series(path: str | Path, entity: str) -> tuple[np.ndarray, np.ndarray
 
 def heatmaps(path: str | Path, entity: str) -> tuple[np.ndarray, list[np.ndarray]]:
     """(sim time [s], maps) of a heat-map entity such as '/coverage/global': each map a uint8
-    (rows, cols) array with row 0 at y = 0, as the recorder was given it, sorted by time."""
+    (rows, cols) array with row 0 at y = 0, as the recorder was given it, sorted by time.
+    Reads GridMap entities (8-bit cells, their format logged once, static) and, from older
+    recordings, 8-bit grey PNGs (EncodedImage, row 0 at the top)."""
     import cv2
     from rerun.chunk import RrdReader
     found: list[tuple[float, np.ndarray]] = []
+    shape = None
+    grids: list[tuple[np.ndarray, list[np.ndarray]]] = []
     for chunk in RrdReader(str(path)).stream():
         if chunk.entity_path != entity:
             continue
         batch = chunk.to_record_batch()
         names = batch.schema.names
-        if TIMELINE not in names or "EncodedImage:blob" not in names:
+        if "GridMap:format" in names:
+            fmt = batch.column(names.index("GridMap:format")).to_pylist()[-1][0]
+            shape = (fmt["height"], fmt["width"])
+        if TIMELINE not in names:
             continue
         t = batch.column(names.index(TIMELINE)).to_numpy(zero_copy_only=False)
         t = t.astype("timedelta64[ns]").astype(np.int64) / 1e9
-        for ti, blob in zip(t, batch.column(names.index("EncodedImage:blob")).to_pylist()):
-            png = np.frombuffer(bytes(blob[0]), dtype=np.uint8)
-            found.append((float(ti), cv2.imdecode(png, cv2.IMREAD_UNCHANGED)[::-1]))
+        if "GridMap:data" in names:
+            col = batch.column(names.index("GridMap:data"))
+            grids.append((t, [np.asarray(v.values.flatten(), dtype=np.uint8) for v in col]))
+        elif "EncodedImage:blob" in names:
+            for ti, blob in zip(t, batch.column(names.index("EncodedImage:blob")).to_pylist()):
+                png = np.frombuffer(bytes(blob[0]), dtype=np.uint8)
+                found.append((float(ti), cv2.imdecode(png, cv2.IMREAD_UNCHANGED)[::-1]))
+    for t, cells in grids:
+        if shape is None:
+            raise KeyError(f"{entity}: grid maps without a format in {path}")
+        found += [(float(ti), c.reshape(shape)) for ti, c in zip(t, cells)]
     if not found:
         raise KeyError(f"{entity}: no heat maps in {path}")
     found.sort(key=lambda f: f[0])
     return np.array([f[0] for f in found]), [f[1] for f in found]
+
+
+def blueprint(path: str | Path) -> dict[str, dict]:
+    """The layout blueprint stored in a recording: blueprint entity path (e.g. '/view/<id>',
+    '/container/<id>', '/time_panel') -> {component: latest value}, e.g.
+    {'ViewBlueprint:display_name': 'Arena', 'ViewBlueprint:space_origin': '/world'}.
+    One-element batches are unwrapped; {} when the file holds no blueprint."""
+    from rerun.chunk import RrdReader
+    reader = RrdReader(str(path))
+    stores = reader.blueprints()
+    out: dict[str, dict] = {}
+    if not stores:
+        return out
+    for chunk in reader.stream(store=stores[-1]):
+        batch = chunk.to_record_batch()
+        ent = out.setdefault(chunk.entity_path, {})
+        for k, name in enumerate(batch.schema.names):
+            if ":" not in name or name.startswith("rerun."):
+                continue
+            values = batch.column(k).to_pylist()
+            value = next((v for v in reversed(values) if v is not None), None)
+            if value is not None:
+                ent[name] = value[0] if isinstance(value, list) and len(value) == 1 else value
+    return out
+
+
+def static_components(path: str | Path, entity: str) -> dict:
+    """The static components of an entity (e.g. its colours and names), {component: value}."""
+    from rerun.chunk import RrdReader
+    out: dict = {}
+    for chunk in RrdReader(str(path)).stream():
+        if chunk.entity_path != entity:
+            continue
+        batch = chunk.to_record_batch()
+        if TIMELINE in batch.schema.names or "log_time" in batch.schema.names:
+            continue
+        for k, name in enumerate(batch.schema.names):
+            if ":" in name and not name.startswith("rerun."):
+                value = batch.column(k).to_pylist()[-1]
+                out[name] = value[0] if isinstance(value, list) and len(value) == 1 else value
+    return out

@@ -33,7 +33,7 @@ With coverage enabled:
   coverage/robots/<id>             each coverage robot's own map, as its agent knows it (merges
                                    included), from its COVERAGE_MAP datagrams; /frame its outline
   coverage/scale                   the colour scale (static), with /labels
-  plots/coverage_error             normalised coverage error, with /satisfactory
+  plots/coverage_error             normalised coverage error
   plots/coverage_error_log10       its decimal logarithm (the viewer has no log axis), with /satisfactory
   plots/robot_distances/<a>-<b>    robot-robot distance, with plots/robot_distances/level_{r,R,R_hat}
   plots/obstacle_distances/<a>-<o> robot-obstacle distance, with level_{r,R}
@@ -43,6 +43,7 @@ With tracking enabled, from the fusion centre's TRACK and GOAL datagrams (once p
   world/tracking/goals/<id>        each sensor's planned next sensing location
   plots/tracking/error             |estimate - true target position| [m]
   plots/tracking/trace             tr(P_pp) of the estimate [m^2], with /planned the plan's prediction
+  plots/tracking/trace_log10       their decimal logarithms (the viewer has no log axis)
   plots/tracking/nees              e^T P_pp^-1 e (2 degrees of freedom), with /expected (2) and
                                    /band_low, /band_high (the 95 % interval of one sample)
   plots/tracking/distance/<id>     true sensor-target distance [m]; /rho (or /rho_<id>) the minimum
@@ -104,13 +105,15 @@ def pair_color(a, b) -> list[int]:
     return [int(v) for v in (np.asarray(a, dtype=int) + np.asarray(b, dtype=int)) // 2]
 
 
-def _topdown(w: float, h: float, margin: float = 0.35) -> rrb.EyeControls3D:
-    """An eye straight down on the centre of a w x h arena, high enough to show all of it (and
-    the colour scale right of it) in a roughly square view."""
-    span = max(w, h) + 2 * margin
+def _topdown(x0: float, x1: float, y0: float, y1: float, aspect: float = 1.0) -> rrb.EyeControls3D:
+    """An eye straight down on the centre of the box [x0, x1] x [y0, y1], high enough that all of
+    it shows in a view at least `aspect` times as wide as tall (the viewer's vertical field of
+    view is 55 degrees)."""
+    span = max(y1 - y0, (x1 - x0) / aspect)
     height = 0.5 * span / math.tan(math.radians(55.0) / 2)
-    return rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=[w / 2, h / 2 - 1e-3, height],
-                             look_target=[w / 2, h / 2, 0.0], eye_up=[0.0, 1.0, 0.0])
+    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+    return rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=[cx, cy - 1e-3, height],
+                             look_target=[cx, cy, 0.0], eye_up=[0.0, 1.0, 0.0])
 
 
 class Recorder:
@@ -155,7 +158,7 @@ class Recorder:
                                   axis_y=None if y_range is None else rrb.ScalarAxis(range=y_range, zoom_lock=False),
                                   plot_legend=rrb.PlotLegend(corner=legend, visible=legend is not None), **kw)
 
-    def _arena_view(self, name: str) -> rrb.Spatial3DView:
+    def _arena_view(self, name: str, aspect: float = 1.0, exclude=()) -> rrb.Spatial3DView:
         """Top-down on the arena; everything at the time cursor except the paths (with history)."""
         w, h = self.scn.arena.size_m
         trail = rrb.VisibleTimeRanges(timeline=TIMELINE, start=rrb.TimeRangeBoundary.infinite(),
@@ -165,20 +168,21 @@ class Recorder:
             trails.append("/world/tracking/estimate_trail")
         return rrb.Spatial3DView(
             origin="/world", name=name,
-            contents=["+ $origin/**", *[f"- /world/trajectories/{rid}/path" for rid in self.ids]],
+            contents=["+ $origin/**", *[f"- /world/trajectories/{rid}/path" for rid in self.ids],
+                      *[f"- {e}" for e in exclude]],
             overrides={e: trail for e in trails},
-            eye_controls=_topdown(w, h),
+            eye_controls=_topdown(-0.6, w + 0.2, -0.55, h + 0.15, aspect),
             line_grid=rrb.LineGrid3D(visible=True, spacing=1.0, color=[70, 70, 70, 255], stroke_width=1.0),
         )
 
-    def _map_view(self, entity: str, name: str) -> rrb.Spatial3DView:
+    def _map_view(self, entity: str, name: str, aspect: float = 1.0) -> rrb.Spatial3DView:
         """A heat map in arena coordinates, with the arena, obstacles, axes and the colour scale."""
         w, h = self.scn.arena.size_m
         return rrb.Spatial3DView(
             origin="/", name=name,
             contents=[f"+ /{entity}/**", "+ /coverage/scale/**", "+ /world/arena", "+ /world/axes",
                       "+ /world/obstacles"],
-            eye_controls=_topdown(w, h), line_grid=False)
+            eye_controls=_topdown(-0.6, w + 1.05, -0.55, h + 0.15, aspect), line_grid=False)
 
     def _robots_tab(self) -> rrb.Container:
         """The robots' signals: speed, yaw rate, wheels, torques, commands, estimation error."""
@@ -195,37 +199,37 @@ class Recorder:
 
     def blueprint(self) -> rrb.Blueprint:
         w, h = self.scn.arena.size_m
+        tabs = []
         if self.coverage is not None:
-            # The thesis's five figures per experiment: trajectories, robot-robot distances,
-            # robot-obstacle distances, coverage error, terminal heat map; and each robot's map.
-            own = [self._map_view(f"coverage/robots/{r.id}", f"{r.id}'s own map")
-                   for r in self.scn.robots if r.agent.controller == "coverage"]
+            # The thesis's five figures per experiment: trajectories, terminal heat map (left),
+            # robot-robot distances, robot-obstacle distances, coverage error (right).
             diag = math.hypot(w, h)
             main = rrb.Horizontal(
-                rrb.Vertical(
-                    rrb.Horizontal(self._arena_view("Trajectories (o start, x end)"),
-                                   self._map_view("coverage/global", "Coverage (global map)")),
-                    *([rrb.Horizontal(*own)] if own else []),
-                    row_shares=[2, 1] if own else None,
-                ),
+                rrb.Vertical(self._arena_view("Trajectories (o start, x end)", aspect=1.3),
+                             self._map_view("coverage/global", "Coverage (global map)", aspect=1.3)),
                 rrb.Vertical(
                     self._plot("plots/robot_distances", "Robot-robot distance [m]",
-                               y_range=[0.0, 1.3 * max(self.coverage.R_hat, 1e-3)]),
+                               y_range=[0.0, 1.6 * max(self.coverage.R_hat, 1e-3)]),
                     self._plot("plots/obstacle_distances", "Robot-obstacle distance [m]", y_range=[0.0, 1.2 * diag]),
                     rrb.Horizontal(
                         self._plot("plots/coverage_error", "Normalised coverage error", y_range=[0.0, 1.05],
                                    legend=None),
-                        self._plot("plots/coverage_error_log10", "log10 coverage error (dots: satisfactory)",
-                                   legend=None)),
+                        self._plot("plots/coverage_error_log10", "log10 coverage error", legend="LeftBottom")),
                 ),
-                column_shares=[3, 2], name="Coverage",
+                column_shares=[2, 3], name="Coverage",
             )
+            own = [self._map_view(f"coverage/robots/{r.id}", f"{r.id}'s own map", aspect=1.3)
+                   for r in self.scn.robots if r.agent.controller == "coverage"]
+            tabs.append(rrb.Grid(self._map_view("coverage/global", "Coverage (global map)", aspect=1.3), *own,
+                                 grid_columns=2, name="Maps"))
         elif self.scn.tracking.enabled:
+            # The robots' own pose ellipses are left out: the ellipse here is the target's.
             main = rrb.Horizontal(
-                self._arena_view("Target, estimate (3-sigma), sensors and their goals"),
+                self._arena_view("Target (path), estimate (3-sigma), sensors and their goals",
+                                 exclude=[f"/world/estimates/{rid}/ellipse" for rid in self.ids]),
                 rrb.Vertical(
                     self._plot("plots/tracking/error", "Tracking error [m]"),
-                    self._plot("plots/tracking/trace", "tr(P_pp) [m^2]: estimate and plan"),
+                    self._plot("plots/tracking/trace_log10", "log10 tr(P_pp) [m^2]: estimate and plan"),
                     self._plot("plots/tracking/nees", "NEES (2 dof): expected 2, 95 % band", y_range=[0.0, 10.0]),
                     self._plot("plots/tracking/distance", "Sensor-target distance [m] and \u03c1"),
                 ),
@@ -244,7 +248,7 @@ class Recorder:
         # The file is read as fast as it loads: "following" keeps the time cursor on the newest
         # data, so the viewer opens at the end of the run (and follows a run still being written).
         return rrb.Blueprint(
-            rrb.Tabs(main, self._robots_tab(), active_tab=0),
+            rrb.Tabs(main, self._robots_tab(), *tabs, active_tab=0),
             rrb.TimePanel(timeline=TIMELINE, play_state="following", state="collapsed"),
             collapse_panels=True,
         )
@@ -327,7 +331,6 @@ class Recorder:
         rec.log("plots/coverage_error_log10", rr.SeriesLines(colors=[[230, 230, 230]], names=["log10 error"], widths=[2.0]),
                 static=True)
         sat = float(m.satisfactory)
-        self._reference("plots/coverage_error/satisfactory", sat, [255, 200, 0], f"satisfactory = {sat:g}")
         self._reference("plots/coverage_error_log10/satisfactory", math.log10(sat), [255, 200, 0],
                         f"satisfactory = {sat:g}")
         # The colour scale: a bar right of the arena, 0 at the bottom, C* at the top.
@@ -354,6 +357,12 @@ class Recorder:
                 static=True)
         rec.log("plots/tracking/trace/planned", rr.SeriesLines(colors=[PLANNED_COLOR], names=["planned"], widths=[1.0]),
                 rr.SeriesPoints(colors=[PLANNED_COLOR], names=["planned"], markers=["circle"], marker_sizes=[2.0]),
+                static=True)
+        rec.log("plots/tracking/trace_log10", rr.SeriesLines(colors=[ESTIMATE_COLOR], names=["log10 trace (estimate)"],
+                                                             widths=[1.5]), static=True)
+        rec.log("plots/tracking/trace_log10/planned", rr.SeriesLines(colors=[PLANNED_COLOR], names=["log10 planned"],
+                                                                     widths=[1.0]),
+                rr.SeriesPoints(colors=[PLANNED_COLOR], names=["log10 planned"], markers=["circle"], marker_sizes=[2.0]),
                 static=True)
         rec.log("plots/tracking/nees", rr.SeriesLines(colors=[ESTIMATE_COLOR], names=["NEES"], widths=[1.5]), static=True)
         self._reference("plots/tracking/nees/expected", 2.0, [255, 255, 255], "expected = 2", 2.0, "cross")
@@ -435,13 +444,15 @@ class Recorder:
         rec.set_time(TIMELINE, duration=t_s)
         xyz = np.array([est_xy[0], est_xy[1], 0.15])
         half, quat = sigma3_ellipsoids(np.asarray(P_pp)[None])
-        rec.log("world/tracking/estimate", rr.Points3D([xyz], labels=["estimate"]))
+        rec.log("world/tracking/estimate", rr.Points3D([xyz]))
         rec.log("world/tracking/estimate/ellipse", rr.Ellipsoids3D(centers=[xyz], half_sizes=half, quaternions=quat))
         if self._track_last is not None:
             rec.log("world/tracking/estimate_trail", rr.LineStrips3D([[self._track_last, xyz]]))
         self._track_last = xyz
-        for name, v in (("error", error_m), ("trace", float(np.trace(P_pp))), ("trace/planned", planned_trace_m2),
-                        ("nees", nees)):
+        trace = float(np.trace(P_pp))
+        for name, v in (("error", error_m), ("trace", trace), ("trace/planned", planned_trace_m2), ("nees", nees),
+                        ("trace_log10", math.log10(max(trace, 1e-12))),
+                        ("trace_log10/planned", math.log10(max(planned_trace_m2, 1e-12)))):
             rec.log(f"plots/tracking/{name}", rr.Scalars(v))
         for rid, d in sensor_distances.items():
             rec.log(f"plots/tracking/distance/{rid}", rr.Scalars(d))
