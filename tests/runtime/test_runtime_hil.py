@@ -229,10 +229,13 @@ def test_realtime_mocap_stream_is_100hz_and_accurate(launch, tmp_path):
     assert proc.returncode == 0
     arrivals = np.array(arrivals)
     assert len(arrivals) > 500
-    # Skip the first second (processes warming up), then measure the rate on wall time.
+    # Skip the first second (processes warming up), then measure the rate on wall time: the
+    # median slope of arrival time against packet count (Theil-Sen), so a few packets held up by a
+    # busy machine at either end of the window do not pass for a faster or slower stream.
     keep = arrivals > arrivals[0] + 1.0
     a, f = arrivals[keep], np.array(frames)[keep]
-    rate = (len(a) - 1) / (a[-1] - a[0])
+    from scipy.stats import theilslopes
+    rate = 1.0 / theilslopes(a, np.arange(len(a)))[0]
     assert abs(rate - 100.0) / 100.0 < 0.01, f"mocap rate {rate:.2f} Hz"
     assert np.all(np.diff(f) == 1), "frame counter must count up by one per frame"
     # Accuracy against the truth: the robots stand still, their true poses are in metrics.json.
