@@ -19,6 +19,7 @@ from .drive.script import make_drive
 from .metrics import RunMetrics
 from .scenario import Scenario, dump_scenario
 from .sim.simulator import Simulator
+from .tick_loop import InProcessClock, RecordingMonitor, SafetyMonitor, ScriptedDrives, run_ticks
 
 
 def run_scenario(scn: Scenario, out_dir: str | Path, progress: bool = True) -> dict:
@@ -41,29 +42,16 @@ def run_scenario(scn: Scenario, out_dir: str | Path, progress: bool = True) -> d
         recorder = Recorder(out / "recording.rrd", scn, sim.world.geometry, recording_id=f"{scn.name}-seed{scn.seed}")
     metrics = RunMetrics([r.id for r in scn.robots], [o.id for o in scn.obstacles],
                          np.array([o.position_m for o in scn.obstacles]))
-    drives = [make_drive(r) for r in scn.robots]
+    participants = [ScriptedDrives(sim, {i: make_drive(r) for i, r in enumerate(scn.robots)}), SafetyMonitor(metrics)]
+    if recorder:
+        participants.append(RecordingMonitor(recorder))
     n_ticks = int(round(scn.duration_s * scn.physics.control_hz))
     bar = _progress(scn.duration_s, progress)
     interrupted = False
     wall0 = time.perf_counter()
-    last_bar = wall0
-    st = None
     try:
         with interrupts_as_keyboard_interrupt():
-            for _ in range(n_ticks):
-                t = sim.t_s
-                for i, d in enumerate(drives):
-                    v, w = d.command(t)
-                    sim.set_command(i, v, w)
-                st = sim.step_tick()
-                metrics.add(st)
-                if recorder:
-                    recorder.add(st)
-                now = time.perf_counter()
-                if bar is not None and now - last_bar > 0.25:
-                    bar.n = round(st.t_s, 2)
-                    bar.set_postfix_str(f"RTF {st.t_s / (now - wall0):.1f}x", refresh=True)
-                    last_bar = now
+            run_ticks(sim, n_ticks, InProcessClock(), participants, bar)
     except KeyboardInterrupt:
         interrupted = True
     finally:
@@ -84,10 +72,11 @@ def run_scenario(scn: Scenario, out_dir: str | Path, progress: bool = True) -> d
             "real_time_factor": sim_t / wall if wall > 0 else None,
             "physics_hz": scn.physics.hz,
             "control_hz": scn.physics.control_hz,
-            **metrics.summary(),
         }
-        if st is not None:
-            result["final_poses"] = {r.id: [float(v) for v in st.pose[i]] for i, r in enumerate(scn.robots)}
+        for p in participants:
+            p.finish(result)
+        if sim_t > 0:
+            result["final_poses"] = {r.id: [float(v) for v in pose] for r, pose in zip(scn.robots, sim.poses())}
         write_metrics(out, result, scn)
         sim.close()
     return result

@@ -42,6 +42,7 @@ from ..protocol.codec import (ClockMode, CommandMsg, HelloMsg, Role, SensorMsg, 
                               StartMsg, TelemetryMsg, TickDoneMsg, CoverageMapMsg, GoalMsg, TrackMsg, TruthMsg, covariance_matrix, MAX_GYRO_SAMPLES)
 from ..scenario import Scenario, dump_scenario
 from ..sim.simulator import Simulator
+from ..tick_loop import Participant, RecordingMonitor, SafetyMonitor, ScriptedDrives, run_ticks
 from ..protocol.acceptance import Peer
 from ..protocol.signing import Signing
 from ..transport.endpoints import EndpointInfo, write_endpoints
@@ -135,7 +136,6 @@ class _Run:
         self.truth_ring: dict[int, np.ndarray] = {}
         self.mocap_done = -1          # newest tick the mocap reported TICK_DONE for
         self._inbox: list = []        # COMMANDs received, not yet given to the firmware
-        self._last_gyro = None
         self.stale_commands = 0
         self.tracking = None          # TrackingMetrics of a tracking run
         self.fusion_addr = None       # the fusion centre's address (tracking)
@@ -215,24 +215,24 @@ class _Run:
         self.monitor = monitor = _coverage_monitor(scn)
         recorder = Recorder(self.out / "recording.rrd", scn, sim.world.geometry,
                             recording_id=f"{scn.name}-seed{scn.seed}", coverage=monitor) if scn.outputs.recording else None
-        heat_every = scn.heatmap_every_ticks
         metrics = RunMetrics([r.id for r in scn.robots], [o.id for o in scn.obstacles],
                              np.array([o.position_m for o in scn.obstacles]))
-        drives = {i: make_drive(r) for i, r in enumerate(scn.robots) if r.drive in ("script", "idle")}
-        measurer = None
+        # The tick's participants, in the order they act (testbed.tick_loop).
+        participants = [ScriptedDrives(sim, {i: make_drive(r) for i, r in enumerate(scn.robots) if r.drive in ("script", "idle")}),
+                        _AgentSafety(self, metrics)]
         if scn.tracking.enabled:
-            from ..tracking.metrics import TrackingMetrics
-            from .tracking_link import MeasurementSource
-            measurer = MeasurementSource(scn, np.random.default_rng(seeds(scn)["tracking"]))
-            target, sensors = scn.target_index, scn.sensor_indices
-            self.tracking = TrackingMetrics([scn.robots[i].id for i in sensors])
-            self.fusion_addr = self.agent_addr.get(scn.fusion_index)
+            tracking = _TrackingParticipant(self, recorder)
+            self.tracking = tracking.metrics
+            participants.append(tracking)
+        if monitor is not None:
+            participants.append(_CoverageParticipant(self, monitor, recorder))
+        if recorder:
+            participants.append(RecordingMonitor(recorder))
         n_ticks = int(round(scn.duration_s * scn.physics.control_hz))
         lockstep = scn.runtime.clock == "lockstep"
         interrupted, error, reason = False, None, ShutdownReason.END_OF_RUN
         wall0 = time.perf_counter()
         bar = _progress(scn.duration_s, self.progress)
-        last_bar = wall0
         try:
             with interrupts_as_keyboard_interrupt():
                 self._start_processes()
@@ -245,66 +245,8 @@ class _Run:
                 # rescanning it (the recorder's and PyBullet's heaps) in every collection.
                 gc.freeze()
                 wall0 = time.perf_counter()
-                clock = None if lockstep else DeadlineClock(1.0 / scn.physics.control_hz)
-                state = sim.poses()
-                if lockstep and n_ticks:
-                    self.ep.send(TruthMsg(0, sim.t_s, state), self.mocap_addr)
-                for k in range(n_ticks):
-                    t = sim.t_s
-                    self._watch_processes(t)
-                    self.truth_ring[k] = state.copy()
-                    self.truth_ring.pop(k - 200, None)
-                    if lockstep:
-                        # The frame captured at tick k - 1 reaches the agents before SENSOR(k):
-                        # one frame of transport latency, as a real camera system has, and the
-                        # mocap's work overlaps the physics instead of adding to every tick.
-                        if k:
-                            self._await_mocap(k - 1)
-                    else:
-                        self.ep.send(TruthMsg(k, t, state), self.mocap_addr)
-                    for i, d in drives.items():
-                        sim.set_command(i, *d.command(t))
-                    if measurer is not None and measurer.due(k):
-                        # Before SENSOR(k) on the same socket: the fusion centre has them when it handles SENSOR(k).
-                        for m in measurer.measure(k, t, state):
-                            for addr in {self.fusion_addr, self.agent_addr.get(m.sensor_index)} - {None}:
-                                self.ep.send(m, addr)
-                    gyro = self._last_gyro if k else np.zeros((len(scn.robots), 0))
-                    counts = sim.counts()
-                    for i, addr in self.agent_addr.items():
-                        self.ep.send(SensorMsg(i, k, t, int(counts[i, 0]), int(counts[i, 1]),
-                                               _gyro_for_packet(gyro[i])), addr)
-                    if not lockstep:
-                        self._drain_commands(sim, k)
-                    # Physics steps tick k while the agents compute: their COMMAND(k) acts from
-                    # tick k + 1 on, one control period of actuation latency, like a real robot's.
-                    st = sim.step_tick()
-                    self._last_gyro = st.gyro_samples
-                    state = st.pose
-                    if lockstep:
-                        if k + 1 < n_ticks:
-                            self.ep.send(TruthMsg(k + 1, st.t_s, state), self.mocap_addr)
-                        self._await_commands(sim, k)
-                    self._drain_reports(recorder)
-                    metrics.add(st)
-                    if measurer is not None:
-                        self.tracking.add_true_poses(st.pose[sensors, :2], st.pose[target, :2])
-                    if monitor is not None:
-                        e, dp, do = monitor.add(st.t_s, st.pose[:, :2], 1.0 / scn.physics.control_hz)
-                        if recorder:
-                            if st.tick % recorder.every == 0:
-                                recorder.add_coverage(st.t_s, e, dp, do)
-                            if st.tick % heat_every == 0:
-                                recorder.log_heatmap(st.t_s, monitor.heat_u8())
-                    if recorder:
-                        recorder.add(st)
-                    if clock is not None:
-                        clock.wait_next()
-                    now = time.perf_counter()
-                    if bar is not None and now - last_bar > 0.25:
-                        bar.n = round(st.t_s, 2)
-                        bar.set_postfix_str(f"RTF {st.t_s / (now - wall0):.1f}x", refresh=True)
-                        last_bar = now
+                clock = (_LockstepClock if lockstep else _RealtimeClock)(self, sim, recorder, n_ticks)
+                run_ticks(sim, n_ticks, clock, participants, bar)
                 self._drain_reports(recorder, wait_s=0.2)
         except KeyboardInterrupt:
             interrupted, reason = True, ShutdownReason.INTERRUPTED
@@ -320,19 +262,9 @@ class _Run:
                 bar.close()
             if recorder:
                 recorder.close(sim_t)
-            result = self._result(metrics, sim, sim_t, wall, interrupted, error)
-            if measurer is not None:
-                rho = {scn.robots[i].id: scn.robots[i].tracking.rho_m for i in sensors}
-                result["tracking"] = {**self.tracking.summary(), "rho_m": rho}
-                if self.tracking.t:
-                    from ..recording.tracking_summary import write_tracking_summary
-                    write_tracking_summary(self.out / "summary.png", self.tracking, rho,
-                                           f"{scn.name}: final error {result['tracking']['final_error_m']:.3f} m")
-            if monitor is not None:
-                result["coverage"] = monitor.summary()
-                if monitor.series_t:
-                    from ..recording.summary import write_summary
-                    write_summary(self.out / "summary.png", monitor, scn)
+            result = self._result(sim, sim_t, wall, interrupted, error)
+            for p in participants:
+                p.finish(result)
             write_metrics(self.out, result, scn)
             sim.close()
         if error and sim_t == 0:
@@ -519,9 +451,26 @@ class _Run:
                     proc.kill()
                     proc.wait()
 
-    def _result(self, metrics, sim, sim_t, wall, interrupted, error) -> dict:
+    def _result(self, sim, sim_t, wall, interrupted, error) -> dict:
+        """The run's own part of metrics.json; the participants add theirs (safety metrics'
+        robots first: the agents' figures go into those entries, see _AgentFigures)."""
         scn = self.scn
-        summary = metrics.summary()
+        return {
+            "scenario": scn.name, "seed": scn.seed, "clock": scn.runtime.clock,
+            "interrupted": interrupted, "error": error,
+            "sim_time_s": sim_t, "wall_time_s": wall, "real_time_factor": sim_t / wall if wall > 0 else None,
+            "physics_hz": scn.physics.hz, "control_hz": scn.physics.control_hz,
+            "process_events": self.events,
+            "stale_commands_dropped": self.stale_commands,
+            # Every process's: the children wrote theirs when they ended (before this).
+            "datagram_counters": {"sim": self.ep.counters, "recorder": self.rec_ep.counters, **read_counters(self.out)},
+            "final_poses": {r.id: [float(v) for v in sim.poses()[i]] for i, r in enumerate(scn.robots)},
+        }
+
+    def agent_figures(self, summary: dict, sim_t: float) -> None:
+        """Each agent robot's figures (from its TELEMETRY and the simulator's counts) into its
+        entry of the safety metrics' ``robots``."""
+        scn = self.scn
         ticks = int(round(sim_t * scn.physics.control_hz))
         for r in self.robots:
             entry = summary["robots"][r.id]
@@ -548,18 +497,151 @@ class _Run:
                 "halt_reason_at_end": tel.halt_reason.name.lower() if tel else None,
                 "process_events": r.events,
             }
-        return {
-            "scenario": scn.name, "seed": scn.seed, "clock": scn.runtime.clock,
-            "interrupted": interrupted, "error": error,
-            "sim_time_s": sim_t, "wall_time_s": wall, "real_time_factor": sim_t / wall if wall > 0 else None,
-            "physics_hz": scn.physics.hz, "control_hz": scn.physics.control_hz,
-            "process_events": self.events,
-            "stale_commands_dropped": self.stale_commands,
-            # Every process's: the children wrote theirs when they ended (before this).
-            "datagram_counters": {"sim": self.ep.counters, "recorder": self.rec_ep.counters, **read_counters(self.out)},
-            "final_poses": {r.id: [float(v) for v in sim.poses()[i]] for i, r in enumerate(scn.robots)},
-            **summary,
-        }
+
+
+class _FullStackClock:
+    """What lockstep and realtime share: the truth kept for scoring reports, dead processes
+    noticed, SENSOR(k) to every agent, the agents' reports drained after the physics."""
+
+    def __init__(self, run: _Run, sim, recorder, n_ticks: int):
+        self.run, self.sim, self.recorder, self.n_ticks = run, sim, recorder, n_ticks
+        self.last_gyro = np.zeros((len(run.robots), 0))
+
+    def start(self, sim) -> None:
+        pass
+
+    def begin(self, k: int, t_s: float, truth) -> None:
+        self.run._watch_processes(t_s)
+        self.run.truth_ring[k] = truth.copy()
+        self.run.truth_ring.pop(k - 200, None)
+
+    def inputs(self, k: int, t_s: float) -> None:
+        counts = self.sim.counts()
+        ep = self.run.ep
+        for i, addr in self.run.agent_addr.items():
+            ep.send(SensorMsg(i, k, t_s, int(counts[i, 0]), int(counts[i, 1]), _gyro_for_packet(self.last_gyro[i])), addr)
+
+    def after_physics(self, k: int, st) -> None:
+        self.last_gyro = st.gyro_samples
+        self.run._drain_reports(self.recorder)
+
+    def end(self, k: int) -> None:
+        pass
+
+
+class _LockstepClock(_FullStackClock):
+    """The simulator is the master clock: every wait bounded (docs/protocol.md 6.1)."""
+
+    def start(self, sim) -> None:
+        if self.n_ticks:
+            self.run.ep.send(TruthMsg(0, sim.t_s, sim.poses()), self.run.mocap_addr)
+
+    def begin(self, k: int, t_s: float, truth) -> None:
+        super().begin(k, t_s, truth)
+        # The frame captured at tick k - 1 reaches the agents before SENSOR(k): one frame of
+        # transport latency, as a real camera system has, and the mocap's work overlaps the
+        # physics instead of adding to every tick.
+        if k:
+            self.run._await_mocap(k - 1)
+
+    def after_physics(self, k: int, st) -> None:
+        # Physics stepped tick k while the agents computed: their COMMAND(k) acts from tick
+        # k + 1 on, one control period of actuation latency, like a real robot's.
+        if k + 1 < self.n_ticks:
+            self.run.ep.send(TruthMsg(k + 1, st.t_s, st.pose), self.run.mocap_addr)
+        self.run._await_commands(self.sim, k)
+        super().after_physics(k, st)
+
+
+class _RealtimeClock(_FullStackClock):
+    """Every process on the wall clock: a deadline loop, commands applied as they arrive."""
+
+    def __init__(self, run, sim, recorder, n_ticks):
+        super().__init__(run, sim, recorder, n_ticks)
+        self.deadlines = DeadlineClock(1.0 / run.scn.physics.control_hz)
+
+    def begin(self, k: int, t_s: float, truth) -> None:
+        super().begin(k, t_s, truth)
+        self.run.ep.send(TruthMsg(k, t_s, truth), self.run.mocap_addr)
+
+    def inputs(self, k: int, t_s: float) -> None:
+        super().inputs(k, t_s)
+        self.run._drain_commands(self.sim, k)
+
+    def end(self, k: int) -> None:
+        self.deadlines.wait_next()
+
+
+class _AgentSafety(SafetyMonitor):
+    """The safety metrics, with each agent robot's figures in its entry."""
+
+    def __init__(self, run: _Run, metrics):
+        super().__init__(metrics)
+        self.run = run
+
+    def finish(self, result: dict) -> None:
+        super().finish(result)
+        self.run.agent_figures(result, result["sim_time_s"])
+
+
+class _TrackingParticipant(Participant):
+    """Target tracking: each period's MEASUREMENTs from the true poses (a source, sent before
+    SENSOR(k) on the same socket so the fusion centre has them when it handles SENSOR(k)); the
+    true distances every tick; the TRACK reports scored by the run's report drain."""
+
+    def __init__(self, run: _Run, recorder):
+        from ..tracking.metrics import TrackingMetrics
+        from .tracking_link import MeasurementSource
+        scn = run.scn
+        self.run, self.recorder = run, recorder
+        self.source = MeasurementSource(scn, np.random.default_rng(seeds(scn)["tracking"]))
+        self.target, self.sensors = scn.target_index, scn.sensor_indices
+        self.metrics = TrackingMetrics([scn.robots[i].id for i in self.sensors])
+        run.fusion_addr = run.agent_addr.get(scn.fusion_index)
+
+    def before_physics(self, k, t_s, truth) -> None:
+        if self.source.due(k):
+            run = self.run
+            for m in self.source.measure(k, t_s, truth):
+                for addr in {run.fusion_addr, run.agent_addr.get(m.sensor_index)} - {None}:
+                    run.ep.send(m, addr)
+
+    def after_physics(self, st) -> None:
+        self.metrics.add_true_poses(st.pose[self.sensors, :2], st.pose[self.target, :2])
+
+    def finish(self, result: dict) -> None:
+        scn = self.run.scn
+        rho = {scn.robots[i].id: scn.robots[i].tracking.rho_m for i in self.sensors}
+        result["tracking"] = {**self.metrics.summary(), "rho_m": rho}
+        if self.metrics.t:
+            from ..recording.tracking_summary import write_tracking_summary
+            write_tracking_summary(self.run.out / "summary.png", self.metrics, rho,
+                                   f"{scn.name}: final error {result['tracking']['final_error_m']:.3f} m")
+
+
+class _CoverageParticipant(Participant):
+    """Coverage: the global map and the error from the true poses every tick, into the
+    recording at its rates, and the coverage figures and summary.png at the end."""
+
+    def __init__(self, run: _Run, monitor, recorder):
+        self.run, self.monitor, self.recorder = run, monitor, recorder
+        self.dt_s = 1.0 / run.scn.physics.control_hz
+        self.heat_every = run.scn.heatmap_every_ticks
+
+    def after_physics(self, st) -> None:
+        e, dp, do = self.monitor.add(st.t_s, st.pose[:, :2], self.dt_s)
+        rec = self.recorder
+        if rec:
+            if st.tick % rec.every == 0:
+                rec.add_coverage(st.t_s, e, dp, do)
+            if st.tick % self.heat_every == 0:
+                rec.log_heatmap(st.t_s, self.monitor.heat_u8())
+
+    def finish(self, result: dict) -> None:
+        result["coverage"] = self.monitor.summary()
+        if self.monitor.series_t:
+            from ..recording.summary import write_summary
+            write_summary(self.run.out / "summary.png", self.monitor, self.run.scn)
 
 
 def _coverage_monitor(scn):
