@@ -10,8 +10,7 @@ A run is a simulator, a clock strategy and a short list of participants. Per con
                                               and apply the commands that arrived)
     st = sim.step_tick()
     clock.after_physics(k, st)                lockstep: TRUTH(k + 1), wait for COMMAND(k);
-                                              full stack: the agents' reports, routed to
-                                              participants' ``on_report``
+                                              full stack: the agents' reports drained
     participant.after_physics(st)             monitors: safety metrics, coverage, tracking
                                               truth, the recording
     clock.end(k)                              realtime: sleep to the next deadline
@@ -34,10 +33,6 @@ class Participant:
 
     def after_physics(self, st) -> None:
         """Observe the tick's outcome (a ``TickState``)."""
-
-    def on_report(self, d) -> bool:
-        """Take an agent's report (a ``Datagram`` to the recorder); True when it was taken."""
-        return False
 
     def finish(self, result: dict) -> None:
         """Add this participant's part to the run's metrics (and write its outputs)."""
