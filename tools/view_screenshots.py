@@ -28,6 +28,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 TIMELINE = "sim_time"
+TOAST_S = 6.0
 
 
 def _free_port() -> int:
@@ -229,8 +230,20 @@ class Viewer:
         self.mcp.tool("rerun_set_time_cursor", timeline={"name": TIMELINE}, time={"time": int(t_ns)},
                       play_state="PLAY_STATE_PAUSED")
 
-    def screenshot(self, path: Path, max_size: int) -> None:
-        self.mcp.tool("rerun_save_screenshot", file_path=str(path.resolve()), max_size=max_size)
+    def screenshot(self, path: Path, max_size: int, timeout_s: float = 900) -> None:
+        """Save a screenshot of the next frame (waiting past the control call's own deadline)."""
+        path.unlink(missing_ok=True)
+        try:
+            self.mcp.tool("rerun_save_screenshot", file_path=str(path.resolve()), max_size=max_size)
+        except RuntimeError as e:
+            if "did not answer" not in str(e):
+                raise
+        deadline = time.monotonic() + timeout_s
+        while not path.exists() and time.monotonic() < deadline:
+            time.sleep(0.2)
+        if not path.exists():
+            raise RuntimeError(f"no screenshot after {timeout_s:.0f} s")
+        time.sleep(0.3)  # written by the viewer: let it finish
 
     def park_pointer(self) -> None:
         """Move the pointer to an empty part of the top bar, so no tooltip covers the views."""
@@ -282,7 +295,7 @@ def _active(state: dict) -> dict | None:
 
 
 def shoot(rrd: Path, out: Path, name: str, size: tuple[int, int], max_size: int, tabs: list[str],
-          settle_frames: int) -> list[dict]:
+          settle_frames: int, times: tuple[str, ...] = ("open", "start", "end")) -> list[dict]:
     """Screenshots of one recording: as it opens, then at its start and its end, on the tab it
     opens on and on each named tab; a row per shot."""
     rows = []
@@ -301,24 +314,29 @@ def shoot(rrd: Path, out: Path, name: str, size: tuple[int, int], max_size: int,
             if t_ns is not None:
                 viewer.seek(t_ns)
             viewer.park_pointer()
-            durations, wall, how = viewer.frames(1 + settle_frames)
-            first = durations[0] if durations else wall
-            steady = sum(durations[1:]) / max(1, len(durations) - 1) if len(durations) > 1 else first
-            viewer.screenshot(png, max_size)
+            t0 = time.monotonic()
+            viewer.screenshot(png, max_size)  # waits for a frame at the new time
+            shot_s = time.monotonic() - t0
+            durations, wall, how = viewer.frames(settle_frames)
+            steady = sum(durations) / len(durations) if durations else float("nan")
             row = {"recording": str(rrd), "shot": str(png), "time_s": None if t_ns is None else t_ns / 1e9, "tab": tab,
-                   "first_frame_s": round(first, 2), "frame_s": round(steady, 2), "frames_wall_s": round(wall, 1), "timed_by": how, "load_s": round(load_s, 1),
+                   "seek_to_screenshot_s": round(shot_s, 2), "frame_s": round(steady, 2),
+                   "frames_s": [round(d, 2) for d in durations], "timed_by": how, "load_s": round(load_s, 1),
                    "opened_at": opened, **_rss_mb(viewer.proc.pid)}
             print(json.dumps(row), flush=True)
             rows.append(row)
+            time.sleep(TOAST_S)  # the profiler's "saved" notice fades before the next screenshot
 
-        take(out / f"{name}_open.png", None, "first")
+        if "open" in times:
+            take(out / f"{name}_open.png", None, "first")
         for tab in [None, *tabs]:
             if tab is not None and not viewer.select_tab(tab):
                 print(f"{rrd}: no tab {tab!r}", file=sys.stderr)
                 continue
             suffix = "" if tab is None else "_" + tab.lower()
             for label, t_ns in (("start", lo), ("end", hi)):
-                take(out / f"{name}_{label}{suffix}.png", t_ns, tab or "first")
+                if label in times:
+                    take(out / f"{name}_{label}{suffix}.png", t_ns, tab or "first")
     finally:
         viewer.close()
     return rows
@@ -355,6 +373,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-size", type=int, default=0, help="longest side of the saved PNGs (0: as rendered)")
     ap.add_argument("--tabs", default="Robots", help="comma-separated tab names to shoot as well ('' for none)")
     ap.add_argument("--settle-frames", type=int, default=3, help="frames averaged for the steady frame time")
+    ap.add_argument("--times", default="open,start,end",
+                    help="which shots: 'open' (as the viewer opens it), 'start', 'end' (comma-separated)")
     a = ap.parse_args(argv)
     a.out.mkdir(parents=True, exist_ok=True)
     size = tuple(int(v) for v in a.size.lower().split("x"))
@@ -373,7 +393,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for rrd, name in jobs:
         try:
-            rows += shoot(rrd, a.out, name, size, a.max_size, tabs, a.settle_frames)
+            rows += shoot(rrd, a.out, name, size, a.max_size, tabs, a.settle_frames, tuple(a.times.split(",")))
         except RuntimeError as e:
             print(f"{rrd}: {e}", file=sys.stderr)
     (a.out / "shots.json").write_text(json.dumps(rows, indent=1))

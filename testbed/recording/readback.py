@@ -44,8 +44,8 @@ def scalar_series(path: str | Path, entity: str) -> tuple[np.ndarray, np.ndarray
 def heatmaps(path: str | Path, entity: str) -> tuple[np.ndarray, list[np.ndarray]]:
     """(sim time [s], maps) of a heat-map entity such as '/coverage/global': each map a uint8
     (rows, cols) array with row 0 at y = 0, as the recorder was given it, sorted by time.
-    Reads GridMap entities (8-bit cells, their format logged once, static) and, from older
-    recordings, 8-bit grey PNGs (EncodedImage, row 0 at the top)."""
+    Reads GridMap entities (8-bit cells, first row at the top, their format logged once, static)
+    and, from older recordings, 8-bit grey PNGs (EncodedImage, row 0 at the top)."""
     import cv2
     from rerun.chunk import RrdReader
     found: list[tuple[float, np.ndarray]] = []
@@ -73,7 +73,7 @@ def heatmaps(path: str | Path, entity: str) -> tuple[np.ndarray, list[np.ndarray
     for t, cells in grids:
         if shape is None:
             raise KeyError(f"{entity}: grid maps without a format in {path}")
-        found += [(float(ti), c.reshape(shape)) for ti, c in zip(t, cells)]
+        found += [(float(ti), c.reshape(shape)[::-1]) for ti, c in zip(t, cells)]  # first row on top
     if not found:
         raise KeyError(f"{entity}: no heat maps in {path}")
     found.sort(key=lambda f: f[0])
@@ -104,18 +104,20 @@ def blueprint(path: str | Path) -> dict[str, dict]:
     return out
 
 
-def static_components(path: str | Path, entity: str) -> dict:
-    """The static components of an entity (e.g. its colours and names), {component: value}."""
+def static_components(path: str | Path, entity: str | None = None) -> dict:
+    """The static components of an entity (e.g. its colours and names), {component: value};
+    without an entity, those of every entity, {entity: {component: value}}."""
     from rerun.chunk import RrdReader
-    out: dict = {}
+    out: dict[str, dict] = {}
     for chunk in RrdReader(str(path)).stream():
-        if chunk.entity_path != entity:
+        if entity is not None and chunk.entity_path != entity:
             continue
         batch = chunk.to_record_batch()
         if TIMELINE in batch.schema.names or "log_time" in batch.schema.names:
             continue
+        ent = out.setdefault(chunk.entity_path, {})
         for k, name in enumerate(batch.schema.names):
             if ":" in name and not name.startswith("rerun."):
                 value = batch.column(k).to_pylist()[-1]
-                out[name] = value[0] if isinstance(value, list) and len(value) == 1 else value
-    return out
+                ent[name] = value[0] if isinstance(value, list) and len(value) == 1 else value
+    return out.get(entity, {}) if entity is not None else out

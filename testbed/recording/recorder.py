@@ -28,8 +28,8 @@ With agents (the full stack), from their TELEMETRY:
   plots/est_error/<id>             |estimate - truth| [m]
 With coverage enabled:
   coverage/global                  global coverage heat map from the true poses (GridMap: 8-bit
-                                   cells, 0 = empty, 255 = C*, row 0 at y = 0, placed on the arena,
-                                   shown with the viridis colour map), every coverage.record_every_s
+                                   cells, 0 = empty, 255 = C*, first row at the top (largest y),
+                                   placed on the arena, viridis colours), every coverage.record_every_s
   coverage/robots/<id>             each coverage robot's own map, as its agent knows it (merges
                                    included), from its COVERAGE_MAP datagrams; /frame its outline
   coverage/scale                   the colour scale (static), with /labels
@@ -137,6 +137,7 @@ class Recorder:
         self._trail_last: list[np.ndarray | None] = [None for _ in self.ids]
         self._pending = 0
         self._maps_styled: set[str] = set()
+        self._maps: dict[str, list] = {}
         self._track_last: np.ndarray | None = None
         self._ref_step = max(scn.duration_s / REF_MARKS, 1e-3)
         self._ref_next = 0.0
@@ -171,7 +172,7 @@ class Recorder:
             contents=["+ $origin/**", *[f"- /world/trajectories/{rid}/path" for rid in self.ids],
                       *[f"- {e}" for e in exclude]],
             overrides={e: trail for e in trails},
-            eye_controls=_topdown(-0.6, w + 0.2, -0.55, h + 0.15, aspect),
+            eye_controls=_topdown(-0.45, w + 0.75, -0.6, h + 0.45, aspect),
             line_grid=rrb.LineGrid3D(visible=True, spacing=1.0, color=[70, 70, 70, 255], stroke_width=1.0),
         )
 
@@ -182,7 +183,7 @@ class Recorder:
             origin="/", name=name,
             contents=[f"+ /{entity}/**", "+ /coverage/scale/**", "+ /world/arena", "+ /world/axes",
                       "+ /world/obstacles"],
-            eye_controls=_topdown(-0.6, w + 1.05, -0.55, h + 0.15, aspect), line_grid=False)
+            eye_controls=_topdown(-0.45, w + 0.9, -0.6, h + 0.5, aspect), line_grid=False)
 
     def _robots_tab(self) -> rrb.Container:
         """The robots' signals: speed, yaw rate, wheels, torques, commands, estimation error."""
@@ -262,7 +263,7 @@ class Recorder:
         rec.log("world/arena", rr.LineStrips3D([[[0, 0, 0], [w, 0, 0], [w, h, 0], [0, h, 0], [0, 0, 0]]],
                                                colors=[[200, 200, 200]], radii=0.01), static=True)
         xs, ys = np.arange(0, math.floor(w) + 1), np.arange(0, math.floor(h) + 1)
-        ticks = [[x, -0.18, 0] for x in xs] + [[-0.22, y, 0] for y in ys[1:]] + [[w / 2, -0.42, 0], [-0.5, h / 2, 0]]
+        ticks = [[x, -0.18, 0] for x in xs] + [[-0.22, y, 0] for y in ys[1:]] + [[w + 0.4, -0.18, 0], [-0.22, h + 0.32, 0]]
         labels = [f"{x:g}" for x in xs] + [f"{y:g}" for y in ys[1:]] + ["x [m]", "y [m]"]
         rec.log("world/axes", rr.Points3D(ticks, labels=labels, radii=0.001, colors=[[150, 150, 150]],
                                           show_labels=True), static=True)
@@ -275,6 +276,13 @@ class Recorder:
                 colors=[OBSTACLE_COLOR] * len(obs), labels=[o.id for o in obs], fill_mode="solid"), static=True)
         length, width = g.footprint_m
         agents = {r.id for r in self.scn.robots if r.drive in ("agent", "external")}
+        # The initial poses at t = 0, so that the robots stand where they start before the
+        # first recorded tick (the timeline can start at 0 with other data).
+        rec.set_time(TIMELINE, duration=0.0)
+        for r in self.scn.robots:
+            x, y, yaw = r.pose
+            rec.log(f"world/robots/{r.id}", rr.Transform3D(translation=[x, y, 0.0],
+                                                          quaternion=[0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)]))
         for i, rid in enumerate(self.ids):
             c = robot_color(i)
             rec.log(f"world/robots/{rid}/body", rr.Boxes3D(half_sizes=[[length / 2, width / 2, 0.0625]],
@@ -334,15 +342,16 @@ class Recorder:
         self._reference("plots/coverage_error_log10/satisfactory", math.log10(sat), [255, 200, 0],
                         f"satisfactory = {sat:g}")
         # The colour scale: a bar right of the arena, 0 at the bottom, C* at the top.
-        bar = np.repeat(np.arange(256, dtype=np.uint8)[:, None], 8, axis=1)
+        bar = np.repeat(np.arange(255, -1, -1, dtype=np.uint8)[:, None], 8, axis=1)  # first row on top
         rec.log("coverage/scale", rr.GridMap(data=bar.tobytes(), format=rr.components.ImageFormat(
             width=8, height=256, color_model="L", channel_datatype="U8"), cell_size=h / 256,
             translation=[w + 0.15, 0.0, 0.0], colormap=COLORMAP), static=True)
         c_star = float(self.scn.coverage.c_star)
         marks = [0.0, 0.25, 0.5, 0.75, 1.0]
+        x_bar = w + 0.15 + 8 * h / 256
         rec.log("coverage/scale/labels", rr.Points3D(
-            [[w + 0.15 + 8 * h / 256 + 0.12, f * h, 0] for f in marks],
-            labels=[f"{f * c_star:g}" + (" = C*" if f == 1.0 else "") for f in marks],
+            [[x_bar + 0.22, f * h, 0] for f in marks] + [[x_bar - 0.1, h + 0.3, 0]],
+            labels=[f"{f * c_star:g}" for f in marks] + [f"C* = {c_star:g}"],
             radii=0.001, colors=[[200, 200, 200]], show_labels=True), static=True)
 
     def _static_tracking(self) -> None:
@@ -476,7 +485,7 @@ class Recorder:
         return s, (0.0, 0.0)
 
     def log_heatmap(self, t_s: float, heat_u8: np.ndarray, entity: str = "coverage/global") -> None:
-        """An 8-bit map (0 = empty, 255 = C*; row 0 at y = 0) at t_s, placed on the arena."""
+        """Buffer an 8-bit map (0 = empty, 255 = C*; row 0 at y = 0) at t_s, placed on the arena."""
         heat = np.ascontiguousarray(heat_u8, dtype=np.uint8)
         if entity not in self._maps_styled:
             self._maps_styled.add(entity)
@@ -491,8 +500,17 @@ class Recorder:
                 self.rec.log(f"{entity}/frame", rr.LineStrips3D(
                     [[[-0.05, -0.05, 0], [w + 0.05, -0.05, 0], [w + 0.05, h + 0.05, 0], [-0.05, h + 0.05, 0], [-0.05, -0.05, 0]]],
                     colors=[robot_color(self._index[rid])], radii=0.025), static=True)
-        self.rec.set_time(TIMELINE, duration=t_s)
-        self.rec.log(entity, rr.GridMap.from_fields(data=heat.tobytes()))
+        # A GridMap's first row is its top edge (as in an image): flip so that y is up. Sent at
+        # the next flush, a few maps per chunk: the file's compression then works across maps
+        # (about 7 kB a map at 160 x 160, against 20 kB one by one and 12 kB as PNG).
+        self._maps.setdefault(entity, []).append((t_s, heat[::-1].tobytes()))
+
+    def _flush_maps(self) -> None:
+        for entity, maps in self._maps.items():
+            if maps:
+                rr.send_columns(entity, indexes=[rr.TimeColumn(TIMELINE, duration=[m[0] for m in maps])],
+                                columns=rr.GridMap.columns(data=[m[1] for m in maps]), recording=self.rec)
+                maps.clear()
 
     def _flush_coverage(self) -> None:
         if not self._cov:
@@ -515,6 +533,7 @@ class Recorder:
         """Send everything buffered as one column batch per entity."""
         self._pending = 0
         self._flush_telemetry()
+        self._flush_maps()
         if self.coverage is not None:
             self._flush_coverage()
         if not self._buf:
@@ -558,9 +577,9 @@ class Recorder:
 
     def close(self, t_end_s: float) -> None:
         """Flush, log each robot's whole path, and close the file so it is complete on disk."""
-        self.flush()
         if self.coverage is not None:
             self.log_heatmap(t_end_s, self.coverage.heat_u8())
+        self.flush()
         self._log_refs(t_end_s, force=True)
         self.rec.set_time(TIMELINE, duration=t_end_s)
         have = [i for i, p in enumerate(self._path) if p]

@@ -112,8 +112,17 @@ def _rgb(packed) -> tuple[int, int, int]:
     return (v >> 24) & 255, (v >> 16) & 255, (v >> 8) & 255
 
 
+_STATIC: dict = {}
+
+
+def _static(path, entity):
+    if path not in _STATIC:
+        _STATIC[path] = static_components(path)
+    return _STATIC[path].get(entity, {})
+
+
 def _color(path, entity, component):
-    return _rgb(static_components(path, entity)[component])
+    return _rgb(_static(path, entity)[component])
 
 
 def _tabs(bp):
@@ -196,8 +205,12 @@ def test_plots_span_the_whole_run_with_legends_off_the_start(coverage_run, track
         for v in plots:
             assert run.bp[v + "/TimeAxis"]["TimeAxis:view_range"] == {"start": 0, "end": int(DURATION * 1e9)}
             legend = run.bp[v + "/PlotLegend"]
-            assert legend["PlotLegend:visible"] is False or legend["PlotLegend:corner"] in (2, 4)  # right side
+            assert legend["PlotLegend:visible"] is False or legend["PlotLegend:corner"] != 1  # not over the start
     bp = coverage_run.bp
+    for origin in ("plots/robot_distances", "plots/obstacle_distances"):
+        assert bp[_view(bp, origin) + "/PlotLegend"]["PlotLegend:corner"] == 2  # right top, above the data
+        lo, hi = bp[_view(bp, origin) + "/ScalarAxis"]["ScalarAxis:range"]
+        assert lo == 0 and hi > 3.0 * 1.5  # room above R-hat for the legend
     assert bp[_view(bp, "plots/coverage_error") + "/ScalarAxis"]["ScalarAxis:range"] == [0.0, 1.05]
     t, e = scalar_series(coverage_run.path, "/plots/coverage_error")
     _, log_e = scalar_series(coverage_run.path, "/plots/coverage_error_log10")
@@ -224,39 +237,46 @@ def test_one_colour_per_robot_everywhere(coverage_run):
                        f"wheel_speed/{rid}/left", f"torque/{rid}/left"):
             assert _color(path, f"/plots/{series}", "SeriesLines:colors") == c, series
     assert _color(path, "/coverage/robots/r2/frame", "LineStrips3D:colors") == tuple(int(v) for v in R.robot_color(1))
-    starts = static_components(path, "/world/markers/start")["Points3D:colors"]
+    starts = _static(path, "/world/markers/start")["Points3D:colors"]
     assert [_rgb(v) for v in starts] == [tuple(int(v) for v in R.robot_color(i)) for i in range(3)]
     # Lines of a plot are told apart: pairs, robot-obstacle lines, the levels.
     for plot, names in (("robot_distances", ["r1-r2", "r1-r3", "r2-r3", "level_r", "level_R", "level_R_hat"]),
                         ("obstacle_distances", [f"{r}-{o}" for r in ids for o in ("o1", "o2")] + ["level_r", "level_R"])):
         colors = [_color(path, f"/plots/{plot}/{n}", "SeriesLines:colors") for n in names]
         assert len(set(colors)) == len(colors), plot
-    labels = [static_components(path, f"/plots/robot_distances/level_{n}")["SeriesLines:names"] for n in ("r", "R", "R_hat")]
+    labels = [_static(path, f"/plots/robot_distances/level_{n}")["SeriesLines:names"] for n in ("r", "R", "R_hat")]
     assert labels[0].startswith("r = 0.5 m") and labels[1].startswith("R = 1 m") and labels[2].startswith("R\u0302 = 3 m")
-    markers = {static_components(path, f"/plots/robot_distances/level_{n}")["SeriesPoints:markers"] for n in ("r", "R", "R_hat")}
+    markers = {_static(path, f"/plots/robot_distances/level_{n}")["SeriesPoints:markers"] for n in ("r", "R", "R_hat")}
     assert len(markers) == 3, "each level has its own marker"
     _, level = scalar_series(path, "/plots/robot_distances/level_R_hat")
     assert len(level) >= 3 and np.all(level == 3.0)
-    end = static_components(path, "/world/markers/end")
+    end = _static(path, "/world/markers/end")
     assert "LineStrips3D:labels" not in end and "Points3D:labels" not in end
 
 
 def test_heat_maps_sit_on_the_arena_with_a_colour_scale(coverage_run):
     path, mon = coverage_run.path, coverage_run.mon
     for ent in ("/coverage/global", "/coverage/robots/r2"):
-        st = static_components(path, ent)
+        st = _static(path, ent)
         assert st["GridMap:colormap"] == 6  # viridis
         assert st["GridMap:cell_size"] == pytest.approx(mon.grid.spacing_m)
         np.testing.assert_allclose(st["GridMap:translation"][:2], [-mon.grid.spacing_m / 2] * 2)
+    # As stored, the first row is the top of the map (largest y), as the viewer draws a GridMap.
+    for chunk in RrdReader(str(path)).stream():
+        batch = chunk.to_record_batch()
+        if chunk.entity_path == "/coverage/global" and "GridMap:data" in batch.schema.names:
+            raw = np.asarray(batch.column(batch.schema.names.index("GridMap:data"))[0].values.flatten(), dtype=np.uint8)
+            np.testing.assert_array_equal(raw.reshape(mon.heat.shape)[::-1], coverage_run.maps[0][1])
+            break
     t, maps = heatmaps(path, "/coverage/global")
     assert len(maps) == len(coverage_run.maps) + 1  # and the final one at close
     for (t0, m0), ti, mi in zip(coverage_run.maps, t, maps):
         assert ti == pytest.approx(t0)
         np.testing.assert_array_equal(mi, m0)
-    scale = static_components(path, "/coverage/scale")
+    scale = _static(path, "/coverage/scale")
     assert scale["GridMap:colormap"] == 6
-    labels = static_components(path, "/coverage/scale/labels")["Points3D:labels"]
-    assert labels[0] == "0" and labels[-1] == "40 = C*"
+    labels = _static(path, "/coverage/scale/labels")["Points3D:labels"]
+    assert labels[0] == "0" and labels[-2] == "40" and labels[-1] == "C* = 40"
     for v in _views(coverage_run.bp, "3D"):
         if coverage_run.bp[v].get("ViewBlueprint:display_name") == "Coverage (global map)":
             q = coverage_run.bp[v + "/ViewContents"]["ViewContents:query"]
@@ -283,3 +303,17 @@ def test_tracking_plots_have_their_references(tracking_run):
     assert not any(k.startswith(view + "/ViewContents/overrides/world/tracking/estimate/") for k in tracking_run.bp)
     rows = entity_rows(path)
     assert rows["/world/tracking/estimate/ellipse"] == rows["/world/tracking/estimate"]
+
+
+def test_robots_stand_at_their_initial_poses_from_t0(tracking_run):
+    """At t = 0 (before the first recorded tick) the bodies are where the scenario puts them."""
+    at_zero: dict[str, list] = {}
+    for chunk in RrdReader(str(tracking_run.path)).stream():
+        batch = chunk.to_record_batch()
+        if chunk.entity_path.startswith("/world/robots/") and "sim_time" in batch.schema.names:
+            t = batch.column(batch.schema.names.index("sim_time")).to_numpy(zero_copy_only=False)
+            xyz = batch.column(batch.schema.names.index("Transform3D:translation")).to_pylist()
+            at_zero.setdefault(chunk.entity_path, []).extend(
+                np.ravel(p)[:2] for ti, p in zip(t.astype("timedelta64[ns]").astype(np.int64), xyz) if ti == 0)
+    for r in tracking_run.scn.robots:
+        assert any(np.allclose(p, r.pose[:2]) for p in at_zero.get(f"/world/robots/{r.id}", [])), r.id
