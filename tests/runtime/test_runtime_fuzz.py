@@ -1,5 +1,6 @@
 """A whole lockstep run under hostile traffic of every kind, signing on: the trajectories are
-bit-identical to the same run without it (tools/fuzz_run.py; 100 000 datagrams in the slow test)."""
+bit-identical to the same run without it (tools/fuzz_run.py; 3000 datagrams in the long test,
+100 000 in the slow one)."""
 
 import json
 import subprocess
@@ -34,6 +35,7 @@ def check(r, datagrams):
     assert all(v == 0 for v in r["deadline_misses"].values()), r["deadline_misses"]
 
 
+@pytest.mark.long  # two full-stack runs and a flood: about 30 s; CI runs it with -m long
 def test_hostile_datagrams_of_every_kind_leave_a_signed_lockstep_run_bit_identical(tmp_path):
     check(fuzz(tmp_path, 3000, 2.0), 3000)
 
