@@ -1,14 +1,20 @@
-"""Screenshots of recordings as a person sees them: the real Rerun viewer, its time cursor at the
-start and at the end of the run, and (where the blueprint has one) the "Robots" tab too.
+"""Screenshots of recordings as a person sees them: the real Rerun viewer, as it opens a
+recording, with its time cursor at the start and at the end of the run, on the first tab of the
+blueprint and on the other tabs named (default "Robots" and "Maps", where the layout has them).
 
     python tools/view_screenshots.py RUN/recording.rrd [...] --out shots/
     python tools/view_screenshots.py --scenarios --duration 20 --out shots/   # each shipped scenario
+    python tools/view_screenshots.py RUN/recording.rrd --out shots/ --times end --tabs ""  # one frame time
 
-Without a display it starts a virtual one (`Xvfb`); the viewer renders with whatever Vulkan it
-finds (software rendering works, slowly). It is driven through `rerun viewer-mcp` (the viewer's
-own control server, JSON-RPC over stdio): move the time cursor, wait for frames, save a
-screenshot. For each shot it prints how long the first frame at that time took, the steady frame
-time after it, and the viewer's memory, as JSON lines; it writes `shots.json` with them too.
+Without a display it starts a virtual one (`Xvfb`, its own display number; also with
+VIEW_SCREENSHOTS_OWN_DISPLAY=1); the viewer renders with whatever Vulkan driver it finds
+(software rendering works, slowly). The viewer is driven through `rerun viewer-mcp`, its own
+control server (JSON-RPC over stdio): move the time cursor (paused), switch tabs (by editing
+the blueprint's active tab), save a screenshot, profile a few frames. Each shot prints a JSON
+line, also kept in OUT/shots.json: `seek_to_screenshot_s` (from moving the cursor to the
+screenshot on disk, round trips included), `frame_s` (the mean duration of the next frames, from
+the viewer's own profiler), the viewer's memory (`rss_mb`, `peak_rss_mb`), and where the
+cursor was and whether it played when the recording had loaded (`opened_at`).
 
 Needs: xvfb (or a display), a Vulkan driver (e.g. mesa-vulkan-drivers), rerun-sdk's `rerun`.
 """
@@ -19,6 +25,7 @@ import argparse
 import json
 import os
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -270,6 +277,16 @@ class Viewer:
     def close(self) -> None:
         if self.mcp:
             self.mcp.close()
+        # The viewer binary runs under the `rerun` launcher: end it (and anything below it) by
+        # pid before the launcher, then the virtual display.
+        for pid in reversed(_descendants(self.proc.pid)[1:]):
+            try:
+                os.kill(pid, signal.SIGTERM)
+            except ProcessLookupError:
+                pass
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline and len(_descendants(self.proc.pid)) > 1:
+            time.sleep(0.2)
         for p in (self.proc, self.xvfb):
             if p is not None and p.poll() is None:
                 p.terminate()
@@ -363,7 +380,7 @@ def shipped_scenarios() -> list[Path]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "))
     ap.add_argument("recordings", nargs="*", type=Path, help=".rrd files")
     ap.add_argument("--scenarios", nargs="*", type=Path, default=None,
                     help="run these scenarios (all shipped ones if none named) for --duration and shoot their recordings")
@@ -371,7 +388,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, required=True, help="folder for the PNGs and shots.json")
     ap.add_argument("--size", default="1600x1000", help="viewer window, WIDTHxHEIGHT")
     ap.add_argument("--max-size", type=int, default=0, help="longest side of the saved PNGs (0: as rendered)")
-    ap.add_argument("--tabs", default="Robots", help="comma-separated tab names to shoot as well ('' for none)")
+    ap.add_argument("--tabs", default="Robots,Maps", help="comma-separated tab names to shoot as well ('' for none)")
     ap.add_argument("--settle-frames", type=int, default=3, help="frames averaged for the steady frame time")
     ap.add_argument("--times", default="open,start,end",
                     help="which shots: 'open' (as the viewer opens it), 'start', 'end' (comma-separated)")
@@ -381,11 +398,12 @@ def main(argv: list[str] | None = None) -> int:
     tabs = [t for t in a.tabs.split(",") if t]
     jobs = [(rrd, rrd.parent.name if rrd.name == "recording.rrd" else rrd.stem) for rrd in a.recordings]
     if a.scenarios is not None:
-        runs = Path(tempfile.mkdtemp(prefix="view_screenshots_"))
+        runs = a.out / "runs"  # the short runs' outputs, kept next to their screenshots
         for scn in a.scenarios or shipped_scenarios():
             name = scn.stem if scn.parent.name == "scenarios" else f"{scn.parent.name}_{scn.stem}"
             res = subprocess.run([sys.executable, "-m", "testbed.cli", "run", str(scn), "--out", str(runs / name),
-                                  "--duration", str(a.duration), "--no-progress"], cwd=ROOT, capture_output=True, text=True)
+                                  "--duration", str(a.duration), "--no-progress", "--overwrite"], cwd=ROOT,
+                                 capture_output=True, text=True)
             if res.returncode != 0:
                 print(f"{scn}: run failed ({res.returncode}): {res.stderr.strip()[-300:]}", file=sys.stderr)
                 continue

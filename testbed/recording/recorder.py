@@ -268,11 +268,10 @@ class Recorder:
         rec.log("world/axes", rr.Points3D(ticks, labels=labels, radii=0.001, colors=[[150, 150, 150]],
                                           show_labels=True), static=True)
         obs = self.scn.obstacles
-        if obs:
-            scale = [o.radius_m / 0.1 for o in obs]
+        if obs:  # low cylinders: seen from straight above, a tall one leans with the perspective
             rec.log("world/obstacles", rr.Cylinders3D(
-                lengths=[0.5 * s for s in scale], radii=[o.radius_m for o in obs],
-                centers=[[o.position_m[0], o.position_m[1], 0.25 * s] for o, s in zip(obs, scale)],
+                lengths=[0.2] * len(obs), radii=[o.radius_m for o in obs],
+                centers=[[o.position_m[0], o.position_m[1], 0.1] for o in obs],
                 colors=[OBSTACLE_COLOR] * len(obs), labels=[o.id for o in obs], fill_mode="solid"), static=True)
         length, width = g.footprint_m
         agents = {r.id for r in self.scn.robots if r.drive in ("agent", "external")}
