@@ -4,6 +4,14 @@ Each Rerun call costs far more than appending to a numpy buffer, so ticks are bu
 sent as columns (`send_columns`) once per `outputs.flush_every_s` of sim time. The file sink
 writes as it goes: an interrupted run keeps everything up to its last flush.
 
+The blueprint (the layout the viewer opens) has tabs: the run's figures first ("Coverage", the
+thesis's five; "Tracking", the paper's; or "Arena"), then "Robots" (speed, yaw rate, wheels,
+torques, commands, estimation error) and, with coverage, "Maps" (global and own maps). The arena
+is seen from straight above; every plot spans the whole run (0 to duration_s); the time panel
+opens "following", i.e. at the end of the run. The viewer has no log axis, no colour-bar widget
+and no orthographic camera (Rerun 0.41): log10 series, a colour scale drawn as a grid map with
+labels, and a perspective eye fitted to the arena stand in for them.
+
 What stays on screen is budgeted: the arena view shows every entity at the time cursor only
 (latest-at: one pose, one estimate, one 3-sigma ellipse), except the paths, which are drawn
 with their history from segments of `TRAIL_SEGMENT_S` (about a thousand rows per robot for a
@@ -66,6 +74,8 @@ TRAIL_SEGMENT_S = 0.5      # sim time per path segment in the arena view
 REF_MARKS = 25             # markers along a reference line over the run
 _PALETTE = np.array([[31, 119, 180], [255, 127, 14], [44, 160, 44], [214, 39, 40], [148, 103, 189],
                      [140, 86, 75], [227, 119, 194], [127, 127, 127], [188, 189, 34], [23, 190, 207]], dtype=np.uint8)
+_PAIR_PALETTE = np.array([[255, 215, 0], [0, 206, 209], [255, 105, 180], [173, 255, 47], [160, 82, 45],
+                          [135, 206, 250], [255, 160, 122], [186, 85, 211], [154, 205, 50], [70, 130, 180]], dtype=np.uint8)
 ESTIMATE_COLOR = [255, 0, 255]          # the tracking estimate: its point, ellipse, error, trace
 PLANNED_COLOR = [255, 200, 0]           # the planner's predicted trace
 OBSTACLE_COLOR = [150, 150, 150]
@@ -100,9 +110,10 @@ def shade(c, f: float) -> list[int]:
     return [int(v) for v in np.clip(np.rint(out), 0, 255)]
 
 
-def pair_color(a, b) -> list[int]:
-    """A robot pair's line colour: the mean of the two robots' colours."""
-    return [int(v) for v in (np.asarray(a, dtype=int) + np.asarray(b, dtype=int)) // 2]
+def pair_color(k: int) -> list[int]:
+    """The line colour of the k-th robot pair: a palette of its own, apart from the robots'
+    (a pair belongs to two robots; mixing their colours gives look-alike browns)."""
+    return [int(v) for v in _PAIR_PALETTE[k % len(_PAIR_PALETTE)]]
 
 
 def _topdown(x0: float, x1: float, y0: float, y1: float, aspect: float = 1.0) -> rrb.EyeControls3D:
@@ -130,7 +141,6 @@ class Recorder:
         self.seg_rows = max(1, round(TRAIL_SEGMENT_S * scn.physics.control_hz / self.every))
         self.coverage = coverage  # a CoverageMonitor, or None
         self._cov: list = []
-        self._starts = None
         self._buf: list = []
         self._tel: dict[int, list] = {}
         self._path: list[list[np.ndarray]] = [[] for _ in self.ids]
@@ -317,11 +327,10 @@ class Recorder:
     def _static_coverage(self) -> None:
         rec, m = self.rec, self.coverage
         w, h = self.scn.arena.size_m
-        for i, j in m.pairs:
+        for k, (i, j) in enumerate(m.pairs):
             a, b = m.ids[i], m.ids[j]
-            rec.log(f"plots/robot_distances/{a}-{b}", rr.SeriesLines(
-                colors=[pair_color(robot_color(self._index[a]), robot_color(self._index[b]))], names=[f"{a}-{b}"],
-                widths=[1.5]), static=True)
+            rec.log(f"plots/robot_distances/{a}-{b}", rr.SeriesLines(colors=[pair_color(k)], names=[f"{a}-{b}"],
+                                                                     widths=[1.5]), static=True)
         for k, name in enumerate(m.obstacle_names()):
             n_obst = max(1, len(m.obstacle_ids))
             rid, oid = m.ids[k // n_obst], m.obstacle_ids[k % n_obst]

@@ -243,7 +243,9 @@ def test_one_colour_per_robot_everywhere(coverage_run):
     for plot, names in (("robot_distances", ["r1-r2", "r1-r3", "r2-r3", "level_r", "level_R", "level_R_hat"]),
                         ("obstacle_distances", [f"{r}-{o}" for r in ids for o in ("o1", "o2")] + ["level_r", "level_R"])):
         colors = [_color(path, f"/plots/{plot}/{n}", "SeriesLines:colors") for n in names]
-        assert len(set(colors)) == len(colors), plot
+        assert min(sum(abs(p - q) for p, q in zip(a, b)) for k, a in enumerate(colors) for b in colors[k + 1:]) > 60, plot
+        if plot == "robot_distances":  # pairs apart from the robots' own colours
+            assert not set(colors) & seen
     labels = [_static(path, f"/plots/robot_distances/level_{n}")["SeriesLines:names"] for n in ("r", "R", "R_hat")]
     assert labels[0].startswith("r = 0.5 m") and labels[1].startswith("R = 1 m") and labels[2].startswith("R\u0302 = 3 m")
     markers = {_static(path, f"/plots/robot_distances/level_{n}")["SeriesPoints:markers"] for n in ("r", "R", "R_hat")}
