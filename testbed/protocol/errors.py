@@ -56,5 +56,17 @@ class MocapError(ProtocolError):
     kind = "mocap"
 
 
+class RoleError(ProtocolError):
+    """A message its sender may not send to this receiver (``testbed.protocol.acceptance``)."""
+
+    kind = "role"
+
+
+class SeqReplayError(ProtocolError):
+    """A seq not newer than the last one from the same address (a replayed or late datagram)."""
+
+    kind = "replay"
+
+
 #: every kind a receiver may count, in a fixed order (``Endpoint.counters`` has one key each)
 ERROR_KINDS: tuple[str, ...] = ("length", "magic", "version", "type", "count", "value", "mocap")

@@ -59,4 +59,4 @@ def child_signing(info) -> Signing | None:
     if not info.signing.get("required"):
         return None
     return Signing(parse_key(os.environ.get(CHILD_ENV, ""), f"environment variable {CHILD_ENV}"), info.run_id,
-                   float(info.signing.get("window_s", 60.0)))
+                   float(info.signing["window_s"]))

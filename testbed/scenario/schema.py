@@ -16,6 +16,8 @@ import numpy as np
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
+from ..protocol.signing import DEFAULT_WINDOW_S
+
 FOOT_M = 0.3048
 
 
@@ -356,7 +358,7 @@ class Signing(_Frozen):
     enabled: bool = Field(False, description="Sign every datagram of the run and require signatures (outside programs must sign too).")
     key: Literal["run", "env"] = Field("run", description="run: a fresh random 32-byte key per run, written (hex, owner-only) to DIR/signing.key for outside programs; env: the key in hex from the environment variable key_env, for outside programs that must know it before the run.")
     key_env: str = Field("TESTBED_SIGNING_KEY", pattern=r"^[A-Za-z_][A-Za-z0-9_]*$", description="Environment variable holding the key (hex, at least 16 bytes) when key is env.")
-    replay_window_s: PositiveFloat = Field(60.0, le=3600, description="A sender's first signed datagram may be at most this old [s] (the hosts' clocks must agree to within it); after that each must be newer than the last.")
+    replay_window_s: PositiveFloat = Field(DEFAULT_WINDOW_S, le=3600, description="A sender's first signed datagram may be at most this old [s] (the hosts' clocks must agree to within it); after that each must be newer than the last.")
 
 
 class Runtime(_Frozen):

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 from testbed.protocol.acceptance import Peer, refusal
 from testbed.protocol.codec import HEADER_SIZE, MAGIC, HelloMsg, Message, MocapPacket, decode_header, decode_mocap, decode_with_header
-from testbed.protocol.errors import ERROR_KINDS, FieldValueError, ProtocolError
+from testbed.protocol.errors import ERROR_KINDS, FieldValueError, ProtocolError, RoleError, SeqReplayError
 from testbed.protocol.signing import FLAG_SIGNED, FLAGS_OFFSET, SIGNING_ERROR_KINDS, Signer, Signing, Verifier
 
 Address = tuple[str, int]
@@ -61,14 +61,6 @@ class Datagram:
     seq: int | None
     t_recv_s: float
     sender: Peer | None = None
-
-
-class _RoleError(ProtocolError):
-    kind = "role"
-
-
-class _ReplayedSeq(ProtocolError):
-    kind = "replay"
 
 
 class Endpoint:
@@ -254,7 +246,7 @@ class Endpoint:
             except ValueError:
                 raise FieldValueError(f"signature trailer: unknown sender role {signed_by.role}") from None
             if peer is not None and sender != peer:
-                raise _RoleError(f"signed by {sender} but sent from the address of {peer}")
+                raise RoleError(f"signed by {sender} but sent from the address of {peer}")
         if not project:
             msg, seq = decode_mocap(data, self._n_trackables), None
         else:
@@ -265,7 +257,7 @@ class Endpoint:
         if self._run_rules:
             why = refusal(self._me, sender, msg, fusion_index=self._fusion_index, sender_port=addr[1])
             if why is not None:
-                raise _RoleError(why)
+                raise RoleError(why)
         return Datagram(msg, addr, seq, now, sender)
 
     def _check_seq(self, addr: Address, seq: int, hello: bool) -> None:
@@ -275,7 +267,7 @@ class Endpoint:
         starts again at 0, sends first."""
         last = self._last_seq.get(addr)
         if not hello and last is not None and not 0 < (seq - last) % 2**32 < _SEQ_HALF:
-            raise _ReplayedSeq(f"seq {seq} from {addr} is not newer than {last}")
+            raise SeqReplayError(f"seq {seq} from {addr} is not newer than {last}")
         self._last_seq[addr] = seq
 
     def recv_all(self, max_batch: int = MAX_BATCH) -> list[Datagram]:

@@ -72,7 +72,7 @@ def test_any_byte_changed_fails_the_signature(where):
     signed = bytearray(doc_sign(CommandMsg(1, 2, 0.1, 0.0).encode(0), Role.AGENT, 1, RUN, T0_US))
     signed[where] ^= 0x10
     _, now = clock(T0_US)
-    with pytest.raises((SignatureError, UnsignedError)):
+    with pytest.raises(SignatureError):
         Verifier(KEY, RUN, clock_us=now).check(bytes(signed), project=True)
 
 
