@@ -13,3 +13,7 @@ robots:
     pose: [3.5, 2.5, 3.14159265]
     script: [[8, 0.3, 0.0]]
     model: {motor: {stall_torque_nm: 0.12}}
+expect:
+  - {metric: contact_events, op: ">=", value: 1, message: the robots meet head-on}
+  - {metric: final_poses.weak.0, op: ">", value: 2.95, message: "the stronger motor wins: the weak robot is pushed back 0.3 m past the meeting point"}
+  - {metric: robots.weak.torque_limit_fraction, op: ">", value: 0.3, message: the weak motor is at its torque limit while pushed}

@@ -32,11 +32,41 @@ def main(argv: list[str] | None = None) -> int:
 
     sub.add_parser("schema", help="print the scenario reference (every key, unit and default) as Markdown")
 
+    met = sub.add_parser("metrics", help="list the metrics and time series a run of a scenario produces (for expect:)")
+    met.add_argument("scenario", type=Path)
+    met.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE")
+
+    tst = sub.add_parser("test", help="run every scenario with expectations as a test (exit 5 when one fails)")
+    tst.add_argument("paths", type=Path, nargs="*", default=[Path("scenarios")], help="scenario files or folders (default: scenarios)")
+    tst.add_argument("--out", type=Path, default=Path("runs/test"), help="where the run folders go (default: runs/test)")
+    tst.add_argument("-k", dest="keywords", action="append", default=[], metavar="TEXT",
+                     help="only scenarios whose name contains TEXT (repeat for several)")
+    tst.add_argument("--duration", type=float, default=None, metavar="S", help="override duration_s [s] of every scenario")
+    tst.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
+                     help="override a value in every scenario")
+    tst.add_argument("--workers", type=float, default=None, metavar="CORES",
+                     help="cores the runs may use together (default: all of this machine's)")
+    tst.add_argument("--junit", type=Path, default=None, metavar="FILE", help="write JUnit XML here")
+    tst.add_argument("--keep-passing", action="store_true", help="keep the run folders of passing scenarios too")
+
     args = ap.parse_args(argv)
     if args.cmd == "schema":
         from .scenario.reference import reference_markdown
         print(reference_markdown())
         return 0
+    if args.cmd == "metrics":
+        try:
+            scn = load_scenario(args.scenario, args.overrides)
+        except ScenarioError as exc:
+            print(exc, file=sys.stderr)
+            return exit_codes.BAD_INPUT
+        from .expectations.catalogue import metric_paths, series_names
+        print("\n".join(sorted(metric_paths(scn)) + sorted(series_names(scn))))
+        return exit_codes.OK
+    if args.cmd == "test":
+        from .scenario_tests import run_tests
+        overrides = list(args.overrides) + ([f"duration_s={args.duration}"] if args.duration is not None else [])
+        return run_tests(args.paths, args.out, args.keywords, overrides, args.workers, args.junit, args.keep_passing)
     if args.cmd == "validate":
         bad = 0
         for f in args.files:
@@ -93,6 +123,8 @@ def main(argv: list[str] | None = None) -> int:
     brief["warnings"] = len(result["warnings"])
     if result.get("error"):
         brief["error"] = result["error"]
+    if "expectations" in result:
+        brief["expectations"] = {k: result["expectations"][k] for k in ("passed", "failed", "skipped")}
     # The headline figures of a coverage or tracking run; the rest is in metrics.json.
     if "coverage" in result:
         c = result["coverage"]
@@ -107,11 +139,10 @@ def main(argv: list[str] | None = None) -> int:
     print(json.dumps(brief, indent=2))
     if result["warnings"]:
         print(format_warnings(result["warnings"]), file=sys.stderr)
-    if result["interrupted"]:
-        return exit_codes.INTERRUPTED
-    if result.get("error"):
-        return exit_codes.RUN_FAILED
-    return exit_codes.WARNINGS if args.strict and result["warnings"] else exit_codes.OK
+    if "expectations" in result:
+        from .expectations.evaluate import format_outcomes
+        print(format_outcomes(result["expectations"]), file=sys.stderr)
+    return exit_codes.of_run(result, args.strict)
 
 
 if __name__ == "__main__":

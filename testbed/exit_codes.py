@@ -5,4 +5,16 @@ CRASH = 1          # an unexpected error: a bug, reported with its traceback
 BAD_INPUT = 2      # a scenario, command line or output folder that cannot be used; nothing was written
 RUN_FAILED = 3     # the run could not start, or lost a vital process
 WARNINGS = 4       # --strict, and the run finished with warnings (listed on stderr and in metrics.json)
+EXPECTATIONS_FAILED = 5  # the run finished and an expectation of the scenario failed (`testbed test`: one of the runs)
 INTERRUPTED = 130  # Ctrl-C or SIGTERM; the outputs were still written
+
+
+def of_run(result: dict, strict: bool = False) -> int:
+    """The exit code of a finished (or interrupted) run, from its metrics: the worst first."""
+    if result["interrupted"]:
+        return INTERRUPTED
+    if result.get("error"):
+        return RUN_FAILED
+    if result.get("expectations", {}).get("failed"):
+        return EXPECTATIONS_FAILED
+    return WARNINGS if strict and result["warnings"] else OK

@@ -16,6 +16,8 @@ import numpy as np
 
 from ._signals import interrupts_as_keyboard_interrupt
 from .drive.script import make_drive
+from .expectations.catalogue import wanted_series
+from .expectations.series import RunSeries, SeriesMonitor
 from .metrics import RunMetrics
 from .scenario import Scenario, dump_scenario
 from .sim.simulator import Simulator
@@ -42,7 +44,9 @@ def run_scenario(scn: Scenario, out_dir: str | Path, progress: bool = True) -> d
         recorder = Recorder(out / "recording.rrd", scn, sim.world.geometry, recording_id=f"{scn.name}-seed{scn.seed}")
     metrics = RunMetrics([r.id for r in scn.robots], [o.id for o in scn.obstacles],
                          np.array([o.position_m for o in scn.obstacles]))
-    participants = [ScriptedDrives(sim, {i: make_drive(r) for i, r in enumerate(scn.robots)}), SafetyMonitor(metrics)]
+    series = RunSeries(wanted_series(scn))
+    participants = [ScriptedDrives(sim, {i: make_drive(r) for i, r in enumerate(scn.robots)}), SafetyMonitor(metrics),
+                    SeriesMonitor(series, [r.id for r in scn.robots], [o.position_m for o in scn.obstacles])]
     if recorder:
         participants.append(RecordingMonitor(recorder))
     n_ticks = int(round(scn.duration_s * scn.physics.control_hz))
@@ -77,17 +81,23 @@ def run_scenario(scn: Scenario, out_dir: str | Path, progress: bool = True) -> d
             p.finish(result)
         if sim_t > 0:
             result["final_poses"] = {r.id: [float(v) for v in pose] for r, pose in zip(scn.robots, sim.poses())}
-        write_metrics(out, result, scn)
+        write_metrics(out, result, scn, series)
         sim.close()
     return result
 
 
-def write_metrics(out: Path, result: dict, scn: Scenario) -> None:
-    """Add the run's warnings to its metrics and write metrics.json (every kind of run, also
-    an interrupted or failed one, ends here)."""
+def write_metrics(out: Path, result: dict, scn: Scenario, series: RunSeries | None = None) -> None:
+    """Add the run's warnings and the outcome of its expectations to its metrics and write
+    metrics.json, and series.npz when expectations kept series (every kind of run, also an
+    interrupted or failed one, ends here)."""
     from .run_warnings import run_warnings
     from .scenario.checks import advisories
     result["warnings"] = run_warnings(result, advisories(scn))
+    if scn.expect:
+        from .expectations.evaluate import evaluate, summary
+        result["expectations"] = summary(evaluate(scn.expect, result, series))
+    if series is not None and series.wanted:
+        series.save(Path(out) / "series.npz")
     (Path(out) / "metrics.json").write_text(json.dumps(result, indent=2))
 
 

@@ -16,3 +16,8 @@ robots:
       - [4.0, 0.0, 1.0]
       - [1.0, 0.0, 0.0]
       - [4.0, 0.0, 2.0]
+expect:
+  - {metric: robots.r0.contacts, op: "==", value: 0}
+  - {metric: series.robots.r0.speed_mps, op: ">", value: 0.27, after_s: 1.5, before_s: 6.5, message: "the straight segment holds 0.3 m/s within 10 %"}
+  - {metric: series.robots.r0.y_m, op: "<", value: 2.51, before_s: 6.67, message: "it drives straight: under 1 cm of drift over 2 m"}
+  - {metric: series.robots.r0.y_m, op: ">", value: 2.49, before_s: 6.67, message: "it drives straight: under 1 cm of drift over 2 m"}

@@ -27,3 +27,9 @@ robots:
     agent:
       controller: waypoint
       params: {region: [0.5, 4.5, 0.5, 4.5], min_step_m: 1.0}
+expect:
+  - {metric: robots.*.contacts, op: "==", value: 0, message: no contact}
+  - {metric: robots.*.agent.deadline_misses, op: "==", value: 0, message: "lockstep: every COMMAND in time"}
+  - {metric: robots.*.agent.halts, op: "==", value: 0}
+  - {metric: series.robots.*.estimation_error_m, op: "<", value: 0.05, after_s: 2.0, message: "the agents' Kalman estimate stays within 5 cm of the truth"}
+  - {metric: robots.*.distance_travelled_m, op: ">", value: 0.5, message: every robot drives}

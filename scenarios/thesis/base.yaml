@@ -20,3 +20,8 @@ robots:
   - {id: r1, pose: [0.6, 0.6, 0.8], drive: agent, agent: {controller: coverage}}
   - {id: r2, pose: [1.8, 0.6, 1.2], drive: agent, agent: {controller: coverage}}
   - {id: r3, pose: [0.6, 1.8, 0.3], drive: agent, agent: {controller: coverage}}
+# The thesis's safety claims; an experiment that adds its own expectations restates these
+# (a list in a file replaces the included one).
+expect:
+  - {metric: robots.*.contacts, op: "==", value: 0, message: no contact with robots or obstacles}
+  - {metric: coverage.time_inside_r_s, op: "==", value: 0.0, message: "no pair ever inside r (0.5 m)"}

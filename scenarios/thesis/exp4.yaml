@@ -13,3 +13,7 @@ robots:
     agent: {controller: coverage, params: {avoid_robots: false, proximity: false}}
   - {id: r2, pose: [1.8, 0.6, 1.2], drive: agent, agent: {controller: coverage}}
   - {id: r3, pose: [0.6, 1.8, 0.3], drive: agent, agent: {controller: coverage}}
+expect:
+  - {metric: robots.*.contacts, op: "==", value: 0, message: no contact with robots or obstacles}
+  - {metric: series.coverage.error, op: "<", value: 0.001, when: eventually, before_s: 489.9,
+     message: "coverage is satisfactory (e < 0.001) by the thesis's 489.9 s"}

@@ -16,3 +16,9 @@ robots:
     agent: {controller: waypoint, params: {region: [0.4, 4.6, 0.4, 4.6], min_step_m: 1.0}}
   - {id: r2, pose: [1.8, 0.6, 1.2], drive: agent, agent: {controller: coverage}}
   - {id: r3, pose: [0.6, 1.8, 0.3], drive: agent, agent: {controller: coverage}}
+expect:
+  - {metric: robots.*.contacts, op: "==", value: 0, message: no contact with robots or obstacles}
+  - {metric: coverage.time_inside_r_s, op: "==", value: 0.0, message: "no pair ever inside r (0.5 m)"}
+  - {metric: series.robots.r2.command_v_mps, op: "==", value: 0.0, after_s: 400.525,
+     message: "r2 is halted within 0.5 s of losing its mocap link at 400 s"}
+  - {metric: series.robots.r3.command_v_mps, op: "!=", value: 0.0, when: eventually, after_s: 400.525, message: r3 goes on covering}

@@ -37,3 +37,10 @@ tracking:
   x0: [1.0, 1.0, 0.0, 0.0]          # the paper's x_T(0|0) = 0: 0.28 m from the truth
   p0_diag: [0.1, 0.1, 0.01, 0.01]
   method: gsr
+expect:
+  - {metric: series.tracking.error_m, op: "<", value: 0.1, after_s: 5.0, message: "the target estimate stays within 0.1 m once converged (paper: below 0.05 m most of the run)"}
+  - {metric: tracking.inside_3sigma_fraction, op: ">=", value: 0.95, message: "the truth is inside the 3-sigma ellipse (a consistent filter)"}
+  - {metric: tracking.mean_nees, op: "<", value: 4.0, message: "mean NEES near 2 (2 degrees of freedom): the covariance is not overconfident"}
+  - {metric: tracking.mean_nees, op: ">", value: 0.5, message: "... nor far too cautious"}
+  - {metric: tracking.min_distance_to_target_m.*, op: ">", value: 0.8, message: "the sensors keep about rho = 1 m from the target"}
+  - {metric: robots.*.contacts, op: "==", value: 0}

@@ -36,6 +36,8 @@ import numpy as np
 
 from .._signals import interrupts_as_keyboard_interrupt
 from ..drive.script import make_drive
+from ..expectations.catalogue import wanted_series
+from ..expectations.series import RunSeries, SeriesMonitor
 from ..metrics import RunMetrics
 from ..runner import write_metrics
 from ..protocol.codec import (ClockMode, CommandMsg, HelloMsg, Role, SensorMsg, ShutdownMsg, ShutdownReason,
@@ -138,6 +140,7 @@ class _Run:
         self._inbox: list = []        # COMMANDs received, not yet given to the firmware
         self.stale_commands = 0
         self.tracking = None          # TrackingMetrics of a tracking run
+        self.series = RunSeries(set())  # the time series the expectations read (set by execute)
         self.fusion_addr = None       # the fusion centre's address (tracking)
         self.start_msg = None         # sent again to a process whose HELLO comes after it
 
@@ -218,8 +221,10 @@ class _Run:
         metrics = RunMetrics([r.id for r in scn.robots], [o.id for o in scn.obstacles],
                              np.array([o.position_m for o in scn.obstacles]))
         # The tick's participants, in the order they act (testbed.tick_loop).
+        self.series = series = RunSeries(wanted_series(scn))
         participants = [ScriptedDrives(sim, {i: make_drive(r) for i, r in enumerate(scn.robots) if r.drive in ("script", "idle")}),
-                        _AgentSafety(self, metrics)]
+                        _AgentSafety(self, metrics),
+                        SeriesMonitor(series, [r.id for r in scn.robots], [o.position_m for o in scn.obstacles])]
         if scn.tracking.enabled:
             tracking = _TrackingParticipant(self, recorder)
             self.tracking = tracking.metrics
@@ -265,7 +270,7 @@ class _Run:
             result = self._result(sim, sim_t, wall, interrupted, error)
             for p in participants:
                 p.finish(result)
-            write_metrics(self.out, result, scn)
+            write_metrics(self.out, result, scn, series)
             sim.close()
         if error and sim_t == 0:
             raise RunError(error)
@@ -405,6 +410,9 @@ class _Run:
                                            sensor_xy)
                 if self.tracking.rejected > rejected_before:
                     self.rec_ep.discard()
+                if scored:
+                    self.series.add("series.tracking.error_m", m.time_s, scored[0])
+                    self.series.add("series.tracking.nees", m.time_s, scored[1])
                 if scored and recorder:
                     dist = dict(zip(self.tracking.sensor_ids, np.hypot(*(sensor_xy - truth[m.target_index, :2]).T).tolist()))
                     recorder.add_track(m.time_s, np.array([m.x_m, m.y_m]), P, *scored, m.objective_m2, dist)
@@ -427,6 +435,7 @@ class _Run:
                 dx, dy = m.x_m - truth[m.robot_index, 0], m.y_m - truth[m.robot_index, 1]
                 dyaw = (m.yaw_rad - truth[m.robot_index, 2] + np.pi) % (2 * np.pi) - np.pi
                 err = float(np.hypot(dx, dy))
+                self.series.add(f"series.robots.{r.id}.estimation_error_m", m.time_s, err)
                 r.err_sq_pos += dx * dx + dy * dy
                 r.err_sq_yaw += dyaw * dyaw
                 r.err_n += 1
@@ -630,6 +639,7 @@ class _CoverageParticipant(Participant):
 
     def after_physics(self, st) -> None:
         e, dp, do = self.monitor.add(st.t_s, st.pose[:, :2], self.dt_s)
+        self.run.series.add("series.coverage.error", st.t_s, e)
         rec = self.recorder
         if rec:
             if st.tick % rec.every == 0:

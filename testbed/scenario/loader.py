@@ -15,7 +15,7 @@ import yaml
 from pydantic import ValidationError
 
 from .checks import Parts, problems
-from .schema import (Arena, Coverage, Mocap, Obstacle, Outputs, Physics, Robot, Runtime, Scenario, Tracking,
+from .schema import (Arena, Coverage, Expectation, Mocap, Obstacle, Outputs, Physics, Robot, Runtime, Scenario, Tracking,
                      deep_merge, describe_error, merge_robot_models)
 
 MAX_INCLUDE_DEPTH = 8
@@ -48,6 +48,7 @@ def validate_scenario(data: Any, source: str = "<scenario>") -> Scenario:
             # sections that are valid on their own, so one pass reports everything.
             seen = set(found)
             found += [pr for pr in problems(_valid_parts(data)) if pr not in seen]
+            found += _expectation_paths(data)
         lines = [f"{loc}: {msg}" if loc else msg for loc, msg in found]
         raise ScenarioError(f"{source}: invalid scenario ({len(lines)} problem{'s' * (len(lines) != 1)})\n  "
                             + "\n  ".join(lines)) from None
@@ -87,6 +88,26 @@ def _valid_parts(data: dict) -> Parts:
         setattr(parts, key, ok)
         setattr(parts, f"all_{key}", isinstance(data.get(key, []), list) and len(ok) == len(items))
     return parts
+
+
+def _expectation_paths(data: dict) -> list[tuple[str, str]]:
+    """The metric paths of the expectations that validated, when the rest of the scenario did
+    (which metrics a run has depends on all of it)."""
+    from ..expectations.catalogue import expectation_problems
+    entries = data.get("expect")
+    if not isinstance(entries, list):
+        return []
+    try:
+        rest = Scenario.model_validate({**data, "expect": []})
+    except ValidationError:
+        return []
+    good = []
+    for k, e in enumerate(entries):
+        try:
+            good.append((k, Expectation.model_validate(e)))
+        except ValidationError:
+            continue
+    return expectation_problems(rest, good)
 
 
 def dump_scenario(scn: Scenario) -> str:

@@ -54,9 +54,12 @@ def _type_name(annotation) -> str:
         return "mapping"
     if typing.get_origin(annotation) is tuple:
         return "list"
+    if typing.get_origin(annotation) is typing.Annotated:
+        return _type_name(typing.get_args(annotation)[0])
     args = [a for a in typing.get_args(annotation) if a is not type(None)]
     if args and typing.get_origin(annotation) in (typing.Union, getattr(__import__("types"), "UnionType", None)):
-        return _type_name(args[0]) + " or null"
+        nullable = " or null" if len(args) < len(typing.get_args(annotation)) else ""
+        return ", ".join(_type_name(a) for a in args) + nullable
     return getattr(annotation, "__name__", str(annotation)).replace("typing.", "")
 
 

@@ -368,8 +368,8 @@ class Runtime(_Frozen):
     host: str = Field("127.0.0.1", description="Address the simulator, mocap and recorder bind (loopback unless you mean otherwise; 0.0.0.0 binds every interface and needs signing or allow_unsigned_exposure).")
     sim_port: int = Field(0, ge=0, le=65535, description="UDP port of the simulator; 0 picks a free one.")
     recorder_port: int = Field(0, ge=0, le=65535, description="UDP port of the recorder; 0 picks a free one.")
-    tick_timeout_s: PositiveFloat = Field(1.0, le=60, description="Lockstep: longest wall-clock wait for a tick's mocap frame and commands [s]; a missing command is a deadline miss.")
-    silent_after_misses: int = Field(20, ge=1, le=100000, description="Lockstep: after this many consecutive deadline misses a process is treated as silent and no longer waited for (it is waited for again once it answers).")
+    tick_timeout_s: PositiveFloat = Field(5.0, le=60, description="Lockstep: longest wall-clock wait for a tick's mocap frame and commands [s]; a missing command is a deadline miss, and the run is then no longer reproducible. Generous on purpose: a loaded machine can leave a process unscheduled for a second or more, and a dead process is detected at once anyway.")
+    silent_after_misses: int = Field(4, ge=1, le=100000, description="Lockstep: after this many consecutive deadline misses a process is treated as silent and no longer waited for (it is waited for again once it answers); with tick_timeout_s, how long a hung process stalls the run (20 s by default).")
     startup_timeout_s: PositiveFloat = Field(30.0, le=600, description="Longest wait for spawned processes to say HELLO [s].")
     external_wait_s: PositiveFloat = Field(60.0, le=3600, description="Longest wait for external agents to say HELLO [s].")
     sim_silent_s: PositiveFloat = Field(30.0, le=3600, description="A spawned agent or mocap that hears nothing from the simulator for this long [s] of wall time (after START; before it, this plus both start-up waits) stops its robot and exits.")
@@ -463,6 +463,34 @@ class Outputs(_Frozen):
     flush_every_s: PositiveFloat = Field(5.0, le=60.0, description="Sim time [s] between batched writes to the recording: each Rerun call and each chunk it makes has a fixed cost, so bigger batches make smaller files and faster runs; Ctrl-C still writes everything, a hard crash loses at most this much.")
 
 
+class Expectation(_Frozen):
+    """One check on the run's outcome (`testbed run` evaluates it at the end; `testbed test` runs every scenario that has some)."""
+
+    metric: str = Field(description="Path of a metric in metrics.json (`coverage.final_coverage_error`), `*` matching one segment (`robots.*.contacts`: every robot; a list compares by its length), or a time series (`series.coverage.error`, `series.robots.*.speed_mps`; the list is in the README).")
+    op: Literal["<", "<=", ">", ">=", "==", "!="] = Field(description="Comparison of the measured value with `value`.")
+    value: float | bool | str | None = Field(description="The bound (a number, true/false, a string, or null: a metric that can be absent, e.g. `time_to_satisfactory_s == null`).")
+    after_s: NonNegFloat | None = Field(None, description="Time series only: the window starts here [s sim time].")
+    before_s: NonNegFloat | None = Field(None, description="Time series only: the window ends here [s sim time].")
+    when: Literal["always", "eventually"] = Field("always", description="Time series only: the comparison holds at every sample of the window, or at some sample.")
+    message: str = Field("", description="What the check means, shown with its result.")
+
+    @model_validator(mode="after")
+    def _window(self):
+        series = self.metric.startswith("series.")
+        if not series and (self.after_s is not None or self.before_s is not None or self.when != "always"):
+            raise ValueError(f"after_s, before_s and when apply to time series (series.*) only, not to {self.metric!r}")
+        if self.after_s is not None and self.before_s is not None and self.before_s <= self.after_s:
+            raise ValueError(f"before_s ({self.before_s}) must be after after_s ({self.after_s})")
+        if series and (isinstance(self.value, (bool, str)) or self.value is None):
+            raise ValueError(f"a time series is compared with a number, got {self.value!r}")
+        if isinstance(self.value, (bool, str)) or self.value is None:
+            if self.op not in ("==", "!="):
+                raise ValueError(f"{self.value!r} can only be compared with == or !=, not {self.op}")
+        elif not math.isfinite(self.value):
+            raise ValueError(f"expected a finite bound, got {self.value!r}")
+        return self
+
+
 class Scenario(_Frozen):
     """A complete, validated scenario: everything needed to rerun it exactly."""
 
@@ -480,6 +508,7 @@ class Scenario(_Frozen):
     coverage: Coverage = Coverage()
     tracking: Tracking = Tracking()
     outputs: Outputs = Outputs()
+    expect: tuple[Expectation, ...] = Field((), description="What the run must show: checks on metrics.json and the run's time series, evaluated at the end of `testbed run` (a failed one exits 5) and by `testbed test`.")
 
     @model_validator(mode="before")
     @classmethod
@@ -490,6 +519,9 @@ class Scenario(_Frozen):
     def _consistent(self):
         from .checks import Parts, problems
         found = problems(Parts.of(self))
+        if not found:
+            from ..expectations.catalogue import expectation_problems
+            found = expectation_problems(self)
         if found:
             raise problems_error(found)
         return self

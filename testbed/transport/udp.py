@@ -43,6 +43,8 @@ MAX_BATCH = 4096  # datagrams read per recv_all call, so one flood cannot starve
 ANY_HOST = "0.0.0.0"  # a peer bound to every interface: its datagrams may come from any of them
 #: every drop kind, in a fixed order (``Endpoint.counters`` has one key each)
 DROP_KINDS: tuple[str, ...] = ("foreign", *ERROR_KINDS, *SIGNING_ERROR_KINDS, "role", "unused")
+# Every endpoint's counters, in the order metrics.json lists them.
+COUNTER_KINDS: tuple[str, ...] = ("received", "accepted", *DROP_KINDS, "sent", "send_errors", "recv_errors")
 _SEQ_HALF = 2**31
 
 
@@ -108,8 +110,7 @@ class Endpoint:
         self._last_seq: dict[Address, int] = {}
         self._signer = None if signing is None else Signer(signing.key, me.role, me.wire_index, signing.run_id)
         self._verifier = None if signing is None else Verifier(signing.key, signing.run_id, signing.window_s)
-        self._counters: dict[str, int] = dict.fromkeys(
-            ("received", "accepted", *DROP_KINDS, "sent", "send_errors", "recv_errors"), 0)
+        self._counters: dict[str, int] = dict.fromkeys(COUNTER_KINDS, 0)
         self._seq = 0
         self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:

@@ -139,10 +139,19 @@ SCENARIOS = sorted(p for p in (ROOT / "scenarios").rglob("*.yaml") if "drive: ex
 def test_every_shipped_scenario_runs_headless(tmp_path, path):
     from testbed.runner import run_scenario
     from testbed.scenario import load_scenario
+    from testbed.expectations.catalogue import metric_paths
+    from testbed.expectations.evaluate import flatten_metrics
     scn = load_scenario(path, ["duration_s=0.5"])
     m = run_scenario(scn, tmp_path, progress=False)
     assert m["sim_time_s"] == pytest.approx(0.5) and not m["interrupted"] and m["error"] is None
     assert (tmp_path / "recording.rrd").stat().st_size > 0
+    # What expectations may name (validated before a run) is what a run writes.
+    written = set(flatten_metrics({k: v for k, v in m.items() if k != "expectations"}))
+    catalogue = metric_paths(scn)
+    if m.get("tracking", {}).get("estimates") == 0:  # 0.5 s: no estimate yet, so no error figures
+        catalogue = {p for p in catalogue if not p.startswith("tracking.") or p.split(".")[1] in m["tracking"]}
+    assert written == catalogue, (sorted(written - catalogue), sorted(catalogue - written))
+    assert scn.expect, f"{path.name}: every shipped scenario states what it shows (expect:)"
 
 
 def test_push_contest_the_stronger_motor_wins(tmp_path):
