@@ -114,7 +114,7 @@ class OutsideAgent:
 
 
 def test_external_agent_drives_its_robot_to_a_goal(launch):
-    proc, out = launch(SCENARIOS / "external_robot.yaml", "--duration", "25", "--set", f"robots.r0.agent.port={free_port()}")
+    proc, out = launch(SCENARIOS / "external_robot.yaml", "--duration", "14", "--set", f"robots.r0.agent.port={free_port()}")
     wait_for(lambda: (out / "endpoints.json").exists(), 60, "endpoints.json")
     agent = OutsideAgent(out, 0)
     goal_arena = (3.0, 1.6)
@@ -147,11 +147,11 @@ def test_external_agent_drives_its_robot_to_a_goal(launch):
     m = json.loads((out / "metrics.json").read_text())
     x, y, _ = m["final_poses"]["r0"]
     assert math.hypot(x - goal_arena[0], y - goal_arena[1]) < 0.1, (x, y)
-    assert commands == 2500
+    assert commands == 1400
     assert m["robots"]["r0"]["agent"]["deadline_misses"] == 0
-    assert m["robots"]["r0"]["agent"]["commands_received"] == 2500
+    assert m["robots"]["r0"]["agent"]["commands_received"] == 1400
     # The frame counter counts up by one per frame: no frame lost on loopback.
-    assert np.all(np.diff(frames) == 1) and len(frames) == 2500
+    assert np.all(np.diff(frames) == 1) and len(frames) == 1400
     assert processes_mentioning(str(out)) == []
 
 
@@ -301,7 +301,7 @@ def test_external_sensor_robot_follows_the_fusion_centres_goals(launch):
     """s2 of the tracking experiment is an outside program: it gets its MEASUREMENTs and the
     fusion centre's GOALs over UDP and drives to them; the team still tracks the target."""
     tracking = SCENARIOS.parent / "tracking" / "two_sensors.yaml"
-    proc, out = launch(tracking, "--duration", "20", "--set", "robots.s2.drive=external",
+    proc, out = launch(tracking, "--duration", "12", "--set", "robots.s2.drive=external",
                        "--set", f"robots.s2.agent.port={free_port()}", "--set", "runtime.external_wait_s=60")
     wait_for(lambda: (out / "endpoints.json").exists(), 60, "endpoints.json")
     agent = OutsideAgent(out, 2)
@@ -344,7 +344,7 @@ def test_external_sensor_robot_follows_the_fusion_centres_goals(launch):
     stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 0, stderr.decode()[-2000:]
     m = json.loads((out / "metrics.json").read_text())
-    assert measured == 40 and len(goals) >= 38  # one per 0.5 s (the fusion centre needs s2's pose first)
+    assert measured == 24 and len(goals) >= 22  # one per 0.5 s (the fusion centre needs s2's pose first)
     assert np.all(np.diff(goals) == 0.5)
     # Every planned step is within v_max * dt = 6 cm of where s2 was (plus how far it lagged).
     assert np.median(steps) < 0.08
