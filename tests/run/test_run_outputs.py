@@ -154,15 +154,12 @@ def test_every_shipped_scenario_runs_headless(tmp_path, path):
     assert scn.expect, f"{path.name}: every shipped scenario states what it shows (expect:)"
 
 
-def test_push_contest_the_stronger_motor_wins(tmp_path):
-    from testbed.runner import run_scenario
-    from testbed.scenario import load_scenario
-    m = run_scenario(load_scenario(ROOT / "scenarios" / "push_contest.yaml"), tmp_path, progress=False)
-    events = m["contact_events"]
-    assert events and events[0]["kind"] == "robot-robot"
-    x_strong, x_weak = m["final_poses"]["strong"][0], m["final_poses"]["weak"][0]
-    # They meet near the middle (x = 2.5, at about t = 3 s) and the strong one pushes the weak
-    # one back towards its start, 0.3 m or more in the remaining 5 s.
-    assert 2.9 < events[0]["t_s"] < 3.1
-    assert x_weak > 2.5 + 0.15 + 0.3 and x_strong > 2.5 - 0.15 + 0.3
-    assert m["robots"]["weak"]["torque_limit_fraction"] > 0.3
+def test_push_contest_the_stronger_motor_wins(testbed_run):
+    # The scenario's expectations: they meet, the weak one is pushed back 0.3 m past the meeting
+    # point (x = 2.5 + 0.15 + 0.3), its motor at its limit.
+    result = testbed_run(ROOT / "scenarios" / "push_contest.yaml")
+    assert result.passed, result.report()
+    events = result.metrics["contact_events"]
+    # They meet near the middle (x = 2.5, at about t = 3 s), robot against robot.
+    assert events[0]["kind"] == "robot-robot" and 2.9 < events[0]["t_s"] < 3.1
+    assert result.metric("final_poses.strong.0") > 2.5 - 0.15 + 0.3

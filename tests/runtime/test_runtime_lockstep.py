@@ -84,10 +84,13 @@ def test_a_signed_run_bound_to_every_interface_is_bit_identical_to_a_plain_loopb
     assert any("0.0.0.0: the run's ports are reachable from other machines (signed)" in w for w in signed["warnings"])
 
 
-def test_mocap_link_fault_halts_that_robot_only(tmp_path):
-    m, _ = run(tmp_path, "mocap_link_fault.yaml", "duration_s=10")
+def test_mocap_link_fault_halts_that_robot_only(testbed_run):
+    # The scenario's own expectations: r1 halted within 0.5 s of its last frame, the others go on.
+    result = testbed_run(SCENARIOS / "mocap_link_fault.yaml", duration_s=10)
+    assert result.passed and result.metrics["expectations"]["skipped"] == 0, result.report()
+    m = result.metrics
     r1 = m["robots"]["r1"]["agent"]
-    assert r1["halts"] == 1 and r1["halt_reason_at_end"] == "mocap_stale"
+    assert r1["halts"] == 1
     assert r1["mocap_packets_received"] == 800  # 8 s at 100 Hz, then nothing
     assert m["robots"]["r1"]["final_speed_mps"] < 0.01
     for rid in ("r0", "r2"):
