@@ -13,8 +13,14 @@ class RunMetrics:
     subtracts nothing, so compare it with the scenario's radii.
     """
 
-    def __init__(self, robot_ids: list[str], obstacle_ids: list[str], obstacle_xy: np.ndarray):
+    def __init__(self, robot_ids: list[str], obstacle_ids: list[str], obstacle_xy: np.ndarray,
+                 arena_size_m: tuple[float, float] = (np.inf, np.inf), dt_s: float = 0.01):
         n = len(robot_ids)
+        # Outside the arena: the coverage map has no nodes there and a real lab has walls.
+        self.arena = np.asarray(arena_size_m, dtype=float)
+        self.dt_s = float(dt_s)
+        self.time_outside = np.zeros(n)
+        self.max_excursion = np.zeros(n)
         self.ids = list(robot_ids)
         self.obstacle_ids = list(obstacle_ids)
         self.obstacle_xy = np.asarray(obstacle_xy, dtype=float).reshape(-1, 2)
@@ -43,6 +49,11 @@ class RunMetrics:
         self.peak_speed = np.maximum(self.peak_speed, self.speed)
         self.limit_sum += st.at_limit_frac
         self.ticks += 1
+        # How far the centre is outside the arena rectangle (0 inside).
+        out = np.hypot(np.maximum(0.0, np.maximum(-xy[:, 0], xy[:, 0] - self.arena[0])),
+                       np.maximum(0.0, np.maximum(-xy[:, 1], xy[:, 1] - self.arena[1])))
+        self.time_outside += (out > 0) * self.dt_s
+        self.max_excursion = np.maximum(self.max_excursion, out)
         self.watchdog_trips += st.watchdog_tripped & ~self._tripped
         self._tripped = st.watchdog_tripped.copy()
         n = len(self.ids)
@@ -75,6 +86,8 @@ class RunMetrics:
                 "final_speed_mps": float(self.speed[i]),
                 "torque_limit_fraction": float(self.limit_sum[i] / max(self.ticks, 1)),
                 "watchdog_trips": int(self.watchdog_trips[i]),
+                "time_outside_arena_s": float(self.time_outside[i]),
+                "max_outside_arena_m": float(self.max_excursion[i]),
                 "contacts": [c for c in self.contacts if rid in (c["a"], c["b"])],
                 "min_distance_to_robot_m": _finite(self.min_robot[i]),
                 "min_distance_to_robot_at": self.min_robot_at[i],

@@ -24,6 +24,9 @@ def run_warnings(result: dict, advisories: list[str] = ()) -> list[str]:
     for ev in result.get("process_events", []):
         out.append(f"{ev['process']} {ev['event']} at t = {ev['t_s']:.2f} s")
     for rid, r in result.get("robots", {}).items():
+        if r.get("time_outside_arena_s"):
+            out.append(f"robot {rid}: outside the arena for {r['time_outside_arena_s']:.2f} s, up to "
+                       f"{r['max_outside_arena_m']:.2f} m beyond its edge (the coverage map has no nodes there)")
         a = r.get("agent")
         if not a:
             continue

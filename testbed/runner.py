@@ -43,7 +43,8 @@ def run_scenario(scn: Scenario, out_dir: str | Path, progress: bool = True) -> d
         from .recording.recorder import Recorder  # rerun is only imported when recording
         recorder = Recorder(out / "recording.rrd", scn, sim.world.geometry, recording_id=f"{scn.name}-seed{scn.seed}")
     metrics = RunMetrics([r.id for r in scn.robots], [o.id for o in scn.obstacles],
-                         np.array([o.position_m for o in scn.obstacles]))
+                         np.array([o.position_m for o in scn.obstacles]), scn.arena.size_m,
+                         1.0 / scn.physics.control_hz)
     series = RunSeries(wanted_series(scn))
     participants = [ScriptedDrives(sim, {i: make_drive(r) for i, r in enumerate(scn.robots)}), SafetyMonitor(metrics),
                     SeriesMonitor(series, [r.id for r in scn.robots], [o.position_m for o in scn.obstacles])]

@@ -14,7 +14,7 @@ import fnmatch
 from ..transport.udp import COUNTER_KINDS
 
 _ROBOT = ("distance_travelled_m", "peak_speed_mps", "final_speed_mps", "torque_limit_fraction", "watchdog_trips",
-          "contacts", "min_distance_to_robot_m", "min_distance_to_obstacle_m")
+          "time_outside_arena_s", "max_outside_arena_m", "contacts", "min_distance_to_robot_m", "min_distance_to_obstacle_m")
 _AGENT = ("estimation_rms_position_m", "estimation_rms_yaw_rad", "mocap_packets_received", "mocap_packets_expected",
           "yaw_rejections", "mocap_gate_rejections", "relocks", "mocap_unusable", "deadline_misses",
           "commands_received", "halts", "halted_at_end", "halt_reason_at_end", "process_events")

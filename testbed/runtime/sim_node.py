@@ -219,7 +219,8 @@ class _Run:
         recorder = Recorder(self.out / "recording.rrd", scn, sim.world.geometry,
                             recording_id=f"{scn.name}-seed{scn.seed}", coverage=monitor) if scn.outputs.recording else None
         metrics = RunMetrics([r.id for r in scn.robots], [o.id for o in scn.obstacles],
-                             np.array([o.position_m for o in scn.obstacles]))
+                             np.array([o.position_m for o in scn.obstacles]), scn.arena.size_m,
+                             1.0 / scn.physics.control_hz)
         # The tick's participants, in the order they act (testbed.tick_loop).
         self.series = series = RunSeries(wanted_series(scn))
         participants = [ScriptedDrives(sim, {i: make_drive(r) for i, r in enumerate(scn.robots) if r.drive in ("script", "idle")}),

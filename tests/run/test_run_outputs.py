@@ -163,3 +163,19 @@ def test_push_contest_the_stronger_motor_wins(testbed_run):
     # They meet near the middle (x = 2.5, at about t = 3 s), robot against robot.
     assert events[0]["kind"] == "robot-robot" and 2.9 < events[0]["t_s"] < 3.1
     assert result.metric("final_poses.strong.0") > 2.5 - 0.15 + 0.3
+
+
+def test_time_outside_the_arena_and_how_far(testbed_run):
+    # A robot 0.5 m from the arena's right edge drives out at 0.3 m/s: it crosses x = 5 m at about
+    # 1.7 s (0.5 m, plus the 0.1 s it takes to reach speed) and ends 0.4 m beyond the edge at 3 s.
+    result = testbed_run({
+        "name": "leaves", "duration_s": 3.0, "outputs": {"recording": False},
+        "robots": [{"id": "r0", "pose": [4.5, 2.5, 0.0], "script": [[10, 0.3, 0.0]]},
+                   {"id": "r1", "pose": [1.0, 1.0, 0.0], "drive": "idle"}],
+        "expect": [{"metric": "robots.r0.time_outside_arena_s", "op": ">", "value": 1.1},
+                   {"metric": "robots.r0.time_outside_arena_s", "op": "<", "value": 1.4},
+                   {"metric": "robots.r0.max_outside_arena_m", "op": ">", "value": 0.35},
+                   {"metric": "robots.r0.max_outside_arena_m", "op": "<", "value": 0.45},
+                   {"metric": "robots.r1.time_outside_arena_s", "op": "==", "value": 0.0}]})
+    assert result.passed, result.report()
+    assert any("robot r0: outside the arena for" in w for w in result.metrics["warnings"])
