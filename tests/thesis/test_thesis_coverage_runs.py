@@ -67,9 +67,10 @@ def test_proximity_recovers_after_a_violation(tmp_path):
 
 
 @pytest.mark.slow
-def test_exp4_reaches_satisfactory_coverage(tmp_path):
-    """Thesis: e < 0.001 at T = 489.936 s. Minutes of wall time: run with `pytest -m slow`."""
-    m = run_scenario(load_scenario(THESIS / "exp4.yaml"), tmp_path, progress=False)
-    t = m["coverage"]["time_to_satisfactory_s"]
-    print(f"exp4: e < 0.001 at {t} s (thesis: 489.936 s)")
-    assert t is not None
+@pytest.mark.parametrize("name", ["exp4.yaml", "exp4_text_peak.yaml"])
+def test_exp4_reaches_satisfactory_coverage(testbed_run, name):
+    """Thesis: e < 0.001 at T = 489.936 s (the listing's peak 1/10; the text's 1/5 in about half
+    that), no contact: the scenarios' own expectations. Minutes of wall time: `pytest -m slow`."""
+    result = testbed_run(THESIS / name)
+    print(f"{name}: e < 0.001 at {result.metric('coverage.time_to_satisfactory_s')} s (thesis: 489.936 s)")
+    assert result.passed and result.metrics["expectations"]["skipped"] == 0, result.report()
