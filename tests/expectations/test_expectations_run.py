@@ -155,3 +155,12 @@ def test_the_pool_never_runs_more_than_its_core_budget(tmp_path):
     assert all(j.returncode == 0 for j in jobs)
     # Two cores' worth at most, except a job that costs more than the budget runs alone.
     assert peak[0] == 3.0 and len(log.read_text().split("start")) - 1 == 5
+
+
+def test_testbed_metrics_lists_what_expect_may_name(capsys):
+    assert main(["metrics", str(ROOT / "scenarios" / "thesis" / "exp1.yaml")]) == exit_codes.OK
+    names = capsys.readouterr().out.split()
+    for name in ("coverage.final_coverage_error", "robots.r1.agent.deadline_misses", "series.coverage.error",
+                 "series.robots.r3.nearest_obstacle_m", "final_poses.r2.0", "datagram_counters.agent-r1.replay"):
+        assert name in names, name
+    assert "tracking.mean_nees" not in names and "series.tracking.nees" not in names
