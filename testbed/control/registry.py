@@ -1,4 +1,4 @@
-"""Controller registry: scenario name → factory (``'waypoint'``, ``'idle'``).
+"""Controller registry: scenario name → factory (``'waypoint'``, ``'idle'``, ``'coverage'``, ``'slam'``).
 
 A factory takes the controller's parameter mapping (plain data from the scenario) and the
 robot's numpy Generator, and returns a ``Controller``. Unknown names and unknown parameters are
@@ -13,6 +13,7 @@ import numpy as np
 
 from testbed.control.base import Controller
 from testbed.control.idle import IdleController
+from testbed.control.slam import slam_from_params
 from testbed.control.waypoint import waypoint_from_params
 
 Factory = Callable[[Mapping[str, object], "np.random.Generator | None"], Controller]
@@ -29,7 +30,8 @@ def _coverage(params: Mapping[str, object], rng: np.random.Generator | None) -> 
     return coverage_from_params(params, rng)
 
 
-_REGISTRY: dict[str, Factory] = {"waypoint": waypoint_from_params, "idle": _idle, "coverage": _coverage}
+_REGISTRY: dict[str, Factory] = {"waypoint": waypoint_from_params, "idle": _idle, "coverage": _coverage,
+                                 "slam": slam_from_params}
 
 
 def register(name: str, factory: Factory) -> None:

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from testbed.mocap.packet import MocapPacket
 from testbed.protocol.codec import (
     NO_ROBOT,
+    BeaconsMsg,
     CommandMsg,
     CoverageMapMsg,
     GoalMsg,
@@ -23,6 +24,7 @@ from testbed.protocol.codec import (
     Role,
     SensorMsg,
     ShutdownMsg,
+    SlamEstimateMsg,
     StartMsg,
     StateMsg,
     TelemetryMsg,
@@ -70,6 +72,7 @@ ACCEPTS: dict[Role, dict[type, frozenset[Role]]] = {
     Role.AGENT: {
         SensorMsg: frozenset({Role.SIM}),
         MeasurementMsg: frozenset({Role.SIM}),
+        BeaconsMsg: frozenset({Role.SIM}),
         StartMsg: frozenset({Role.SIM}),
         ShutdownMsg: frozenset({Role.SIM}),
         StateMsg: frozenset({Role.AGENT}),
@@ -86,12 +89,13 @@ ACCEPTS: dict[Role, dict[type, frozenset[Role]]] = {
         CoverageMapMsg: frozenset({Role.AGENT}),
         TrackMsg: frozenset({Role.AGENT}),
         GoalMsg: frozenset({Role.AGENT}),
+        SlamEstimateMsg: frozenset({Role.AGENT}),
     },
 }
 ACCEPTS[Role.FUSION] = ACCEPTS[Role.AGENT]
 
 # Messages an agent sends about itself: their robot index must be the sender's.
-_OWN_INDEX = (CommandMsg, StateMsg, TelemetryMsg, CoverageMapMsg, HelloMsg, TickDoneMsg)
+_OWN_INDEX = (CommandMsg, StateMsg, TelemetryMsg, CoverageMapMsg, SlamEstimateMsg, HelloMsg, TickDoneMsg)
 
 
 def refusal(receiver: Peer, sender: Peer, msg: object, *, fusion_index: int | None = None,
@@ -117,7 +121,7 @@ def refusal(receiver: Peer, sender: Peer, msg: object, *, fusion_index: int | No
         return f"{type(msg).__name__} comes only from the fusion centre's agent, not {sender}"
     if receiver.role in (Role.AGENT, Role.FUSION):
         me = receiver.robot_index
-        if isinstance(msg, (SensorMsg, GoalMsg)) and msg.robot_index != me:
+        if isinstance(msg, (SensorMsg, GoalMsg, BeaconsMsg)) and msg.robot_index != me:
             return f"{type(msg).__name__} for robot {msg.robot_index} sent to agent {me}"
         if isinstance(msg, MeasurementMsg) and me not in (msg.sensor_index, fusion_index):
             return f"MEASUREMENT of sensor {msg.sensor_index} sent to agent {me}, neither that sensor nor the fusion centre"

@@ -52,6 +52,8 @@ MAX_ROBOTS = 256  #: robot indices are 0 … MAX_ROBOTS − 1; TRUTH carries at 
 MAX_GYRO_SAMPLES = 64  #: gyro samples in one SENSOR datagram
 MAX_MAP_CELLS = 65507 - 38  #: cells of one COVERAGE_MAP: the largest IPv4 UDP payload less the fixed part
 NO_ROBOT = 0xFFFF  #: robot index of a process that is not a robot's (HELLO, TICK_DONE)
+MAX_BEACONS = 32  #: beacons in one BEACONS or SLAM_ESTIMATE (a SLAM_ESTIMATE of 32 is 18 523 bytes)
+MAX_PLAN_STEPS = 256  #: planned turn rates in one SLAM_ESTIMATE
 
 _HDR = "4sHBBI"
 HEADER = struct.Struct("<" + _HDR)
@@ -66,6 +68,8 @@ FLAG_CALIBRATING = 0x02
 # Flag bits of MEASUREMENT.
 FLAG_HAS_RANGE = 0x01
 FLAG_HAS_BEARING = 0x02
+# Flag bits of SLAM_ESTIMATE.
+FLAG_HAS_OBJECTIVE = 0x01
 
 
 class MsgType(IntEnum):
@@ -80,6 +84,8 @@ class MsgType(IntEnum):
     GOAL = 7
     COVERAGE_MAP = 8
     TRACK = 9
+    BEACONS = 10
+    SLAM_ESTIMATE = 11
     HELLO = 16
     START = 17
     TICK_DONE = 18
@@ -706,6 +712,168 @@ class TrackMsg(Message):
         return (self.target_index,)
 
 
+_BEACON_ITEM = struct.Struct("<Hdd")
+
+
+@dataclass(frozen=True, slots=True)
+class BeaconsMsg(Message):
+    """BEACONS, simulator → the SLAM robot's agent once per SLAM period: the beacons it observed.
+
+    robot_index: the observing robot. tick, time_s: when they were taken (from the true pose at
+    the start of that tick). observations: 0 … MAX_BEACONS ``(beacon_index, range_m,
+    bearing_rad)``, one per beacon observed, distinct indices (uint16: the beacon's position in
+    the scenario's ``slam.beacons``); range_m: measured range (m, finite; the Gaussian noise is
+    not clipped, so a beacon near the robot may read < 0); bearing_rad: relative to the robot's
+    heading (rad, finite, float64). A beacon outside the sensor's range or field of view is not
+    listed.
+    """
+
+    TYPE: ClassVar[MsgType] = MsgType.BEACONS
+    _S: ClassVar[struct.Struct] = struct.Struct("<" + _HDR + "HQdH")
+
+    robot_index: int
+    tick: int
+    time_s: float
+    observations: tuple[tuple[int, float, float], ...] = ()
+
+    def __post_init__(self) -> None:
+        _robot(self, "robot_index")
+        _int(self, "tick", 0, _U64)
+        _float(self, "time_s", nonneg=True)
+        obs = self.observations
+        try:
+            items = [tuple(o) for o in obs]
+        except TypeError:
+            raise _bad(type(self), "observations", obs, "a sequence of (beacon_index, range_m, bearing_rad)") from None
+        if len(items) > MAX_BEACONS:
+            raise CountError(f"BeaconsMsg.observations: {len(items)} beacons, at most {MAX_BEACONS} allowed")
+        out = []
+        for k, o in enumerate(items):
+            if len(o) != 3:
+                raise _bad(type(self), f"observations[{k}]", o, "(beacon_index, range_m, bearing_rad)")
+            b, r, th = o
+            if isinstance(b, bool):
+                raise _bad(type(self), f"observations[{k}].beacon_index", b, "an integer in [0, 65536)")
+            try:
+                b = operator.index(b)
+                r, th = float(r), float(th)
+            except (TypeError, ValueError):
+                raise _bad(type(self), f"observations[{k}]", o, "(integer, number, number)") from None
+            if not 0 <= b < 2**16:
+                raise _bad(type(self), f"observations[{k}].beacon_index", b, "an integer in [0, 65536)")
+            if not (math.isfinite(r) and math.isfinite(th)):
+                raise _bad(type(self), f"observations[{k}]", o, "a finite range_m and bearing_rad")
+            out.append((b, r, th))
+        ids = [o[0] for o in out]
+        if len(set(ids)) != len(ids):
+            raise _bad(type(self), "observations", ids, "distinct beacon indices")
+        object.__setattr__(self, "observations", tuple(out))
+
+    def _fixed(self) -> tuple:
+        return (self.robot_index, self.tick, self.time_s, len(self.observations))
+
+    def _tail(self) -> bytes:
+        return b"".join(_BEACON_ITEM.pack(*o) for o in self.observations)
+
+    def robot_indices(self) -> tuple[int, ...]:
+        return (self.robot_index,)
+
+
+def _upper_size(n: int) -> int:
+    return n * (n + 1) // 2
+
+
+@dataclass(frozen=True, slots=True)
+class SlamEstimateMsg(Message):
+    """SLAM_ESTIMATE, the SLAM robot's agent → recorder once per SLAM period: the EKF-SLAM
+    estimate after the period's update, and the plan made from it.
+
+    robot_index, tick, time_s: the BEACONS it answers. step: the mission step (0: the first
+    update, before the robot moves; uint32). beacon_ids: the m mapped beacons in state order
+    (0 … MAX_BEACONS, distinct). mean: the 3 + 2m states ``[x_m, y_m, yaw_rad, x_1, y_1, …]``
+    (arena frame). covariance: the upper triangle of the joint (3 + 2m)² covariance, row by row,
+    finite, variances >= 0. planned_turn_rates_radps: the planned sequence γ (0 … MAX_PLAN_STEPS;
+    the first is applied now; empty when the mission is over). objective: the plan's predicted
+    tr(P_N)/M (>= 0), or None for a planner that predicts nothing (the circle). plan_time_s:
+    the planner's wall time for this decision (s, >= 0). dead_reckoning: the pose ``(x_m, y_m,
+    yaw_rad)`` from the same odometry without any beacon (for comparison).
+    """
+
+    TYPE: ClassVar[MsgType] = MsgType.SLAM_ESTIMATE
+    _S: ClassVar[struct.Struct] = struct.Struct("<" + _HDR + "HQdIHHBdd3d")
+
+    robot_index: int
+    tick: int
+    time_s: float
+    step: int
+    beacon_ids: tuple[int, ...]
+    mean: tuple[float, ...]
+    covariance: tuple[float, ...]
+    planned_turn_rates_radps: tuple[float, ...] = ()
+    objective: float | None = None
+    plan_time_s: float = 0.0
+    dead_reckoning: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        _robot(self, "robot_index")
+        _int(self, "tick", 0, _U64)
+        _float(self, "time_s", nonneg=True)
+        _int(self, "step", 0, _U32)
+        try:
+            if any(isinstance(b, bool) for b in self.beacon_ids):
+                raise TypeError
+            ids = tuple(operator.index(b) for b in self.beacon_ids)
+        except TypeError:
+            raise _bad(type(self), "beacon_ids", self.beacon_ids, "a sequence of integers") from None
+        if len(ids) > MAX_BEACONS:
+            raise CountError(f"SlamEstimateMsg.beacon_ids: {len(ids)} beacons, at most {MAX_BEACONS} allowed")
+        if len(set(ids)) != len(ids) or any(not 0 <= b < 2**16 for b in ids):
+            raise _bad(type(self), "beacon_ids", ids, "distinct integers in [0, 65536)")
+        object.__setattr__(self, "beacon_ids", ids)
+        n = 3 + 2 * len(ids)
+        _floats(self, "mean", n)
+        c = _floats(self, "covariance", _upper_size(n))
+        diag = [c[i * n - i * (i - 1) // 2] for i in range(n)]
+        if min(diag) < 0.0:
+            raise _bad(type(self), "covariance", c, "non-negative variances on the diagonal")
+        _floats(self, "planned_turn_rates_radps", None, MAX_PLAN_STEPS)
+        if self.objective is not None:
+            _float(self, "objective", nonneg=True)
+        _float(self, "plan_time_s", nonneg=True)
+        _floats(self, "dead_reckoning", 3)
+
+    @property
+    def n_states(self) -> int:
+        return 3 + 2 * len(self.beacon_ids)
+
+    @staticmethod
+    def upper(P) -> tuple[float, ...]:
+        """The upper-triangle entries sent for a symmetric n × n matrix, row by row."""
+        P = np.asarray(P, dtype=float)
+        return tuple(P[np.triu_indices(P.shape[0])].tolist())
+
+    def matrix(self) -> np.ndarray:
+        """The symmetric (3 + 2m)² covariance."""
+        n = self.n_states
+        P = np.zeros((n, n))
+        P[np.triu_indices(n)] = self.covariance
+        return P + np.triu(P, 1).T
+
+    def _fixed(self) -> tuple:
+        flags = FLAG_HAS_OBJECTIVE if self.objective is not None else 0
+        return (self.robot_index, self.tick, self.time_s, self.step, len(self.beacon_ids),
+                len(self.planned_turn_rates_radps), flags, 0.0 if self.objective is None else self.objective,
+                self.plan_time_s, *self.dead_reckoning)
+
+    def _tail(self) -> bytes:
+        m, n, k = len(self.beacon_ids), self.n_states, len(self.planned_turn_rates_radps)
+        return struct.pack(f"<{m}H{n}d{_upper_size(n)}d{k}d", *self.beacon_ids, *self.mean, *self.covariance,
+                           *self.planned_turn_rates_radps)
+
+    def robot_indices(self) -> tuple[int, ...]:
+        return (self.robot_index,)
+
+
 def _role_robot(obj: object) -> None:
     role = _enum(obj, "role", Role)
     if role == Role.AGENT:
@@ -824,7 +992,8 @@ class ShutdownMsg(Message):
 
 MESSAGE_CLASSES: dict[int, type[Message]] = {
     c.TYPE: c for c in (SensorMsg, MeasurementMsg, CommandMsg, StateMsg, TelemetryMsg, TruthMsg,
-                        GoalMsg, CoverageMapMsg, TrackMsg, HelloMsg, StartMsg, TickDoneMsg, ShutdownMsg)
+                        GoalMsg, CoverageMapMsg, TrackMsg, BeaconsMsg, SlamEstimateMsg, HelloMsg, StartMsg, TickDoneMsg,
+                        ShutdownMsg)
 }
 
 
@@ -891,6 +1060,30 @@ def _decode_body(h: Header, data: bytes) -> Message:  # noqa: C901 - one branch 
             raise CountError(f"CoverageMapMsg: {f[1]} x {f[2]} cells, at most {MAX_MAP_CELLS}")
         _exact(cls, data, s.size + n)
         return CoverageMapMsg(*f, data[s.size:])
+    if t == MsgType.BEACONS:
+        if len(data) < s.size:
+            raise LengthError(f"BeaconsMsg: {len(data)} bytes, at least {s.size}")
+        f = s.unpack_from(data)[5:]
+        n = f[3]
+        if n > MAX_BEACONS:
+            raise CountError(f"BeaconsMsg: {n} beacons, at most {MAX_BEACONS}")
+        _exact(cls, data, s.size + _BEACON_ITEM.size * n)
+        obs = tuple(_BEACON_ITEM.unpack_from(data, s.size + _BEACON_ITEM.size * k) for k in range(n))
+        return BeaconsMsg(f[0], f[1], f[2], obs)
+    if t == MsgType.SLAM_ESTIMATE:
+        if len(data) < s.size:
+            raise LengthError(f"SlamEstimateMsg: {len(data)} bytes, at least {s.size}")
+        f = s.unpack_from(data)[5:]
+        m, k = f[4], f[5]
+        if m > MAX_BEACONS or k > MAX_PLAN_STEPS:
+            raise CountError(f"SlamEstimateMsg: {m} beacons and {k} planned steps, at most {MAX_BEACONS} and {MAX_PLAN_STEPS}")
+        n = 3 + 2 * m
+        _exact(cls, data, s.size + 2 * m + 8 * (n + _upper_size(n) + k))
+        _flags(cls, f[6], FLAG_HAS_OBJECTIVE)
+        tail = struct.unpack_from(f"<{m}H{n + _upper_size(n) + k}d", data, s.size)
+        ids, vals = tail[:m], tail[m:]
+        return SlamEstimateMsg(f[0], f[1], f[2], f[3], ids, vals[:n], vals[n:n + _upper_size(n)], vals[n + _upper_size(n):],
+                               f[7] if f[6] & FLAG_HAS_OBJECTIVE else None, f[8], f[9:12])
     _exact(cls, data, s.size)
     f = s.unpack(data)[5:]
     if t == MsgType.MEASUREMENT:
@@ -981,7 +1174,7 @@ __all__ = [
     "MAGIC", "PROTOCOL_VERSION", "MAX_ROBOTS", "MAX_GYRO_SAMPLES", "NO_ROBOT", "HEADER", "HEADER_SIZE",
     "MsgType", "Role", "HaltReason", "ShutdownReason", "ClockMode", "Header", "Message",
     "SensorMsg", "MeasurementMsg", "CommandMsg", "StateMsg", "TelemetryMsg", "TruthMsg", "GoalMsg",
-    "CoverageMapMsg", "MAX_MAP_CELLS", "TrackMsg",
+    "CoverageMapMsg", "MAX_MAP_CELLS", "TrackMsg", "BeaconsMsg", "SlamEstimateMsg", "MAX_BEACONS", "MAX_PLAN_STEPS",
     "HelloMsg", "StartMsg", "TickDoneMsg", "ShutdownMsg", "MESSAGE_CLASSES", "MocapPacket",
     "covariance_upper", "covariance_matrix", "decode", "decode_with_header", "decode_header",
     "decode_datagram", "decode_mocap", "encode_mocap", "is_project_datagram", "ProtocolError",

@@ -26,6 +26,7 @@ import numpy as np
 
 from testbed.protocol.codec import (
     NO_ROBOT,
+    BeaconsMsg,
     ClockMode,
     CommandMsg,
     CoverageMapMsg,
@@ -37,6 +38,7 @@ from testbed.protocol.codec import (
     SensorMsg,
     ShutdownMsg,
     ShutdownReason,
+    SlamEstimateMsg,
     StartMsg,
     StateMsg,
     TelemetryMsg,
@@ -67,6 +69,8 @@ def forged_messages(rng: np.random.Generator, n_robots: int, tick: int = 0) -> l
         GoalMsg(r, tick / 100, 50.0, -50.0),
         CoverageMapMsg.from_levels(r, tick, tick / 100, 40.0, np.full((4, 4), 255, dtype=np.uint8)),
         TrackMsg(0, 1, tick, tick / 100, 9.0, 9.0, 0.0, 0.0, (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 1.0), 0.0),
+        BeaconsMsg(r, tick, tick / 100, ((0, 0.01, 3.0), (1, 50.0, -3.0))),
+        SlamEstimateMsg(r, tick, tick / 100, 0, (), (9.0, 9.0, 0.0), (1.0, 0.0, 0.0, 1.0, 0.0, 1.0), (3.0,)),
         HelloMsg(Role.AGENT, r, 1), StartMsg(int(rng.integers(2**32)), ClockMode.REALTIME, n_robots, 0, 0.0, 1.0, 1.0, 1.0, 0.01),
         TickDoneMsg(Role.MOCAP, NO_ROBOT, tick + 5), ShutdownMsg(ShutdownReason.ERROR, tick),
         ShutdownMsg(ShutdownReason.END_OF_RUN, tick), CommandMsg(r, tick, 0.0, 0.0, halt_reason=HaltReason.ERROR),
@@ -102,7 +106,7 @@ def hostile_datagrams(rng: np.random.Generator, n: int, n_robots: int, captured:
             if kind == "wrong_version":
                 struct.pack_into("<H", base, 4, int(rng.integers(2, 65536)))
             elif kind == "wrong_type":
-                base[6] = int(rng.choice([0, 10, 15, 20, 255]))
+                base[6] = int(rng.choice([0, 12, 15, 20, 255]))
             else:
                 base[7] = int(rng.integers(1, 256))
             yield bytes(base)

@@ -55,6 +55,17 @@ With tracking enabled, from the fusion centre's TRACK and GOAL datagrams (once p
   plots/tracking/nees              e^T P_pp^-1 e (2 degrees of freedom), with /expected (2) and
                                    /band_low, /band_high (the 95 % interval of one sample)
   plots/tracking/distance/<id>     true sensor-target distance [m]; /rho (or /rho_<id>) the minimum
+With slam enabled, from the SLAM robot's SLAM_ESTIMATE datagrams (once per mission step):
+  world/slam/beacons               the true beacons: posts (static), labelled
+  world/slam/estimate/beacons      the estimated beacons, with /ellipses their 3-sigma ellipses
+  world/slam/estimate_trail        the estimated robot path (one segment per step)
+  world/slam/dead_reckoning_trail  the same odometry's dead-reckoning path
+  world/slam/plan                  the planned horizon: the path the plan's turn rates lead to
+  plots/slam/trace_per_state       tr(P)/M, with /planned the plan's prediction at its horizon's end
+  plots/slam/trace_log10           their decimal logarithms
+  plots/slam/error/{slam,dead_reckoning}  robot position error [m]; plots/slam/beacon_rms_error [m]
+  plots/slam/nees_per_state        NEES / M (expected 1), with /expected
+  plots/slam/plan_time_ms          the planner's wall time per step [ms]
 Reference lines (levels, rho, NEES) are logged every `duration_s / REF_MARKS` of sim time, with
 markers, so that they read as styled lines distinct from the data.
 """
@@ -79,6 +90,7 @@ _PAIR_PALETTE = np.array([[255, 215, 0], [0, 206, 209], [255, 105, 180], [173, 2
 ESTIMATE_COLOR = [255, 0, 255]          # the tracking estimate: its point, ellipse, error, trace
 PLANNED_COLOR = [255, 200, 0]           # the planner's predicted trace
 OBSTACLE_COLOR = [150, 150, 150]
+BEACON_COLOR = [255, 215, 0]            # SLAM beacons (the posts)
 #                 name: (colour, width, marker, what it is)
 LEVELS = {"r": ([255, 255, 255], 2.0, "cross", "safety"),
           "R": ([190, 190, 190], 1.5, "diamond", "detection"),
@@ -177,6 +189,8 @@ class Recorder:
         trails = [f"/world/trajectories/{rid}" for rid in self.ids]
         if self.scn.tracking.enabled:
             trails.append("/world/tracking/estimate_trail")
+        if self.scn.slam.enabled:
+            trails += ["/world/slam/estimate_trail", "/world/slam/dead_reckoning_trail"]
         return rrb.Spatial3DView(
             origin="/world", name=name,
             contents=["+ $origin/**", *[f"- /world/trajectories/{rid}/path" for rid in self.ids],
@@ -245,6 +259,20 @@ class Recorder:
                     self._plot("plots/tracking/distance", "Sensor-target distance [m] and \u03c1"),
                 ),
                 column_shares=[3, 2], name="Tracking",
+            )
+        elif self.scn.slam.enabled:
+            # The robots' own 3-sigma pose ellipses are left out: the ellipses here are the beacons'.
+            main = rrb.Horizontal(
+                self._arena_view("True path, SLAM estimate (dashed: dead reckoning), beacons (3-sigma), plan",
+                                 exclude=[f"/world/estimates/{rid}/ellipse" for rid in self.ids]),
+                rrb.Vertical(
+                    self._plot("plots/slam/trace_log10", "log10 tr(P)/M: estimate and plan"),
+                    self._plot("plots/slam/error", "Robot position error [m]: SLAM and dead reckoning"),
+                    self._plot("plots/slam/beacon_rms_error", "Beacon RMS error [m]"),
+                    self._plot("plots/slam/nees_per_state", "NEES / M (expected 1)", y_range=[0.0, 4.0]),
+                    self._plot("plots/slam/plan_time_ms", "Planning time per step [ms]"),
+                ),
+                column_shares=[3, 2], name="SLAM",
             )
         else:
             main = rrb.Horizontal(
@@ -317,6 +345,8 @@ class Recorder:
             self._static_coverage()
         if self.scn.tracking.enabled:
             self._static_tracking()
+        if self.scn.slam.enabled:
+            self._static_slam()
 
     def _reference(self, entity: str, value: float, color, name: str, width: float = 1.5, marker: str = "circle") -> None:
         """A horizontal reference line: styled here, logged along the run by `_log_refs`."""
@@ -401,6 +431,31 @@ class Recorder:
             rho = rhos.pop()
             self._reference("plots/tracking/distance/rho", rho, [255, 255, 255], f"\u03c1 = {rho:g} m", 1.5, "cross")
 
+    def _static_slam(self) -> None:
+        rec, sl = self.rec, self.scn.slam
+        b = np.array([x.position_m for x in sl.beacons], dtype=float).reshape(-1, 2)
+        if len(b):
+            rec.log("world/slam/beacons", rr.Cylinders3D(
+                lengths=[0.4] * len(b), radii=[0.03] * len(b), centers=[[x, y, 0.2] for x, y in b],
+                colors=[BEACON_COLOR] * len(b), labels=[x.id for x in sl.beacons], fill_mode="solid"), static=True)
+        rec.log("world/slam/estimate/beacons", rr.Points3D.from_fields(colors=[ESTIMATE_COLOR], radii=[0.035]), static=True)
+        rec.log("world/slam/estimate/beacons/ellipses", rr.Ellipsoids3D.from_fields(
+            colors=[ESTIMATE_COLOR], fill_mode="majorwireframe", line_radii=[0.005]), static=True)
+        rec.log("world/slam/estimate_trail", rr.LineStrips3D.from_fields(colors=[ESTIMATE_COLOR], radii=[0.006]), static=True)
+        rec.log("world/slam/dead_reckoning_trail", rr.LineStrips3D.from_fields(colors=[[150, 150, 150]], radii=[0.004]),
+                static=True)
+        rec.log("world/slam/plan", rr.LineStrips3D.from_fields(colors=[PLANNED_COLOR], radii=[0.01]), static=True)
+        for name, color, label in (("trace_per_state", ESTIMATE_COLOR, "tr(P)/M"), ("trace_log10", ESTIMATE_COLOR, "log10 tr(P)/M"),
+                                   ("error/slam", ESTIMATE_COLOR, "SLAM"), ("error/dead_reckoning", [150, 150, 150], "dead reckoning"),
+                                   ("beacon_rms_error", ESTIMATE_COLOR, "beacons"), ("nees_per_state", ESTIMATE_COLOR, "NEES / M"),
+                                   ("plan_time_ms", PLANNED_COLOR, "planning")):
+            rec.log(f"plots/slam/{name}", rr.SeriesLines(colors=[color], names=[label], widths=[1.5]), static=True)
+        for name in ("trace_per_state/planned", "trace_log10/planned"):
+            rec.log(f"plots/slam/{name}", rr.SeriesLines(colors=[PLANNED_COLOR], names=["planned"], widths=[1.0]),
+                    rr.SeriesPoints(colors=[PLANNED_COLOR], names=["planned"], markers=["circle"], marker_sizes=[2.0]),
+                    static=True)
+        self._reference("plots/slam/nees_per_state/expected", 1.0, [255, 255, 255], "expected = 1", 2.0, "cross")
+
     def _log_refs(self, t_s: float, force: bool = False) -> None:
         """The reference lines at t_s, every _ref_step of sim time (and at the end)."""
         if not self._refs or not (force or t_s >= self._ref_next):
@@ -473,6 +528,46 @@ class Recorder:
             rec.log(f"plots/tracking/{name}", rr.Scalars(v))
         for rid, d in sensor_distances.items():
             rec.log(f"plots/tracking/distance/{rid}", rr.Scalars(d))
+        self._log_refs(t_s)
+
+    def add_slam(self, t_s: float, mean: np.ndarray, P: np.ndarray, beacon_ids, dead_reckoning: np.ndarray,
+                 plan: np.ndarray, row: dict) -> None:
+        """One SLAM_ESTIMATE (once per step: logged directly): mean (3 + 2m,), joint covariance P,
+        the dead-reckoning pose (3,), the planned path (K + 1, 3) and its scored figures."""
+        rec = self.rec
+        rec.set_time(TIMELINE, duration=t_s)
+        m = len(beacon_ids)
+        if m:
+            xy = mean[3:].reshape(-1, 2)
+            covs = np.array([P[3 + 2 * k:5 + 2 * k, 3 + 2 * k:5 + 2 * k] for k in range(m)])
+            xyz = np.column_stack([xy, np.full(m, 0.02)])
+            half, quat = sigma3_ellipsoids(covs)
+            rec.log("world/slam/estimate/beacons", rr.Points3D(xyz))
+            rec.log("world/slam/estimate/beacons/ellipses", rr.Ellipsoids3D(centers=xyz, half_sizes=half, quaternions=quat))
+        est = np.array([mean[0], mean[1], 0.15])
+        dr = np.array([dead_reckoning[0], dead_reckoning[1], 0.14])
+        for ent, attr, point in (("world/slam/estimate_trail", "_slam_last_est", est),
+                                 ("world/slam/dead_reckoning_trail", "_slam_last_dr", dr)):
+            last = getattr(self, attr, None)
+            if last is not None:
+                rec.log(ent, rr.LineStrips3D([[last, point]]))
+            setattr(self, attr, point)
+        if len(plan) > 1:
+            rec.log("world/slam/plan", rr.LineStrips3D([np.column_stack([plan[:, 0], plan[:, 1], np.full(len(plan), 0.16)])]))
+        else:
+            rec.log("world/slam/plan", rr.Clear(recursive=False))
+        tr = row["trace_per_state"]
+        values = [("trace_per_state", tr), ("trace_log10", math.log10(max(tr, 1e-12))), ("error/slam", row["robot_error_m"]),
+                  ("error/dead_reckoning", row["dead_reckoning_error_m"]), ("nees_per_state", row["nees"] / row["dof"])]
+        if row["beacon_rms_error_m"] is not None:
+            values.append(("beacon_rms_error", row["beacon_rms_error_m"]))
+        if row["objective"] is not None:
+            values += [("trace_per_state/planned", row["objective"]),
+                       ("trace_log10/planned", math.log10(max(row["objective"], 1e-12)))]
+        if row["planned_steps"]:
+            values.append(("plan_time_ms", 1e3 * row["plan_time_s"]))
+        for name, v in values:
+            rec.log(f"plots/slam/{name}", rr.Scalars(v))
         self._log_refs(t_s)
 
     def add_goal(self, t_s: float, rid: str, index: int, goal_xy: tuple[float, float]) -> None:

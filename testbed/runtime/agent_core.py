@@ -17,8 +17,8 @@ import numpy as np
 from ..control.base import Pose
 from ..estimation.fusion import AgentEstimator, FusionConfig
 from ..mocap.frames import MocapTransform
-from ..protocol.codec import (MAX_MAP_CELLS, CommandMsg, CoverageMapMsg, GoalMsg, HaltReason, MeasurementMsg,
-                              StateMsg, TelemetryMsg, TrackMsg, covariance_upper)
+from ..protocol.codec import (MAX_MAP_CELLS, BeaconsMsg, CommandMsg, CoverageMapMsg, GoalMsg, HaltReason, MeasurementMsg,
+                              SlamEstimateMsg, StateMsg, TelemetryMsg, TrackMsg, covariance_upper)
 
 
 class AgentCore:
@@ -181,3 +181,72 @@ class AgentCore:
         arena = self.transform.to_arena(np.asarray(own, dtype=float))
         if self.est.add_mocap(t, arena):
             self.mocap_pose = arena
+
+
+class SlamAgentCore(AgentCore):
+    """The SLAM robot's agent: EKF-SLAM on its own odometry and the BEACONS datagrams, no mocap.
+
+    slam: a ``testbed.slam.onboard.OnboardSlam``; schedule: the mission's ``SlamSchedule``;
+    controller: a ``SlamController``. Per SENSOR(k): odometry prediction to t_k; the BEACONS of
+    ticks <= k (the simulator sends BEACONS(k) before SENSOR(k) on the same socket, so it is here)
+    update the estimate, and each is answered, after planning, with a SLAM_ESTIMATE in ``outbox``;
+    the controller follows the plan on the SLAM estimate. Mocap packets are not used (counted in
+    ``mocap_ignored``): mocap only scores the run, on the simulator's side. The robot stands still
+    while the gyro is calibrated and until the mission's first step; it stops after the last.
+    """
+
+    def __init__(self, robot_index: int, fusion: FusionConfig, controller, transform: MocapTransform, slam, schedule,
+                 lockstep: bool = True):
+        super().__init__(robot_index, fusion, controller, transform, lockstep=lockstep)
+        self.slam, self.schedule = slam, schedule
+        self.pending_beacons: list[BeaconsMsg] = []
+        self.mocap_ignored = 0
+        self.unscheduled_beacons = 0   # BEACONS whose tick is no mission step, or came while calibrating
+
+    def on_mocap(self, packet) -> None:
+        self.mocap_ignored += 1
+
+    def on_beacons(self, msg: BeaconsMsg) -> None:
+        if msg.robot_index == self.index:
+            self.pending_beacons.append(msg)
+
+    def on_sensor(self, msg) -> tuple[CommandMsg, StateMsg, TelemetryMsg]:
+        t = msg.time_s
+        slam = self.slam
+        slam.add_odometry(t, msg.left_counts, msg.right_counts, list(msg.gyro_radps))
+        due = sorted((b for b in self.pending_beacons if b.tick <= msg.tick), key=lambda b: b.tick)
+        self.pending_beacons = [b for b in self.pending_beacons if b.tick > msg.tick]
+        self.outbox = []
+        for b in due:
+            step = self.schedule.step_at(b.tick)
+            if step is None or slam.calibrating:
+                self.unscheduled_beacons += 1
+                continue
+            est = slam.add_beacons(b.observations)
+            left = self.schedule.steps_left(step)
+            decision = slam.plan(left) if left > 0 else None
+            if decision is None:
+                self.controller.stop()
+            else:
+                self.controller.set_plan(t, float(est.pose[2]), decision.turn_rate_radps, slam.model.speed_mps)
+            plan = decision.plan if decision else None
+            self.outbox.append(SlamEstimateMsg(
+                self.index, b.tick, b.time_s, step, est.beacon_ids, tuple(est.mean.tolist()),
+                SlamEstimateMsg.upper(est.cov), plan.turn_rates_radps if plan else (),
+                plan.objective if plan is not None and plan.objective is not None else None,
+                decision.plan_time_s if decision else 0.0, tuple(float(v) for v in slam.dead_reckoning)))
+        reason = HaltReason.CALIBRATING if slam.calibrating else HaltReason.NONE
+        self.halt_reason = reason
+        est = slam.estimate
+        x, y, yaw = (float(v) for v in est.pose)
+        if reason == HaltReason.NONE:
+            cmd = self.controller.compute(t, Pose(x, y, yaw), {})
+            v, w = float(cmd.v_mps), float(cmd.omega_radps)
+        else:
+            v, w = 0.0, 0.0
+        cov = covariance_upper(est.cov[:3, :3])
+        command = CommandMsg(self.index, msg.tick, v, w, halt_reason=reason)
+        state = StateMsg(self.index, t, x, y, yaw, cov, calibrating=slam.calibrating, halted=reason != HaltReason.NONE)
+        telemetry = TelemetryMsg(self.index, msg.tick, t, x, y, yaw, cov, np.nan, np.nan, np.nan, v, w,
+                                 deadline_misses=self.deadline_misses, halt_reason=reason, calibrating=slam.calibrating)
+        return command, state, telemetry

@@ -16,12 +16,12 @@ import numpy as np
 
 from ..control.registry import create
 from ..mocap.packet import MocapPacket
-from ..protocol.codec import (CommandMsg, GoalMsg, HaltReason, HelloMsg, MeasurementMsg, Role, SensorMsg, ShutdownMsg, StartMsg,
-                              StateMsg)
+from ..protocol.codec import (BeaconsMsg, CommandMsg, GoalMsg, HaltReason, HelloMsg, MeasurementMsg, Role, SensorMsg, ShutdownMsg,
+                              StartMsg, StateMsg)
 from ..protocol.acceptance import Peer
 from ..transport.endpoints import read_run_info
 from ..transport.udp import Endpoint
-from .agent_core import AgentCore
+from .agent_core import AgentCore, SlamAgentCore
 from .counters import reporting_counters
 from .config import controller_params, fusion_config, mocap_transform, seeds
 from .run_signing import child_signing
@@ -52,8 +52,15 @@ def main(argv: list[str]) -> int:
         if index == scn.fusion_index:
             from .tracking_link import fusion_centre
             fc = fusion_centre(scn, np.random.default_rng(seeds(scn)["tracking"].spawn(1)[0]))
-    core = AgentCore(index, fusion_config(scn, robot), create(robot.agent.controller, controller_params(scn, index), rng),
-                     mocap_transform(scn), lockstep=scn.runtime.clock == "lockstep", fusion_centre=fc)
+    controller = create(robot.agent.controller, controller_params(scn, index), rng)
+    lockstep = scn.runtime.clock == "lockstep"
+    if robot.agent.controller == "slam":
+        from . import slam_link
+        core = SlamAgentCore(index, fusion_config(scn, robot), controller, mocap_transform(scn), slam_link.onboard(scn, index),
+                             slam_link.schedule(scn), lockstep=lockstep)
+    else:
+        core = AgentCore(index, fusion_config(scn, robot), controller, mocap_transform(scn), lockstep=lockstep,
+                         fusion_centre=fc)
     hz = scn.physics.control_hz
     share_every = max(1, round(hz / robot.agent.share_hz))
     telemetry_every = max(1, round(hz / scn.outputs.record_hz))
@@ -122,6 +129,8 @@ def main(argv: list[str]) -> int:
                     core.on_measurement(msg)
                 elif isinstance(msg, GoalMsg):
                     core.on_goal(msg)
+                elif isinstance(msg, BeaconsMsg) and isinstance(core, SlamAgentCore):
+                    core.on_beacons(msg)
                 elif isinstance(msg, MocapPacket):
                     core.on_mocap(msg)
 

@@ -65,8 +65,9 @@ def seeds(scn) -> dict[str, np.random.SeedSequence]:
     """Independent seed streams per process, all derived from the scenario seed."""
     root = np.random.SeedSequence(scn.seed)
     # Appending a stream keeps the earlier ones: spawn's children depend only on their index.
-    sim, mocap, *agents, tracking = root.spawn(3 + len(scn.robots))
-    return {"sim": sim, "mocap": mocap, **{f"agent{i}": s for i, s in enumerate(agents)}, "tracking": tracking}
+    sim, mocap, *agents, tracking, slam = root.spawn(4 + len(scn.robots))
+    return {"sim": sim, "mocap": mocap, **{f"agent{i}": s for i, s in enumerate(agents)}, "tracking": tracking,
+            "slam": slam}
 
 
 def coverage_grid(scn):
@@ -83,6 +84,8 @@ def controller_params(scn, index: int) -> dict:
     params = dict(robot.agent.params)
     if scn.tracking.enabled and robot.role == "sensor":
         params["v_max_mps"] = robot.tracking.v_max_mps  # the planner's limit is the controller's
+    if robot.agent.controller == "slam":
+        params["context"] = {"k_heading_per_s": scn.slam.k_heading_per_s}
     if robot.agent.controller == "coverage":
         params["context"] = {
             "self_index": index, "robot_ids": [r.id for r in scn.robots],

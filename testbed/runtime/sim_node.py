@@ -15,6 +15,8 @@ realtime: the same messages, paced by a deadline loop at the control rate; comma
 tracking (tracking.enabled): every period, each sensor's MEASUREMENT(k) from the true poses goes
     to the fusion centre's agent (and the sensor's own) before SENSOR(k); its TRACK reports are
     scored against the truth here (error, NEES).
+slam (slam.enabled): every mission step, the SLAM robot's BEACONS(k) from its true pose go to its
+    agent before SENSOR(k); its SLAM_ESTIMATE reports are scored against the truth here.
 
 The recorder runs in this process too (its own UDP endpoint for the agents' reports): logging is batched,
 so it costs the loop little, and the recording shares the simulator's clock exactly.
@@ -39,7 +41,8 @@ from ..drive.script import make_drive
 from ..metrics import RunMetrics
 from ..runner import write_metrics
 from ..protocol.codec import (ClockMode, CommandMsg, HelloMsg, Role, SensorMsg, ShutdownMsg, ShutdownReason,
-                              StartMsg, TelemetryMsg, TickDoneMsg, CoverageMapMsg, GoalMsg, TrackMsg, TruthMsg, covariance_matrix, MAX_GYRO_SAMPLES)
+                              StartMsg, TelemetryMsg, TickDoneMsg, CoverageMapMsg, GoalMsg, SlamEstimateMsg, TrackMsg, TruthMsg,
+                              covariance_matrix, MAX_GYRO_SAMPLES)
 from ..scenario import Scenario, dump_scenario
 from ..sim.simulator import Simulator
 from ..tick_loop import Participant, RecordingMonitor, SafetyMonitor, ScriptedDrives, run_ticks
@@ -138,6 +141,7 @@ class _Run:
         self._inbox: list = []        # COMMANDs received, not yet given to the firmware
         self.stale_commands = 0
         self.tracking = None          # TrackingMetrics of a tracking run
+        self.slam = None              # the _SlamParticipant of a SLAM run
         self.fusion_addr = None       # the fusion centre's address (tracking)
         self.start_msg = None         # sent again to a process whose HELLO comes after it
 
@@ -224,6 +228,9 @@ class _Run:
             tracking = _TrackingParticipant(self, recorder)
             self.tracking = tracking.metrics
             participants.append(tracking)
+        if scn.slam.enabled:
+            self.slam = _SlamParticipant(self, recorder)
+            participants.append(self.slam)
         if monitor is not None:
             participants.append(_CoverageParticipant(self, monitor, recorder))
         if recorder:
@@ -408,6 +415,10 @@ class _Run:
                 if scored and recorder:
                     dist = dict(zip(self.tracking.sensor_ids, np.hypot(*(sensor_xy - truth[m.target_index, :2]).T).tolist()))
                     recorder.add_track(m.time_s, np.array([m.x_m, m.y_m]), P, *scored, m.objective_m2, dist)
+                continue
+            if type(m) is SlamEstimateMsg:
+                if self.slam is None or not self.slam.score(m):
+                    self.rec_ep.discard()
                 continue
             if type(m) is GoalMsg:
                 if recorder:
@@ -617,6 +628,61 @@ class _TrackingParticipant(Participant):
             from ..recording.tracking_summary import write_tracking_summary
             write_tracking_summary(self.run.out / "summary.png", self.metrics, rho,
                                    f"{scn.name}: final error {result['tracking']['final_error_m']:.3f} m")
+
+
+class _SlamParticipant(Participant):
+    """Active SLAM: each mission step's BEACONS from the SLAM robot's true pose (a source, sent
+    before SENSOR(k) on the same socket, so the agent has them when it handles SENSOR(k)); the
+    agent's SLAM_ESTIMATE reports scored against the truth (a monitor: metrics.json's ``slam``,
+    the recording, summary.png)."""
+
+    def __init__(self, run: _Run, recorder):
+        from ..slam.scoring import SlamScore
+        from . import slam_link
+        scn = run.scn
+        self.run, self.recorder = run, recorder
+        self.source = slam_link.BeaconSource(scn, np.random.default_rng(seeds(scn)["slam"]))
+        self.robot = scn.slam_index
+        self.addr = run.agent_addr.get(self.robot)
+        self.scorer = SlamScore(slam_link.beacons_xy(scn), [b.id for b in scn.slam.beacons])
+        self.model = slam_link.planning_model(scn)
+        self.true_path: list[np.ndarray] = []
+        self.sent = 0
+
+    def before_physics(self, k, t_s, truth) -> None:
+        msg = self.source.measure(k, t_s, truth)
+        if msg is not None and self.addr is not None:
+            self.run.ep.send(msg, self.addr)
+            self.sent += 1
+
+    def after_physics(self, st) -> None:
+        if st.tick % 10 == 0:
+            self.true_path.append(st.pose[self.robot].copy())
+
+    def score(self, m: SlamEstimateMsg) -> bool:
+        """Score one report (False: of no use, e.g. another robot's or a broken covariance)."""
+        truth = self.run.truth_ring.get(m.tick)
+        if m.robot_index != self.robot or truth is None:
+            return False
+        P = m.matrix()
+        row = self.scorer.add(m.step, m.time_s, m.beacon_ids, m.mean, P, truth[self.robot], m.dead_reckoning,
+                              m.objective, m.plan_time_s, m.planned_turn_rates_radps)
+        if row is None:
+            return False
+        if self.recorder:
+            from ..slam.onboard import planned_path
+            plan = planned_path(np.asarray(m.mean[:3]), m.planned_turn_rates_radps, self.model.motion, self.model.speed_mps)
+            self.recorder.add_slam(m.time_s, np.asarray(m.mean), P, m.beacon_ids, np.asarray(m.dead_reckoning), plan, row)
+        return True
+
+    def finish(self, result: dict) -> None:
+        scn = self.run.scn
+        s = scn.slam
+        result["slam"] = {"planner": s.planner, "beacons": len(s.beacons), "beacon_datagrams_sent": self.sent,
+                          **self.scorer.summary()}
+        if self.scorer.rows:
+            from ..recording.slam_summary import write_slam_summary
+            write_slam_summary(self.run.out / "summary.png", self.scorer, np.array(self.true_path).reshape(-1, 3), scn)
 
 
 class _CoverageParticipant(Participant):

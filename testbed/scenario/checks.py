@@ -39,16 +39,17 @@ class Parts:
     coverage: object | None = None
     tracking: object | None = None
     outputs: object | None = None
+    slam: object | None = None
 
     @classmethod
     def of(cls, scn) -> "Parts":
         return cls(scn.duration_s, scn.physics, scn.arena, dict(enumerate(scn.robots)), dict(enumerate(scn.obstacles)),
-                   True, True, scn.runtime, scn.mocap, scn.coverage, scn.tracking, scn.outputs)
+                   True, True, scn.runtime, scn.mocap, scn.coverage, scn.tracking, scn.outputs, scn.slam)
 
 
 def problems(p: Parts) -> list[Problem]:
     out: list[Problem] = []
-    for check in (_ids, _timing, _per_robot, _placement, _mocap, _coverage_pairs, _tracking, _exposure):
+    for check in (_ids, _timing, _per_robot, _placement, _mocap, _coverage_pairs, _tracking, _slam, _exposure):
         out.extend(check(p))
     return out
 
@@ -199,6 +200,62 @@ def _tracking(p: Parts):
         ticks = tr.period_s * p.physics.control_hz
         if abs(ticks - round(ticks)) > 1e-9 or round(ticks) < 1:
             yield "tracking.period_s", f"{tr.period_s} s is not a whole number of control periods (1/{p.physics.control_hz} s)"
+
+
+#: The largest tree (|Gamma|^N0 sequences) a multistep decision may search: about a second.
+SLAM_MAX_SEQUENCES = 200_000
+
+
+def _slam(p: Parts):
+    sl = p.slam
+    if sl is None:
+        return
+    slam_robots = [k for k, r in sorted(p.robots.items()) if r.agent.controller == "slam"]
+    if not sl.enabled:
+        for k in slam_robots:
+            yield f"robots[{k}].agent.controller", "the slam controller needs slam.enabled: true (its beacons and planner)"
+        return
+    if p.all_robots and not slam_robots:
+        yield "slam", "no robot runs the slam controller (agent.controller: slam, drive: agent or external)"
+    for k in slam_robots[1:]:
+        yield f"robots[{k}].agent.controller", f"only one robot may run the slam controller (also robots[{slam_robots[0]}])"
+    for k in slam_robots[:1]:
+        r = p.robots[k]
+        if r.drive not in ("agent", "external"):
+            yield f"robots[{k}].drive", f"the SLAM robot needs drive agent or external, got {r.drive!r}"
+        if sl.speed_mps > r.model.firmware.v_max_mps:
+            yield "slam.speed_mps", (f"{sl.speed_mps} m/s is above the SLAM robot's firmware limit "
+                                     f"robots[{k}].model.firmware.v_max_mps ({r.model.firmware.v_max_mps} m/s)")
+    if not sl.beacons:
+        yield "slam.beacons", "expected at least one beacon"
+    seen: dict[str, int] = {}
+    for k, b in enumerate(sl.beacons):
+        if b.id in seen:
+            yield f"slam.beacons[{k}].id", f"duplicate id {b.id!r} (also slam.beacons[{seen[b.id]}])"
+        seen.setdefault(b.id, k)
+        if p.arena is not None:
+            w, h = p.arena.size_m
+            x, y = b.position_m
+            if not (0 <= x <= w and 0 <= y <= h):
+                yield f"slam.beacons[{k}].position_m", f"beacon {b.id!r} at {_xy(b.position_m)} is outside the arena [0, {w:g}] x [0, {h:g}] m"
+    if p.physics is None:
+        return
+    hz = p.physics.control_hz
+    ticks = sl.period_s * hz
+    if abs(ticks - round(ticks)) > 1e-9 or round(ticks) < 1:
+        yield "slam.period_s", f"{sl.period_s} s is not a whole number of control periods (1/{hz} s)"
+        return
+    if sl.planner != "multistep":
+        return
+    n0 = sl.horizon_steps
+    where = "slam.horizon_steps"
+    if n0 is None and p.duration_s is not None and slam_robots:
+        from ..slam.schedule import SlamSchedule
+        n0 = max(1, SlamSchedule.of(p.duration_s, p.robots[slam_robots[0]].agent.settle_s, sl.period_s, hz).steps)
+        where = "slam.horizon_steps (null: to the end of the run)"
+    if n0 is not None and len(sl.turn_rates_radps) ** n0 > SLAM_MAX_SEQUENCES:
+        yield where, (f"{len(sl.turn_rates_radps)} turn rates over {n0} steps are {len(sl.turn_rates_radps) ** n0} "
+                      f"sequences per decision, above {SLAM_MAX_SEQUENCES}: shorten the horizon")
 
 
 # ---------------------------------------------------------------- geometry

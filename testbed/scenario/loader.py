@@ -15,7 +15,7 @@ import yaml
 from pydantic import ValidationError
 
 from .checks import Parts, problems
-from .schema import (Arena, Coverage, Mocap, Obstacle, Outputs, Physics, Robot, Runtime, Scenario, Tracking,
+from .schema import (Arena, Coverage, Mocap, Obstacle, Outputs, Physics, Robot, Runtime, Scenario, Slam, Tracking,
                      deep_merge, describe_error, merge_robot_models)
 
 MAX_INCLUDE_DEPTH = 8
@@ -65,7 +65,7 @@ def _problems(exc: ValidationError) -> list[tuple[str, str]]:
 
 
 _SECTIONS = {"physics": Physics, "arena": Arena, "runtime": Runtime, "mocap": Mocap, "coverage": Coverage,
-             "tracking": Tracking, "outputs": Outputs}
+             "tracking": Tracking, "outputs": Outputs, "slam": Slam}
 
 
 def _valid_parts(data: dict) -> Parts:

@@ -219,7 +219,7 @@ class MocapGate(_Frozen):
 class Agent(_Frozen):
     """The controller process of a robot (drive: agent or external)."""
 
-    controller: Literal["waypoint", "idle", "coverage"] = Field("idle", description="Controller plug-in: 'waypoint' (PI go-to-point, thesis xy_control), 'coverage' (the thesis's safe coverage control with avoidance and proximity) or 'idle'.")
+    controller: Literal["waypoint", "idle", "coverage", "slam"] = Field("idle", description="Controller plug-in: 'waypoint' (PI go-to-point, thesis xy_control), 'coverage' (the thesis's safe coverage control with avoidance and proximity), 'slam' (active EKF-SLAM: the planner's turn rate at the slam block's speed; its parameters are the slam block's) or 'idle'.")
     params: dict = Field(default_factory=dict, description="Controller parameters. waypoint: exactly one of `waypoints` [[x, y], ...] [m] (with `cycle`) or `region` [x_min, x_max, y_min, y_max] [m] (random waypoints), plus gains (`v_max_mps`, `k_p_per_s`, ...). coverage: the coverage controller parameters (table below the scenario reference). Sensor robots of a tracking run: `goals: messages`.")
     host: str = Field("127.0.0.1", description="Address the agent listens on (for external: where the outside program listens).")
     port: int = Field(0, ge=0, le=65535, description="UDP port the agent listens on; 0 picks a free one (external agents need a fixed port).")
@@ -411,6 +411,65 @@ class Tracking(_Frozen):
         return _variances(v, 4, "[var_x, var_y, var_vx, var_vy] variances")
 
 
+class Beacon(_Frozen):
+    """A point beacon for active SLAM: a thin post in the world, seen by the SLAM robot's range-bearing sensor (visual only: it does not collide)."""
+
+    id: SafeName = Field(description="Unique beacon name, used in recordings and metrics (letters, digits, '_', '-', '.'); on the wire a beacon is its position in this list.")
+    position_m: tuple[float, float] = Field(description="Position [x, y] in the arena frame [m].")
+
+    @field_validator("position_m", mode="before")
+    @classmethod
+    def _pos(cls, v):
+        return tuple(_numbers(v, 2, "[x, y]"))
+
+
+class Slam(_Frozen):
+    """Active EKF-SLAM on the full stack (SPEC section 8): every period_s the simulator measures range and bearing to every beacon from the SLAM robot's true pose (BEACONS datagrams); its agent runs EKF-SLAM on its wheel odometry, gyro and those measurements (no mocap) and its planner picks the next turn rate."""
+
+    enabled: bool = Field(False, description="Measure the beacons and send them to the SLAM robot's agent (the robot whose agent.controller is slam); score its estimate and write summary.png.")
+    beacons: tuple[Beacon, ...] = Field((), description="The beacons (at most 32).")
+    sigma_range_m: PositiveFloat = Field(0.25, le=100, description="Range noise standard deviation [m]; much larger than the bearing's ('near bearing-only', as in the paper; 0.5 m in tools/reproduce_slam.py's world of twice the size).")
+    sigma_bearing_rad: PositiveFloat = Field(round(math.radians(1.0), 6), le=3.2, description="Bearing noise standard deviation [rad] (1 degree).")
+    max_range_m: float = Field(math.inf, gt=0, description="Beacons farther than this are not measured [m]; default unlimited (as in the paper).")
+    min_range_m: NonNegFloat = Field(0.5, le=100, description="Beacons closer than this are not measured [m]: the bearing's Jacobian grows as 1/r and breaks the EKF's linearisation right by a beacon (1 m in tools/reproduce_slam.py's world of twice the size).")
+    fov_rad: float = Field(2 * math.pi, gt=0, le=2 * math.pi + 1e-9, allow_inf_nan=False, description="Full width of the sensor's field of view, centred on the heading [rad]; default all around (as in the paper).")
+    period_s: PositiveFloat = Field(1.0, le=60, description="T [s]: the beacon measurement, EKF update and planning period; a whole number of control periods. The planner's step is one period.")
+    speed_mps: PositiveFloat = Field(0.25, le=5, description="v, the fixed forward speed [m/s] (at most the firmware's v_max_mps).")
+    planner: Literal["circle", "greedy", "multistep"] = Field("multistep", description="circle: fixed turn rate; greedy: one-step look-ahead; multistep: the paper's N-step look-ahead (shrinking horizon, receding horizon_steps).")
+    turn_rates_radps: tuple[float, ...] = Field((-0.3, 0.0, 0.3), description="The control set Gamma of turn rates [rad/s] the planners choose from (the paper's Ctr column: 3 with 3 beacons, 7 with 7); distinct.")
+    circle_turn_rate_radps: float = Field(0.125, ge=-3, le=3, allow_inf_nan=False, description="The circle planner's turn rate [rad/s] (radius speed_mps / this).")
+    horizon_steps: int | None = Field(6, ge=1, le=64, description="N0, the multistep planner's receding horizon [periods]; it shrinks over the last N0 periods of the run; null: always to the end of the run (the pure shrinking horizon N, for short runs only: |Gamma|^N sequences).")
+    sigma_speed_mps: PositiveFloat = Field(0.025, le=10, description="Odometry speed noise the filter and planner assume, per period T [m/s] (the filter's per-tick noise is scaled so that a period's variance is this one's).")
+    sigma_turn_rate_radps: PositiveFloat = Field(0.02, le=10, description="Odometry turn-rate noise the filter and planner assume, per period T [rad/s]; it covers the gyro's white noise and the bias left after its calibration.")
+    pose_var0: tuple[float, float, float] = Field((1e-4, 1e-4, 1e-5), description="Prior pose variances [m^2, m^2, rad^2] about the robot's known start pose (robots[].pose).")
+    k_heading_per_s: NonNegFloat = Field(2.0, le=100, description="Controller: turn rate per radian of heading error against the plan's heading (gamma t from the heading at the period's start) [1/s], on top of gamma itself, so the robot turns as planned although the firmware turns 85-94 % of a command.")
+
+    @field_validator("turn_rates_radps", mode="before")
+    @classmethod
+    def _rates(cls, v):
+        if not isinstance(v, (list, tuple)) or not v:
+            raise ValueError(f"expected a non-empty list of turn rates, got {v!r}")
+        vals = _numbers(v, len(v), "a list of turn rates")
+        if len(set(vals)) != len(vals):
+            raise ValueError(f"expected distinct turn rates, got {vals}")
+        if any(abs(x) > 3.0 for x in vals):
+            raise ValueError(f"expected turn rates within [-3, 3] rad/s, got {vals}")
+        return tuple(vals)
+
+    @field_validator("pose_var0", mode="before")
+    @classmethod
+    def _var0(cls, v):
+        return _variances(v, 3, "[var_x, var_y, var_yaw] variances")
+
+    @model_validator(mode="after")
+    def _ranges(self):
+        if self.min_range_m >= self.max_range_m:
+            raise ValueError(f"min_range_m ({self.min_range_m}) must be below max_range_m ({self.max_range_m})")
+        if len(self.beacons) > 32:
+            raise ValueError(f"at most 32 beacons, got {len(self.beacons)}")
+        return self
+
+
 class ScriptSegment(_Frozen):
     """One open-loop segment: hold (v, omega) for duration_s."""
 
@@ -479,6 +538,7 @@ class Scenario(_Frozen):
     mocap: Mocap = Mocap()
     coverage: Coverage = Coverage()
     tracking: Tracking = Tracking()
+    slam: Slam = Slam()
     outputs: Outputs = Outputs()
 
     @model_validator(mode="before")
@@ -514,6 +574,11 @@ class Scenario(_Frozen):
         """Index of the fusion centre's robot (tracking enabled)."""
         s = self.sensor_indices
         return next((k for k in s if self.robots[k].id == self.tracking.fusion), s[0])
+
+    @property
+    def slam_index(self) -> int:
+        """Index of the SLAM robot (slam enabled): the one whose agent runs the slam controller."""
+        return next(k for k, r in enumerate(self.robots) if r.agent.controller == "slam")
 
     @property
     def distributed(self) -> bool:

@@ -10,7 +10,7 @@ import contextlib
 import math
 import os
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +21,8 @@ ASSETS = Path(__file__).resolve().parents[2] / "assets" / "urdf"
 URDF_FILES = {"robot": ASSETS / "robot.urdf", "target": ASSETS / "target.urdf"}
 OBSTACLE_URDF = ASSETS / "obstacle_cylinder.urdf"
 OBSTACLE_URDF_RADIUS_M = 0.10
+BEACON_POST_RADIUS_M = 0.02   # a SLAM beacon's post: thin and 0.4 m tall
+BEACON_POST_HEIGHT_M = 0.4
 WHEEL_JOINTS = ("wheel_front_left_joint", "wheel_rear_left_joint", "wheel_front_right_joint", "wheel_rear_right_joint")
 
 
@@ -67,6 +69,7 @@ class World:
     wheel_joints: list[list[int]]  # per robot: joint indices in WHEEL_JOINTS order
     geometry: RobotGeometry
     body_names: dict[int, str]   # body id -> robot or obstacle id
+    beacons: list[int] = field(default_factory=list)  # SLAM beacon posts (visual only)
 
     def close(self) -> None:
         if p.isConnected(self.client):
@@ -122,7 +125,18 @@ def build_world(scn: Scenario) -> World:
 
     # Both URDFs share one drive train and chassis; the geometry is read from the first robot.
     geometry = read_geometry(robots[0], wheel_joints[0], cid)
-    return World(cid, ground, robots, obstacles, wheel_joints, geometry, names)
+    return World(cid, ground, robots, obstacles, wheel_joints, geometry, names, _beacon_posts(scn, cid))
+
+
+def _beacon_posts(scn: Scenario, cid: int) -> list[int]:
+    """The SLAM beacons as thin posts with no collision shape: a point beacon is a landmark to
+    measure, not an obstacle, and a robot that passes over one is not stopped by it."""
+    if not scn.slam.enabled:
+        return []
+    shape = p.createVisualShape(p.GEOM_CYLINDER, radius=BEACON_POST_RADIUS_M, length=BEACON_POST_HEIGHT_M,
+                                rgbaColor=[1.0, 0.85, 0.0, 1.0], physicsClientId=cid)
+    return [p.createMultiBody(0, -1, shape, [b.position_m[0], b.position_m[1], BEACON_POST_HEIGHT_M / 2],
+                              physicsClientId=cid) for b in scn.slam.beacons]
 
 
 def _joint_indices(body: int, cid: int) -> dict[str, int]:

@@ -1,0 +1,16 @@
+# multistep3.yaml with 7 beacons (the three and four more) and 7 turn rates, as the paper's
+# Table I pairs them; the receding horizon is 3 (7^3 = 343 sequences per decision).
+include: multistep3.yaml
+name: slam_multistep7
+description: Active EKF-SLAM, 7 beacons, multi-step look-ahead planner (receding horizon 3).
+slam:
+  beacons:
+    - {id: b1, position_m: [1.5, 3.75]}
+    - {id: b2, position_m: [4.25, 4.25]}
+    - {id: b3, position_m: [3.5, 2.0]}
+    - {id: b4, position_m: [1.0, 1.5]}
+    - {id: b5, position_m: [5.0, 2.5]}
+    - {id: b6, position_m: [2.5, 5.0]}
+    - {id: b7, position_m: [5.1, 5.1]}
+  turn_rates_radps: [-0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3]
+  horizon_steps: 3
