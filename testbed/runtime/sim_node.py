@@ -663,6 +663,7 @@ class _SlamParticipant(Participant):
         """Score one report (False: of no use, e.g. another robot's or a broken covariance)."""
         truth = self.run.truth_ring.get(m.tick)
         if m.robot_index != self.robot or truth is None:
+            self.scorer.rejected += 1
             return False
         P = m.matrix()
         row = self.scorer.add(m.step, m.time_s, m.beacon_ids, m.mean, P, truth[self.robot], m.dead_reckoning,

@@ -10,6 +10,7 @@ import pytest
 
 from testbed.protocol import (
     NO_ROBOT,
+    BeaconsMsg,
     CommandMsg,
     GoalMsg,
     HelloMsg,
@@ -18,6 +19,7 @@ from testbed.protocol import (
     SensorMsg,
     ShutdownMsg,
     ShutdownReason,
+    SlamEstimateMsg,
     StartMsg,
     ClockMode,
     StateMsg,
@@ -38,6 +40,10 @@ START = StartMsg(7, ClockMode.LOCKSTEP, 3, 0, 0.0, 100.0, 1000.0, 100.0, 1.0)
 
 def state(i):
     return StateMsg(i, 1.0, 0.0, 0.0, 0.0, COV, False, False)
+
+
+def slam_estimate(i):
+    return SlamEstimateMsg(i, 5, 0.05, 0, (), (1.0, 1.0, 0.0), (1e-4, 0.0, 0.0, 1e-4, 0.0, 1e-5))
 
 
 def mocap(receiver):
@@ -81,6 +87,14 @@ CASES = [
     (A1, SIM, TruthMsg(3, 0.03, ((1.0, 1.0, 0.0),) * 3), False),  # an agent takes no TRUTH
     (A1, A2, CommandMsg(2, 5, 0.1, 0.0), False),                 # nor a COMMAND
     (REC, A1, state(1), False),
+    (A1, SIM, BeaconsMsg(1, 5, 0.05, ((0, 1.0, 0.2),)), True),     # the SLAM robot's beacons
+    (A1, SIM, BeaconsMsg(2, 5, 0.05, ((0, 1.0, 0.2),)), False),    # another robot's
+    (A1, A2, BeaconsMsg(1, 5, 0.05, ((0, 1.0, 0.2),)), False),     # only the simulator measures
+    (REC, A1, slam_estimate(1), True),
+    (REC, A1, slam_estimate(2), False),                            # own index only
+    (REC, SIM, slam_estimate(1), False),
+    (SIM, A1, slam_estimate(1), False),                            # the simulator takes none
+    (A2, A1, slam_estimate(1), False),
 ]
 
 

@@ -11,6 +11,10 @@ import pytest
 from testbed.control.base import Command, Pose
 from testbed.protocol import (
     ERROR_KINDS,
+    MAX_BEACONS,
+    MAX_PLAN_STEPS,
+    BeaconsMsg,
+    SlamEstimateMsg,
     HEADER_SIZE,
     MAGIC,
     MAX_GYRO_SAMPLES,
@@ -79,6 +83,11 @@ SAMPLES = [
     StartMsg(2**32 - 1, ClockMode.REALTIME, MAX_ROBOTS, 10, 0.1, 50.0, 500.0, 120.0, 0.25),
     TickDoneMsg(Role.RECORDER, NO_ROBOT, 3),
     ShutdownMsg(ShutdownReason.TIMEOUT, 2**64 - 1),
+    BeaconsMsg(0, 0, 0.0),
+    BeaconsMsg(255, 2**64 - 1, 52.0, tuple((k, -0.1 * k, 3.0 - 0.2 * k) for k in range(MAX_BEACONS))),
+    SlamEstimateMsg(0, 200, 2.0, 0, (), (1.0, 2.0, 0.5), (1e-4, 0.0, 0.0, 1e-4, 0.0, 1e-5)),
+    SlamEstimateMsg(3, 5200, 52.0, 50, (6, 0, 2), tuple(np.arange(9.0)), SlamEstimateMsg.upper(np.eye(9) * 0.01),
+                    tuple(np.linspace(-0.3, 0.3, MAX_PLAN_STEPS)), 0.002, 0.35, (3.0, 1.0, -3.1)),
 ]
 
 
@@ -352,3 +361,78 @@ def test_track_matrix_round_trip():
     np.testing.assert_array_equal(m.matrix(), P)
     with pytest.raises(FieldValueError):
         TrackMsg(0, 1, 1, 0.5, 0.0, 0.0, 0.0, 0.0, (0.0,) * 7 + (-1.0, 0.0, 0.0), 0.1)
+
+
+# ------------------------------------------------------------------ the SLAM datagrams
+
+
+def _slam(m=2, k=1, **kw):
+    n = 3 + 2 * m
+    P = np.eye(n) * 0.01
+    P[0, 3] = P[3, 0] = 0.002
+    return SlamEstimateMsg(0, 300, 3.0, 1, tuple(range(m)), tuple(np.arange(n, dtype=float)), SlamEstimateMsg.upper(P),
+                           (0.3,) * k, **kw)
+
+
+def test_slam_estimate_covariance_travels_whole_and_the_objective_is_optional():
+    m = _slam(objective=0.0025)
+    back = decode(m.encode())
+    P = back.matrix()
+    assert P.shape == (7, 7) and P[0, 3] == P[3, 0] == 0.002 and np.allclose(P, P.T)
+    assert back.objective == 0.0025
+    assert decode(_slam().encode()).objective is None
+    data = bytearray(_slam().encode())
+    data[39:47] = NAN  # objective absent (flag bit 0 clear): ignored
+    assert decode(bytes(data)).objective is None
+
+
+def test_reject_beacons_count_and_length():
+    data = BeaconsMsg(0, 1, 0.0, ((0, 1.0, 0.5),)).encode()
+    assert len(data) == 32 + 18
+    with pytest.raises(LengthError, match="BeaconsMsg: 49 bytes, expected 50"):
+        decode(data[:-1])
+    with pytest.raises(LengthError, match="BeaconsMsg: 20 bytes, at least 32"):
+        decode(data[:20])
+    with pytest.raises(CountError, match="33 beacons, at most 32"):
+        decode(_with(data, 30, "H", MAX_BEACONS + 1))
+    with pytest.raises(CountError, match="33 beacons, at most 32 allowed"):
+        BeaconsMsg(0, 1, 0.0, tuple((k, 1.0, 0.0) for k in range(33)))
+
+
+def test_reject_slam_estimate_count_and_length():
+    data = _slam().encode()
+    assert len(data) == 79 + 2 * 2 + 8 * (7 + 28 + 1)
+    with pytest.raises(LengthError, match=rf"SlamEstimateMsg: {len(data) - 8} bytes, expected {len(data)}"):
+        decode(data[:-8])
+    with pytest.raises(LengthError, match="SlamEstimateMsg: 50 bytes, at least 79"):
+        decode(data[:50])
+    with pytest.raises(CountError, match="33 beacons and 1 planned steps"):
+        decode(_with(data, 34, "H", MAX_BEACONS + 1))
+    with pytest.raises(CountError, match="2 beacons and 257 planned steps"):
+        decode(_with(data, 36, "H", MAX_PLAN_STEPS + 1))
+    with pytest.raises(CountError, match="257 values, at most 256"):
+        _slam(k=257)
+
+
+@pytest.mark.parametrize(("data", "match"), [
+    (BeaconsMsg(0, 1, 0.0, ((2, 1.0, 0.5), (3, 1.0, 0.5))).encode()[:32 + 18] + struct.pack("<Hdd", 2, 1.0, 0.5),
+     r"BeaconsMsg\.observations: expected distinct beacon indices"),
+    (_with(BeaconsMsg(0, 1, 0.0, ((2, 1.0, 0.5),)).encode(), 34, "d", math.inf), r"BeaconsMsg\.observations\[0\]: expected a finite"),
+    (_with(BeaconsMsg(0, 1, 0.0, ((2, 1.0, 0.5),)).encode(), 42, "d", math.nan), r"BeaconsMsg\.observations\[0\]: expected a finite"),
+    (_with(_slam().encode(), 79 + 2, "H", 0), r"SlamEstimateMsg\.beacon_ids: expected distinct"),
+    (_with(_slam().encode(), 38, "B", 2), r"SlamEstimateMsg: unknown flag bits 0x02"),
+    (_with(_with(_slam().encode(), 38, "B", 1), 39, "d", -1.0), r"SlamEstimateMsg\.objective: expected a finite number >= 0"),
+    (_with(_slam().encode(), 47, "d", -0.5), r"SlamEstimateMsg\.plan_time_s: expected a finite number >= 0"),
+    (_with(_slam().encode(), 55, "d", math.nan), r"SlamEstimateMsg\.dead_reckoning: expected finite numbers"),
+    (_with(_slam().encode(), 79 + 4 + 8 * 7, "d", -0.01), r"SlamEstimateMsg\.covariance: expected non-negative variances"),
+    (_with(_slam().encode(), 79 + 4 + 8 * 2, "d", math.inf), r"SlamEstimateMsg\.mean: expected finite numbers"),
+], ids=["beacon twice", "range inf", "bearing nan", "slam id twice", "slam flags", "objective < 0", "plan time < 0",
+        "dead reckoning nan", "variance < 0", "mean inf"])
+def test_reject_slam_values(data, match):
+    with pytest.raises(FieldValueError, match=match):
+        decode(data)
+
+
+def test_a_beacon_range_may_read_below_zero():
+    """Gaussian range noise is not clipped (docs/protocol.md 4.15): the filter sees what it models."""
+    assert decode(BeaconsMsg(0, 1, 0.0, ((0, -0.2, 0.1),)).encode()).observations == ((0, -0.2, 0.1),)

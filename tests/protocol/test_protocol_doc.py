@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from testbed.protocol import (
+    BeaconsMsg,
     ClockMode,
     CommandMsg,
     CoverageMapMsg,
@@ -25,6 +26,7 @@ from testbed.protocol import (
     SensorMsg,
     ShutdownMsg,
     ShutdownReason,
+    SlamEstimateMsg,
     StartMsg,
     StateMsg,
     TelemetryMsg,
@@ -60,6 +62,12 @@ EXAMPLES = {
     "TRACK": TrackMsg(target_index=0, observations=2, tick=50, time_s=25.0, x_m=1.5, y_m=2.0, vx_mps=0.1,
                       vy_mps=0.0, covariance=(0.01, 0.0, 0.0, 0.0, 0.01, 0.0, 0.0, 0.04, 0.0, 0.04),
                       objective_m2=0.015),
+    "BEACONS": BeaconsMsg(robot_index=0, tick=200, time_s=2.0, observations=((0, 2.5, 0.5), (2, 1.25, -1.0))),
+    "SLAM_ESTIMATE": SlamEstimateMsg(robot_index=0, tick=300, time_s=3.0, step=1, beacon_ids=(2,),
+                                     mean=(3.0, 1.0, 0.5, 3.5, 2.0),
+                                     covariance=(0.01, 0.0, 0.0, 0.0, 0.0, 0.01, 0.0, 0.0, 0.0, 0.001, 0.0, 0.0, 0.04, 0.0, 0.04),
+                                     planned_turn_rates_radps=(0.3, 0.0), objective=0.0025, plan_time_s=0.004,
+                                     dead_reckoning=(3.02, 0.98, 0.49)),
     "HELLO": HelloMsg(role=Role.AGENT, robot_index=1, listen_port=40125),
     "START": StartMsg(run_id=7, mode=ClockMode.LOCKSTEP, n_robots=3, first_tick=0, t0_s=0.0,
                       control_hz=100.0, physics_hz=1000.0, mocap_hz=100.0, tick_timeout_s=0.5),
