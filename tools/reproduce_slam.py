@@ -285,39 +285,25 @@ def plot_fig1(result: dict, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from testbed.recording.slam_summary import draw_path_and_beacons
+
     cells = list(result["cells"].values())
     fig, axes = plt.subplots(len(cells), 3, figsize=(13, 4.3 * len(cells)), squeeze=False)
-    t = np.linspace(0.0, 2.0 * np.pi, 80)
-    circle = np.stack([np.cos(t), np.sin(t)])
     titles = {"circle": "(a) circular path", "greedy": "(b) greedy planning", "multistep": "(c) multi-step (MPC) planning"}
     for row, cell in enumerate(cells):
         for col, name in enumerate(PLANNERS):
             ax = axes[row, col]
             ex = cell["example_run"][name]
-            truth = np.asarray(ex["true_poses"])
-            est = np.asarray(ex["est_poses"])
-            ax.plot(truth[:, 0], truth[:, 1], "-", lw=1.0, color="tab:blue", label="true path")
-            ax.plot(est[:, 0], est[:, 1], "--", lw=0.8, color="tab:orange", label="estimated")
-            true_b = np.asarray(ex["true_beacons_xy"])
-            ax.plot(true_b[:, 0], true_b[:, 1], "k*", ms=8, label="beacons")
-            for b, cov in zip(np.asarray(ex["beacons_xy"]), np.asarray(ex["beacon_covs"])):
-                w, v = np.linalg.eigh(cov)
-                ell = b[:, None] + 3.0 * (v @ np.diag(np.sqrt(np.maximum(w, 0.0))) @ circle)
-                ax.plot(ell[0], ell[1], "r-", lw=1.0)
+            draw_path_and_beacons(ax, ex["true_poses"], ex["est_poses"], ex["true_beacons_xy"], ex["beacons_xy"],
+                                  ex["beacon_covs"], legend=row == 0 and col == 0)
             r = cell["planners"][name]
             ax.set_title(
                 f"{titles[name]}, {cell['beacons']} beacons, {cell['steps']} steps\n"
                 f"final tr(P)/M = {r['final_trace_per_state_mean']:.4f} (mean of {cell['seeds']})",
                 fontsize=9,
             )
-            ax.set_aspect("equal")
             ax.set_xlim(-7, 7)
             ax.set_ylim(-7, 7)
-            ax.grid(True, alpha=0.3)
-            ax.set_xlabel("x [m]")
-            ax.set_ylabel("y [m]")
-            if row == 0 and col == 0:
-                ax.legend(fontsize=7, loc="upper left")
     fig.suptitle("Robot path and beacon 3-σ ellipses (ellipses are small; red), run 0 of each cell")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
