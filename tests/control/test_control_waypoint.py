@@ -89,7 +89,7 @@ def test_random_waypoint_robot_keeps_reaching_targets():
 
 def test_idle_and_registry():
     assert IdleController().compute(0.0, Pose(0, 0, 0), {}) == Command(0.0, 0.0)
-    assert registry.available() == ["coverage", "idle", "waypoint"]
+    assert registry.available() == ["coverage", "idle", "slam", "waypoint"]
     assert isinstance(registry.create("idle"), IdleController)
     c = registry.create("waypoint", {"waypoints": [[1.0, 1.0]], "v_max_mps": 0.2})
     assert isinstance(c, WaypointController) and c.gains.v_max_mps == 0.2
