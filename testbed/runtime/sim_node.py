@@ -141,7 +141,7 @@ class _Run:
         self._inbox: list = []        # COMMANDs received, not yet given to the firmware
         self.stale_commands = 0
         self.tracking = None          # TrackingMetrics of a tracking run
-        self.slam = None              # the _SlamParticipant of a SLAM run
+        self.slam = None              # the _SlamMonitor of a SLAM run (scores the reports)
         self.fusion_addr = None       # the fusion centre's address (tracking)
         self.start_msg = None         # sent again to a process whose HELLO comes after it
 
@@ -229,8 +229,9 @@ class _Run:
             self.tracking = tracking.metrics
             participants.append(tracking)
         if scn.slam.enabled:
-            self.slam = _SlamParticipant(self, recorder)
-            participants.append(self.slam)
+            beacons = _SlamBeacons(self)
+            self.slam = _SlamMonitor(self, recorder, beacons)
+            participants += [beacons, self.slam]
         if monitor is not None:
             participants.append(_CoverageParticipant(self, monitor, recorder))
         if recorder:
@@ -630,23 +631,16 @@ class _TrackingParticipant(Participant):
                                    f"{scn.name}: final error {result['tracking']['final_error_m']:.3f} m")
 
 
-class _SlamParticipant(Participant):
-    """Active SLAM: each mission step's BEACONS from the SLAM robot's true pose (a source, sent
-    before SENSOR(k) on the same socket, so the agent has them when it handles SENSOR(k)); the
-    agent's SLAM_ESTIMATE reports scored against the truth (a monitor: metrics.json's ``slam``,
-    the recording, summary.png)."""
+class _SlamBeacons(Participant):
+    """Active SLAM's source: at each mission step, the SLAM robot's BEACONS from its true pose,
+    sent before SENSOR(k) on the same socket, so the agent has them when it handles SENSOR(k)."""
 
-    def __init__(self, run: _Run, recorder):
-        from ..slam.scoring import SlamScore
+    def __init__(self, run: _Run):
         from . import slam_link
         scn = run.scn
-        self.run, self.recorder = run, recorder
+        self.run = run
         self.source = slam_link.BeaconSource(scn, np.random.default_rng(seeds(scn)["slam"]))
-        self.robot = scn.slam_index
-        self.addr = run.agent_addr.get(self.robot)
-        self.scorer = SlamScore(slam_link.beacons_xy(scn), [b.id for b in scn.slam.beacons])
-        self.model = slam_link.planning_model(scn)
-        self.true_path: list[np.ndarray] = []
+        self.addr = run.agent_addr.get(scn.slam_index)
         self.sent = 0
 
     def before_physics(self, k, t_s, truth) -> None:
@@ -655,12 +649,29 @@ class _SlamParticipant(Participant):
             self.run.ep.send(msg, self.addr)
             self.sent += 1
 
+
+class _SlamMonitor(Participant):
+    """Active SLAM's monitor: the SLAM robot's true path, and the agent's SLAM_ESTIMATE reports
+    (handed over by the run's report drain) scored against the truth; metrics.json's ``slam``, the
+    recording and summary.png."""
+
+    def __init__(self, run: _Run, recorder, beacons: _SlamBeacons):
+        from ..slam.scoring import SlamScore
+        from . import slam_link
+        scn = run.scn
+        self.run, self.recorder, self.beacons = run, recorder, beacons
+        self.robot = scn.slam_index
+        self.scorer = SlamScore(slam_link.beacons_xy(scn), [b.id for b in scn.slam.beacons])
+        self.model = slam_link.planning_model(scn)
+        self.true_path: list[np.ndarray] = []
+
     def after_physics(self, st) -> None:
         if st.tick % 10 == 0:
             self.true_path.append(st.pose[self.robot].copy())
 
     def score(self, m: SlamEstimateMsg) -> bool:
-        """Score one report (False: of no use, e.g. another robot's or a broken covariance)."""
+        """Score one report (False: of no use: another robot's, no truth kept for its tick, or a
+        covariance that is not positive definite; counted in ``reports_rejected``)."""
         truth = self.run.truth_ring.get(m.tick)
         if m.robot_index != self.robot or truth is None:
             self.scorer.rejected += 1
@@ -677,13 +688,12 @@ class _SlamParticipant(Participant):
         return True
 
     def finish(self, result: dict) -> None:
-        scn = self.run.scn
-        s = scn.slam
-        result["slam"] = {"planner": s.planner, "beacons": len(s.beacons), "beacon_datagrams_sent": self.sent,
+        s = self.run.scn.slam
+        result["slam"] = {"planner": s.planner, "beacons": len(s.beacons), "beacon_datagrams_sent": self.beacons.sent,
                           **self.scorer.summary()}
         if self.scorer.rows:
             from ..recording.slam_summary import write_slam_summary
-            write_slam_summary(self.run.out / "summary.png", self.scorer, np.array(self.true_path).reshape(-1, 3), scn)
+            write_slam_summary(self.run.out / "summary.png", self.scorer, np.array(self.true_path).reshape(-1, 3), self.run.scn)
 
 
 class _CoverageParticipant(Participant):
