@@ -5,12 +5,12 @@ name: slam_multistep7
 description: Active EKF-SLAM, 7 beacons, multi-step look-ahead planner (receding horizon 3).
 slam:
   beacons:
-    - {id: b1, position_m: [1.5, 3.75]}
-    - {id: b2, position_m: [4.25, 4.25]}
-    - {id: b3, position_m: [3.5, 2.0]}
-    - {id: b4, position_m: [1.0, 1.5]}
-    - {id: b5, position_m: [5.0, 2.5]}
-    - {id: b6, position_m: [2.5, 5.0]}
-    - {id: b7, position_m: [5.1, 5.1]}
-  turn_rates_radps: [-0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3]
+    - {id: b1, position_m: [2.5, 4.75]}
+    - {id: b2, position_m: [5.25, 5.25]}
+    - {id: b3, position_m: [4.5, 3.0]}
+    - {id: b4, position_m: [2.0, 2.5]}
+    - {id: b5, position_m: [6.0, 3.5]}
+    - {id: b6, position_m: [3.5, 6.0]}
+    - {id: b7, position_m: [6.1, 6.1]}
+  turn_rates_radps: [-0.15, -0.1, -0.05, 0.0, 0.05, 0.1, 0.15]
   horizon_steps: 3
