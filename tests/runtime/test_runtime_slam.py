@@ -129,9 +129,9 @@ def test_the_full_fifty_step_mission_and_a_repeatable_lockstep_run(launch, tmp_p
     assert m["robots"]["r0"]["agent"]["deadline_misses"] == 0
     assert s["robot_rms_error_m"] < s["dead_reckoning_rms_error_m"]
     assert s["nees_per_state_mean"] < 2.0 and s["nees_inside_99_fraction"] >= 0.9, s
-    # The robot stays inside the 6 m arena.
+    # The robot is still inside the 8 m arena.
     x, y, _ = m["final_poses"]["r0"]
-    assert 0.0 < x < 6.0 and 0.0 < y < 6.0
+    assert 0.0 < x < 8.0 and 0.0 < y < 8.0
     proc, out = launch(SLAM / "multistep3.yaml", "--duration", "6", out=tmp_path / "a")
     proc.communicate(timeout=300)
     proc, out2 = launch(SLAM / "multistep3.yaml", "--duration", "6", out=tmp_path / "b")
