@@ -25,6 +25,12 @@ _TRACKING = ("estimates", "tracks_rejected", "initial_error_m", "final_error_m",
              "steady_state_sigma_m.1", "final_trace_m2", "mean_nees", "nees_below_chi2_95_fraction",
              "inside_3sigma_fraction")
 
+_SLAM = ("planner", "beacons", "beacon_datagrams_sent", "steps", "reports", "reports_rejected", "final_time_s",
+         "beacons_mapped", "states", "final_trace_per_state", "robot_rms_error_m", "robot_final_error_m",
+         "robot_final_yaw_error_rad", "beacon_rms_error_m", "dead_reckoning_rms_error_m",
+         "dead_reckoning_final_error_m", "nees_mean", "nees_per_state_mean", "nees_inside_99_fraction",
+         "plan_time_per_step_s.mean", "plan_time_per_step_s.max", "plan_time_per_step_s.steps_planned")
+
 # Time series: name -> what it is (the README lists these).
 SERIES_DOC = {
     "series.robots.<id>.x_m": "true x [m], every control tick",
@@ -39,6 +45,9 @@ SERIES_DOC = {
     "series.coverage.error": "the coverage error e(t), every control tick (coverage enabled)",
     "series.tracking.error_m": "target position error of each TRACK estimate [m] (tracking enabled)",
     "series.tracking.nees": "NEES of each TRACK estimate (tracking enabled)",
+    "series.slam.robot_error_m": "SLAM robot position error of each estimate against the truth [m] (slam enabled)",
+    "series.slam.trace_per_state": "trace(P)/M of each SLAM estimate (slam enabled)",
+    "series.slam.nees_per_state": "NEES/M of each SLAM estimate (slam enabled; 1 is consistent)",
 }
 
 
@@ -69,6 +78,12 @@ def metric_paths(scn) -> set[str]:
         paths |= {f"tracking.{k}" for k in _TRACKING}
         sensors = [scn.robots[i].id for i in scn.sensor_indices]
         paths |= {f"tracking.{g}.{s}" for g in ("min_distance_to_target_m", "rho_m") for s in sensors}
+    if scn.distributed and scn.slam.enabled:
+        paths |= {f"slam.{k}" for k in _SLAM}
+        # Each beacon the robot mapped (one never seen has no entry).
+        for b in scn.slam.beacons:
+            for k in ("estimate_m", "true_m", "sigma_m"):
+                paths |= {f"slam.final_beacons.{b.id}.{k}", f"slam.final_beacons.{b.id}.{k}.0", f"slam.final_beacons.{b.id}.{k}.1"}
     return paths - _objects(paths)
 
 
@@ -90,6 +105,8 @@ def series_names(scn) -> set[str]:
         names.add("series.coverage.error")
     if scn.distributed and scn.tracking.enabled:
         names |= {"series.tracking.error_m", "series.tracking.nees"}
+    if scn.distributed and scn.slam.enabled:
+        names |= {"series.slam.robot_error_m", "series.slam.trace_per_state", "series.slam.nees_per_state"}
     return names
 
 

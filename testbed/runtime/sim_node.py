@@ -15,6 +15,8 @@ realtime: the same messages, paced by a deadline loop at the control rate; comma
 tracking (tracking.enabled): every period, each sensor's MEASUREMENT(k) from the true poses goes
     to the fusion centre's agent (and the sensor's own) before SENSOR(k); its TRACK reports are
     scored against the truth here (error, NEES).
+slam (slam.enabled): every mission step, the SLAM robot's BEACONS(k) from its true pose go to its
+    agent before SENSOR(k); its SLAM_ESTIMATE reports are scored against the truth here.
 
 The recorder runs in this process too (its own UDP endpoint for the agents' reports): logging is batched,
 so it costs the loop little, and the recording shares the simulator's clock exactly.
@@ -41,7 +43,8 @@ from ..expectations.series import RunSeries, SeriesMonitor
 from ..metrics import RunMetrics
 from ..runner import write_metrics
 from ..protocol.codec import (ClockMode, CommandMsg, HelloMsg, Role, SensorMsg, ShutdownMsg, ShutdownReason,
-                              StartMsg, TelemetryMsg, TickDoneMsg, CoverageMapMsg, GoalMsg, TrackMsg, TruthMsg, covariance_matrix, MAX_GYRO_SAMPLES)
+                              StartMsg, TelemetryMsg, TickDoneMsg, CoverageMapMsg, GoalMsg, SlamEstimateMsg, TrackMsg, TruthMsg,
+                              covariance_matrix, MAX_GYRO_SAMPLES)
 from ..scenario import Scenario, dump_scenario
 from ..sim.simulator import Simulator
 from ..tick_loop import Participant, RecordingMonitor, SafetyMonitor, ScriptedDrives, run_ticks
@@ -141,6 +144,7 @@ class _Run:
         self.stale_commands = 0
         self.tracking = None          # TrackingMetrics of a tracking run
         self.series = RunSeries(set())  # the time series the expectations read (set by execute)
+        self.slam = None              # the _SlamMonitor of a SLAM run (scores the reports)
         self.fusion_addr = None       # the fusion centre's address (tracking)
         self.start_msg = None         # sent again to a process whose HELLO comes after it
 
@@ -230,6 +234,10 @@ class _Run:
             tracking = _TrackingParticipant(self, recorder)
             self.tracking = tracking.metrics
             participants.append(tracking)
+        if scn.slam.enabled:
+            beacons = _SlamBeacons(self)
+            self.slam = _SlamMonitor(self, recorder, beacons)
+            participants += [beacons, self.slam]
         if monitor is not None:
             participants.append(_CoverageParticipant(self, monitor, recorder))
         if recorder:
@@ -417,6 +425,10 @@ class _Run:
                 if scored and recorder:
                     dist = dict(zip(self.tracking.sensor_ids, np.hypot(*(sensor_xy - truth[m.target_index, :2]).T).tolist()))
                     recorder.add_track(m.time_s, np.array([m.x_m, m.y_m]), P, *scored, m.objective_m2, dist)
+                continue
+            if type(m) is SlamEstimateMsg:
+                if self.slam is None or not self.slam.score(m):
+                    self.rec_ep.discard()
                 continue
             if type(m) is GoalMsg:
                 if recorder:
@@ -627,6 +639,75 @@ class _TrackingParticipant(Participant):
             from ..recording.tracking_summary import write_tracking_summary
             write_tracking_summary(self.run.out / "summary.png", self.metrics, rho,
                                    f"{scn.name}: final error {result['tracking']['final_error_m']:.3f} m")
+
+
+class _SlamBeacons(Participant):
+    """Active SLAM's source: at each mission step, the SLAM robot's BEACONS from its true pose,
+    sent before SENSOR(k) on the same socket, so the agent has them when it handles SENSOR(k)."""
+
+    def __init__(self, run: _Run):
+        from . import slam_link
+        scn = run.scn
+        self.run = run
+        self.source = slam_link.BeaconSource(scn, np.random.default_rng(seeds(scn)["slam"]))
+        self.addr = run.agent_addr.get(scn.slam_index)
+        self.sent = 0
+
+    def before_physics(self, k, t_s, truth) -> None:
+        msg = self.source.measure(k, t_s, truth)
+        if msg is not None and self.addr is not None:
+            self.run.ep.send(msg, self.addr)
+            self.sent += 1
+
+
+class _SlamMonitor(Participant):
+    """Active SLAM's monitor: the SLAM robot's true path, and the agent's SLAM_ESTIMATE reports
+    (handed over by the run's report drain) scored against the truth; metrics.json's ``slam``, the
+    recording and summary.png."""
+
+    def __init__(self, run: _Run, recorder, beacons: _SlamBeacons):
+        from ..slam.scoring import SlamScore
+        from . import slam_link
+        scn = run.scn
+        self.run, self.recorder, self.beacons = run, recorder, beacons
+        self.robot = scn.slam_index
+        self.scorer = SlamScore(slam_link.beacons_xy(scn), [b.id for b in scn.slam.beacons])
+        self.model = slam_link.planning_model(scn)
+        self.true_path: list[np.ndarray] = []
+
+    def after_physics(self, st) -> None:
+        if st.tick % 10 == 0:
+            self.true_path.append(st.pose[self.robot].copy())
+
+    def score(self, m: SlamEstimateMsg) -> bool:
+        """Score one report (False: of no use: another robot's, no truth kept for its tick, or a
+        covariance that is not positive definite; counted in ``reports_rejected``)."""
+        truth = self.run.truth_ring.get(m.tick)
+        if m.robot_index != self.robot or truth is None:
+            self.scorer.rejected += 1
+            return False
+        P = m.matrix()
+        row = self.scorer.add(m.step, m.time_s, m.beacon_ids, m.mean, P, truth[self.robot], m.dead_reckoning,
+                              m.objective, m.plan_time_s, m.planned_turn_rates_radps)
+        if row is None:
+            return False
+        series = self.run.series
+        series.add("series.slam.robot_error_m", m.time_s, row["robot_error_m"])
+        series.add("series.slam.trace_per_state", m.time_s, row["trace_per_state"])
+        series.add("series.slam.nees_per_state", m.time_s, row["nees"] / row["dof"])
+        if self.recorder:
+            from ..slam.onboard import planned_path
+            plan = planned_path(np.asarray(m.mean[:3]), m.planned_turn_rates_radps, self.model.motion, self.model.speed_mps)
+            self.recorder.add_slam(m.time_s, np.asarray(m.mean), P, m.beacon_ids, np.asarray(m.dead_reckoning), plan, row)
+        return True
+
+    def finish(self, result: dict) -> None:
+        s = self.run.scn.slam
+        result["slam"] = {"planner": s.planner, "beacons": len(s.beacons), "beacon_datagrams_sent": self.beacons.sent,
+                          **self.scorer.summary()}
+        if self.scorer.rows:
+            from ..recording.slam_summary import write_slam_summary
+            write_slam_summary(self.run.out / "summary.png", self.scorer, np.array(self.true_path).reshape(-1, 3), self.run.scn)
 
 
 class _CoverageParticipant(Participant):

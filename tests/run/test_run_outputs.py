@@ -148,9 +148,12 @@ def test_every_shipped_scenario_runs_headless(tmp_path, path):
     # What expectations may name (validated before a run) is what a run writes.
     written = set(flatten_metrics({k: v for k, v in m.items() if k != "expectations"}))
     catalogue = metric_paths(scn)
-    if m.get("tracking", {}).get("estimates") == 0:  # 0.5 s: no estimate yet, so no error figures
-        catalogue = {p for p in catalogue if not p.startswith("tracking.") or p.split(".")[1] in m["tracking"]}
-    assert written == catalogue, (sorted(written - catalogue), sorted(catalogue - written))
+    # What a run has only once it has estimates (none in 0.5 s) or has seen a beacon.
+    maybe = {p for p in catalogue if p.startswith("slam.final_beacons.")
+             or p.startswith("tracking.") and m["tracking"]["estimates"] == 0
+             or p.startswith("slam.") and m["slam"]["steps"] == 0}
+    assert written <= catalogue, sorted(written - catalogue)
+    assert catalogue - maybe <= written, sorted(catalogue - maybe - written)
     assert scn.expect, f"{path.name}: every shipped scenario states what it shows (expect:)"
 
 
