@@ -23,7 +23,7 @@ from ..transport.endpoints import read_run_info
 from ..transport.udp import Endpoint
 from .agent_core import AgentCore
 from .counters import reporting_counters
-from .config import controller_params, fusion_config, mocap_transform, seeds
+from .config import controller_params, fusion_config, handshake_wait_s, mocap_transform, seeds
 from .run_signing import child_signing
 from ..scenario import load_scenario
 
@@ -39,7 +39,7 @@ def main(argv: list[str]) -> int:
     eps = info.endpoints
     # Before START the simulator may be waiting for external agents: silence is expected that long.
     silent_s = scn.runtime.sim_silent_s
-    handshake_s = silent_s + scn.runtime.startup_timeout_s + scn.runtime.external_wait_s
+    handshake_s = handshake_wait_s(scn)
     me = next(e for e in eps if e.role == Role.AGENT and e.robot_id == index)
     sim = next(e for e in eps if e.role == Role.SIM).address
     recorder = next(e for e in eps if e.role == Role.RECORDER).address

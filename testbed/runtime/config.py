@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
-from ..mocap.camera import CameraConfig, OverheadCamera
-from ..mocap.faults import Corruption, FaultConfig, LinkFault, StallWindow
 from ..mocap.frames import MocapTransform
-from ..mocap.system import MocapSystem
 
 # The thesis's Q and R share one correlation pattern: 0.1 between each position axis and yaw.
 _CORRELATION = np.array([[1.0, 0.0, 0.1], [0.0, 1.0, 0.1], [0.1, 0.1, 1.0]])
@@ -42,7 +41,13 @@ def mocap_transform(scn) -> MocapTransform:
     return MocapTransform(offset_m=tuple(origin), rotation_rad=m.rotation_rad, flip_y=m.flip_y)
 
 
-def mocap_system(scn, rng: np.random.Generator) -> MocapSystem:
+def mocap_system(scn, rng: np.random.Generator):
+    """The mocap process's MocapSystem (camera, faults, transform) for the scenario."""
+    # Imported here: the camera model pulls in OpenCV (0.1-0.2 s of start-up) that only the
+    # mocap process needs; every agent reads this module too.
+    from ..mocap.camera import CameraConfig, OverheadCamera
+    from ..mocap.faults import Corruption, FaultConfig, LinkFault, StallWindow
+    from ..mocap.system import MocapSystem
     m = scn.mocap
     cam = m.camera
     camera = OverheadCamera(CameraConfig(width_px=cam.resolution_px, height_px=cam.resolution_px, hfov_deg=cam.hfov_deg,
@@ -59,6 +64,26 @@ def mocap_system(scn, rng: np.random.Generator) -> MocapSystem:
     )
     return MocapSystem(len(scn.robots), rng, camera=camera, transform=mocap_transform(scn), faults=faults,
                        rate_hz=float(scn.physics.control_hz))
+
+
+def spawn_window() -> int:
+    """How many spawned processes may be starting at once (spawned, no HELLO yet): twice the
+    CPUs, at least 4, so a small run starts every process at once and a large one in waves."""
+    return max(4, 2 * (os.cpu_count() or 1))
+
+
+def spawned_wait_s(scn) -> float:
+    """The simulator's longest wait for its spawned processes' HELLOs [s]: each gets
+    runtime.startup_timeout_s from its own spawn, and all of them one timeout per wave."""
+    n = 1 + sum(r.drive == "agent" for r in scn.robots)  # the mocap and the agents
+    return scn.runtime.startup_timeout_s * -(-n // spawn_window())
+
+
+def handshake_wait_s(scn) -> float:
+    """How long a spawned process waits for START, hearing nothing from the simulator [s]: as
+    long as the simulator may wait for the others, spawned and external, and then sim_silent_s."""
+    rt = scn.runtime
+    return rt.sim_silent_s + spawned_wait_s(scn) + rt.external_wait_s
 
 
 def seeds(scn) -> dict[str, np.random.SeedSequence]:

@@ -22,7 +22,7 @@ from ..transport.endpoints import read_run_info
 from ..transport.udp import Endpoint
 from .clock import DeadlineClock
 from .counters import reporting_counters
-from .config import mocap_system, seeds
+from .config import handshake_wait_s, mocap_system, seeds
 from .run_signing import child_signing
 from ..scenario import load_scenario
 
@@ -36,7 +36,7 @@ def main(argv: list[str]) -> int:
     eps = info.endpoints
     # Before START the simulator may be waiting for external agents: silence is expected that long.
     silent_s = scn.runtime.sim_silent_s
-    handshake_s = silent_s + scn.runtime.startup_timeout_s + scn.runtime.external_wait_s
+    handshake_s = handshake_wait_s(scn)
     me = next(e for e in eps if e.role == Role.MOCAP)
     sim = next(e for e in eps if e.role == Role.SIM).address
     agents = {e.robot_id: e.address for e in eps if e.role == Role.AGENT}

@@ -48,7 +48,7 @@ from ..protocol.signing import Signing
 from ..transport.endpoints import EndpointInfo, write_endpoints
 from ..transport.udp import Endpoint
 from .clock import DeadlineClock
-from .config import mocap_transform, seeds
+from .config import mocap_transform, seeds, spawn_window, spawned_wait_s
 from .run_signing import CHILD_ENV, run_key, signing_doc
 from .counters import read_counters
 from .ports import resolve
@@ -153,12 +153,25 @@ class _Run:
         return subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT, env=env)
 
     def _start_processes(self) -> None:
-        self.mocap_proc = self._spawn("mocap_node")
-        self.procs.append(("mocap", self.mocap_proc))
-        for r in self.robots:
-            if r.drive == "agent":
+        """Spawn the mocap and the agents, at most ``spawn_window()`` still starting at a time
+        (the rest from _await_hellos, as HELLOs come in): forty processes importing at once on
+        two cores all finish late together, and none would say HELLO within its wait."""
+        self._to_spawn = [("mocap", None)] + [("agent", r.index) for r in self.robots if r.drive == "agent"]
+        self._spawned_at: dict = {}  # each spawned process's wait for HELLO counts from its spawn
+        self._spawn_next(spawn_window())
+
+    def _spawn_next(self, n: int) -> None:
+        n = max(0, n)
+        for key in self._to_spawn[:n]:
+            if key[0] == "mocap":
+                self.mocap_proc = self._spawn("mocap_node")
+                self.procs.append(("mocap", self.mocap_proc))
+            else:
+                r = self.robots[key[1]]
                 r.proc = self._spawn("agent_node", r.index)
                 self.procs.append((f"agent {r.id}", r.proc))
+            self._spawned_at[key] = time.monotonic()
+        del self._to_spawn[:n]
 
     def _await_hellos(self) -> None:
         rt = self.scn.runtime
@@ -183,9 +196,11 @@ class _Run:
                           f"({max(0.0, rt.external_wait_s - elapsed):.0f} s left; see {self.out / 'endpoints.json'})",
                           file=sys.stderr, flush=True)
                 next_note = now + 10.0
-            if need_spawned and elapsed > rt.startup_timeout_s:
-                names = ", ".join("mocap" if k == "mocap" else f"agent {self.robots[i].id}" for k, i in need_spawned)
-                raise StartupTimeout(f"{len(need_spawned)} of {len(self.procs)} spawned processes did not say HELLO within "
+            late = [key for key in need_spawned if key in self._spawned_at]
+            if late and (now - min(self._spawned_at[key] for key in late) > rt.startup_timeout_s
+                         or now - min(self._spawned_at.values()) > spawned_wait_s(self.scn)):
+                names = ", ".join("mocap" if k == "mocap" else f"agent {self.robots[i].id}" for k, i in late)
+                raise StartupTimeout(f"{len(late)} of {len(self.procs)} spawned processes did not say HELLO within "
                                f"{rt.startup_timeout_s:g} s: {names}. On a busy or small machine, raise "
                                f"runtime.startup_timeout_s (e.g. --set runtime.startup_timeout_s=120); their logs are in {self.out}")
             if need_external and elapsed > rt.external_wait_s:
@@ -201,6 +216,7 @@ class _Run:
                     for pending in (need_spawned, need_external):
                         if key in pending:
                             pending.remove(key)
+            self._spawn_next(spawn_window() - sum(key in self._spawned_at for key in need_spawned))
 
     def _broadcast(self, msg) -> None:
         self.ep.send(msg, self.mocap_addr)
@@ -210,11 +226,18 @@ class _Run:
     # ------------------------------------------------------------------ main loop
     def execute(self) -> dict:
         scn = self.scn
-        sim = Simulator(scn, rng=np.random.default_rng(seeds(scn)["sim"]))
-        from ..recording.recorder import Recorder
-        self.monitor = monitor = _coverage_monitor(scn)
-        recorder = Recorder(self.out / "recording.rrd", scn, sim.world.geometry,
-                            recording_id=f"{scn.name}-seed{scn.seed}", coverage=monitor) if scn.outputs.recording else None
+        # The children first: their imports (about a second of CPU each) overlap the world's
+        # and the recorder's set-up here instead of following it.
+        self._start_processes()
+        try:
+            sim = Simulator(scn, rng=np.random.default_rng(seeds(scn)["sim"]))
+            from ..recording.recorder import Recorder
+            self.monitor = monitor = _coverage_monitor(scn)
+            recorder = Recorder(self.out / "recording.rrd", scn, sim.world.geometry,
+                                recording_id=f"{scn.name}-seed{scn.seed}", coverage=monitor) if scn.outputs.recording else None
+        except BaseException:
+            self._shutdown(ShutdownReason.ERROR, 0)
+            raise
         metrics = RunMetrics([r.id for r in scn.robots], [o.id for o in scn.obstacles],
                              np.array([o.position_m for o in scn.obstacles]))
         # The tick's participants, in the order they act (testbed.tick_loop).
@@ -235,7 +258,6 @@ class _Run:
         bar = _progress(scn.duration_s, self.progress)
         try:
             with interrupts_as_keyboard_interrupt():
-                self._start_processes()
                 self._await_hellos()
                 self.start_msg = StartMsg(self.run_id, ClockMode.LOCKSTEP if lockstep else ClockMode.REALTIME,
                                           len(scn.robots), 0, 0.0, float(scn.physics.control_hz), float(scn.physics.hz),

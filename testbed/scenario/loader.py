@@ -118,7 +118,7 @@ def _read_with_includes(path: Path, depth: int, chain: tuple[Path, ...]) -> dict
     except UnicodeDecodeError as exc:
         raise ScenarioError(f"{path}: not a scenario file: not UTF-8 text (byte {exc.start})") from None
     try:
-        data = yaml.safe_load(text)
+        data = _parse_yaml(text)
     except yaml.YAMLError as exc:
         raise ScenarioError(f"{path}: not valid YAML: {_yaml_problem(exc)}") from None
     if data is None:
@@ -134,6 +134,20 @@ def _read_with_includes(path: Path, depth: int, chain: tuple[Path, ...]) -> dict
     for inc in includes:
         merged = deep_merge(merged, _read_with_includes(path.parent / inc, depth + 1, (*chain, resolved)))
     return deep_merge(merged, data)
+
+
+def _parse_yaml(text: str):
+    """yaml.safe_load, with libyaml's parser when PyYAML has it: every process of a run reads
+    the resolved scenario at start-up, and the pure-Python parser takes 30-90 ms of it. A file
+    that does not parse is parsed again by the pure-Python loader, whose messages name the
+    problem and its line the way the corpus of bad scenarios expects."""
+    loader = getattr(yaml, "CSafeLoader", None)
+    if loader is not None:
+        try:
+            return yaml.load(text, Loader=loader)  # noqa: S506 - CSafeLoader is the safe loader
+        except yaml.YAMLError:
+            pass
+    return yaml.safe_load(text)
 
 
 def _yaml_problem(exc: yaml.YAMLError) -> str:
