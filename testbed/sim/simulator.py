@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..robot.firmware import Firmware, FirmwareParams
-from ..robot.sensors import Gyro, encoder_counts
+from ..robot.sensors import Gyro, encoder_counts, encoder_counts_f
 from ..scenario.schema import Scenario
 from .contacts import ContactTracker
 from .world import World, build_world, p, yaw_from_quaternion
@@ -61,6 +61,7 @@ class Simulator:
         self._angles = np.zeros((self.n, 2))
         self._speeds = np.zeros((self.n, 2))
         self._torque = np.zeros((self.n, 2))
+        self._cpm2 = self.fw.p.counts_per_m[:, None]
         self._read_wheels()
 
     @property
@@ -72,32 +73,49 @@ class Simulator:
         self.fw.set_command(i, float(v_mps), float(omega_radps), self.t_s)
 
     def step_tick(self) -> TickState:
-        """Advance one control tick (physics.hz / control_hz physics steps)."""
+        """Advance one control tick (physics.hz / control_hz physics steps).
+
+        Per physics step the loop makes the fewest PyBullet calls the API allows (it has no
+        call that reads or drives several bodies: one per robot to drive its four wheels, one
+        to read them, one for the gyro's rate) and the firmware's array operations; the gyro
+        noise and the tick's bookkeeping are done once per tick, for all its steps at once."""
         cid, robots, joints = self.cid, self.world.robots, self.world.wheel_joints
-        limit_steps = np.zeros(self.n)
-        gyro = np.empty((self.n, self.substeps))
-        for k_step in range(self.substeps):
-            counts = encoder_counts(self._angles, self.fw.r, self.fw.p.counts_per_m)
-            out = self.fw.step(self.t_s, counts, self._speeds)
-            half = out.torque_nm / 2.0  # the side's torque is shared by its two wheels
+        fw, n, substeps = self.fw, self.n, self.substeps
+        set_torques, step, joint_states, base_velocity = (p.setJointMotorControlArray, p.stepSimulation,
+                                                          p.getJointStates, p.getBaseVelocity)
+        torque_mode, cpm, r = p.TORQUE_CONTROL, self._cpm2, self.fw.r
+        fw.plan(np.arange(self.step_count, self.step_count + substeps) * self.dt)
+        limit = np.empty((substeps, n, 2), dtype=bool)
+        rates = []
+        angles, speeds = self._angles, self._speeds
+        for k_step in range(substeps):
+            tau = fw.control(k_step, encoder_counts_f(angles, r, cpm), speeds)
+            limit[k_step] = fw.at_limit
+            half = (tau / 2.0).tolist()  # the side's torque is shared by its two wheels
             for k, body in enumerate(robots):
                 hl, hr = half[k]
-                p.setJointMotorControlArray(body, joints[k], p.TORQUE_CONTROL, forces=[hl, hl, hr, hr], physicsClientId=cid)
-            p.stepSimulation(physicsClientId=cid)
-            self.step_count += 1
-            self._read_wheels()
-            rates = np.array([p.getBaseVelocity(b, physicsClientId=cid)[1][2] for b in robots])
-            gyro[:, k_step] = self.gyro.sample(rates)
-            limit_steps += out.at_limit.any(axis=1)
-        self._torque = out.torque_nm
+                set_torques(body, joints[k], torque_mode, forces=[hl, hl, hr, hr], physicsClientId=cid)
+            step(physicsClientId=cid)
+            wheels = []
+            for k, body in enumerate(robots):
+                fl, rl, fr, rr = joint_states(body, joints[k], physicsClientId=cid)
+                # The side's motor shaft: mean of its two chained wheels.
+                wheels.append(((fl[0] + rl[0]) / 2, (fr[0] + rr[0]) / 2, (fl[1] + rl[1]) / 2, (fr[1] + rr[1]) / 2))
+                rates.append(base_velocity(body, physicsClientId=cid)[1][2])
+            w = np.array(wheels)
+            angles, speeds = w[:, :2], w[:, 2:]
+        self._angles, self._speeds = angles, speeds
+        self.step_count += substeps
+        gyro = np.ascontiguousarray(self.gyro.sample_block(np.array(rates).reshape(substeps, n)).T)  # (N, S), summed as before
+        self._torque = fw.torque_nm
         self.tick += 1
         pose, vel = self._poses()
         return TickState(
             tick=self.tick, t_s=self.t_s, pose=pose, velocity=vel,
-            wheel_speed_radps=self._speeds.copy(), torque_nm=out.torque_nm.copy(), duty=out.duty.copy(),
-            at_limit_frac=limit_steps / self.substeps,
+            wheel_speed_radps=self._speeds.copy(), torque_nm=fw.torque_nm.copy(), duty=fw.duty.copy(),
+            at_limit_frac=limit.any(axis=2).sum(axis=0) / self.substeps,
             counts=self.counts(),
-            gyro_radps=gyro.mean(axis=1), gyro_samples=gyro, ref=out.ref_mps, watchdog_tripped=out.watchdog_tripped,
+            gyro_radps=gyro.mean(axis=1), gyro_samples=gyro, ref=fw.ref_mps[-1], watchdog_tripped=fw.tripped[-1],
             contacts=self.contacts.update(self.t_s),
         )
 
