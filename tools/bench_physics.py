@@ -4,10 +4,14 @@
 It uses the runner's own Simulator (same URDF, friction, solver settings and firmware), with
 no recording and no agents, so it is the yardstick the full stack is measured against.
 Two figures per case: `simulator` (PyBullet + the firmware loop, what a run pays) and
-`pybullet_step_only` (stepSimulation alone, constant torques), whose difference is the
-firmware's Python cost.
+`pybullet_step_only` (stepSimulation alone on the same world), whose difference is our own
+cost: the firmware, motors, encoders and gyro and the PyBullet calls that read and drive the
+robots. Both are timed in the same process, interleaved (simulator, bare, simulator, bare, ...)
+so that a noisy neighbour hits both alike; `ratio` is the median simulator speed over the
+median bare speed, by wall clock and by this process's CPU time (on a shared machine the CPU
+ratio is the steadier one).
 
-    python tools/bench_physics.py [--sim-seconds 2] [--robots 3 10 30] [--hz 240 1000]
+    python tools/bench_physics.py [--sim-seconds 2] [--robots 3 10 30] [--hz 240 1000] [--repeats 3]
 """
 
 from __future__ import annotations
@@ -15,7 +19,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import platform
+import statistics
 import sys
 import time
 
@@ -31,38 +37,51 @@ def scenario(n_robots: int, hz: int, seconds: float):
     cols = math.ceil(math.sqrt(n_robots))
     spacing = 0.9
     robots = [{"id": f"r{k}", "pose": [0.5 + spacing * (k % cols), 0.5 + spacing * (k // cols), 0.0],
-               "script": [[seconds + 1, 0.15, 0.4]]} for k in range(n_robots)]
+               "script": [[1e5, 0.15, 0.4]]} for k in range(n_robots)]
     size = 1.0 + spacing * cols
     return validate_scenario({"name": f"bench{n_robots}", "duration_s": seconds, "arena": {"size_m": [size, size]},
                               "physics": {"hz": hz, "control_hz": CONTROL_HZ.get(hz, 100)}, "robots": robots,
                               "outputs": {"recording": False, "record_hz": CONTROL_HZ.get(hz, 100)}})
 
 
-def bench(n_robots: int, hz: int, seconds: float) -> dict:
+def _timed(fn) -> tuple[float, float]:
+    w0, c0 = time.perf_counter(), time.process_time()
+    fn()
+    return time.perf_counter() - w0, time.process_time() - c0
+
+
+def bench(n_robots: int, hz: int, seconds: float, repeats: int) -> dict:
     scn = scenario(n_robots, hz, seconds)
     sim = Simulator(scn)
     drives = [ScriptDrive(r.script) for r in scn.robots]
     ticks = int(round(seconds * scn.physics.control_hz))
-    t0 = time.perf_counter()
-    for _ in range(ticks):
-        for i, d in enumerate(drives):
-            sim.set_command(i, *d.command(sim.t_s))
-        sim.step_tick()
-    wall = time.perf_counter() - t0
     steps = ticks * sim.substeps
-    # Same world, stepping PyBullet alone with the last torques held.
-    t1 = time.perf_counter()
-    for _ in range(steps):
-        p.stepSimulation(physicsClientId=sim.cid)
-    wall_bare = time.perf_counter() - t1
+
+    def simulator():
+        for _ in range(ticks):
+            for i, d in enumerate(drives):
+                sim.set_command(i, *d.command(sim.t_s))
+            sim.step_tick()
+
+    def bare():
+        for _ in range(steps):
+            p.stepSimulation(physicsClientId=sim.cid)
+
+    samples = {"simulator": [], "pybullet_step_only": []}
+    for _ in range(repeats):
+        samples["simulator"].append(_timed(simulator))
+        samples["pybullet_step_only"].append(_timed(bare))
     sim.close()
-    return {
-        "robots": n_robots, "physics_hz": hz, "control_hz": scn.physics.control_hz, "sim_s": seconds,
-        "simulator": {"wall_s": round(wall, 4), "sim_s_per_wall_s": round(seconds / wall, 3),
-                      "us_per_robot_step": round(wall / steps / n_robots * 1e6, 2)},
-        "pybullet_step_only": {"wall_s": round(wall_bare, 4), "sim_s_per_wall_s": round(seconds / wall_bare, 3),
-                               "us_per_robot_step": round(wall_bare / steps / n_robots * 1e6, 2)},
-    }
+    out = {"robots": n_robots, "physics_hz": hz, "control_hz": scn.physics.control_hz, "sim_s": seconds, "repeats": repeats}
+    for name, runs in samples.items():
+        wall = statistics.median(w for w, _ in runs)
+        cpu = statistics.median(c for _, c in runs)
+        out[name] = {"wall_s": round(wall, 4), "sim_s_per_wall_s": round(seconds / wall, 3),
+                     "sim_s_per_cpu_s": round(seconds / cpu, 3), "us_per_robot_step": round(wall / steps / n_robots * 1e6, 2),
+                     "sim_s_per_wall_s_samples": [round(seconds / w, 3) for w, _ in runs]}
+    out["ratio"] = {"wall": round(out["simulator"]["sim_s_per_wall_s"] / out["pybullet_step_only"]["sim_s_per_wall_s"], 3),
+                    "cpu": round(out["simulator"]["sim_s_per_cpu_s"] / out["pybullet_step_only"]["sim_s_per_cpu_s"], 3)}
+    return out
 
 
 def main(argv=None) -> int:
@@ -70,10 +89,11 @@ def main(argv=None) -> int:
     ap.add_argument("--sim-seconds", type=float, default=2.0)
     ap.add_argument("--robots", type=int, nargs="+", default=[3, 10, 30])
     ap.add_argument("--hz", type=int, nargs="+", default=[240, 1000])
+    ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args(argv)
-    results = [bench(n, hz, args.sim_seconds) for hz in args.hz for n in args.robots]
-    print(json.dumps({"python": platform.python_version(), "pybullet_api": p.getAPIVersion(),
-                      "results": results}, indent=2))
+    results = [bench(n, hz, args.sim_seconds, args.repeats) for hz in args.hz for n in args.robots]
+    print(json.dumps({"python": platform.python_version(), "pybullet_api": p.getAPIVersion(), "cpus": os.cpu_count(),
+                      "load_average_1min": round(os.getloadavg()[0], 2), "results": results}, indent=2))
     return 0
 
 
