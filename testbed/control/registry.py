@@ -30,13 +30,26 @@ def _coverage(params: Mapping[str, object], rng: np.random.Generator | None) -> 
 
 
 _REGISTRY: dict[str, Factory] = {"waypoint": waypoint_from_params, "idle": _idle, "coverage": _coverage}
+# Whether the controller reads its peers' poses (the ``peers`` of ``compute``): an agent sends
+# its STATE only to the peers that use it (every STATE wakes a process, and N agents sharing
+# with every other make N (N - 1) datagrams per sharing tick).
+_USES_PEERS: dict[str, bool] = {"waypoint": False, "idle": False, "coverage": True}
 
 
-def register(name: str, factory: Factory) -> None:
-    """Add a controller under ``name``; re-registering a name is an error."""
+def register(name: str, factory: Factory, uses_peers: bool = True) -> None:
+    """Add a controller under ``name``; re-registering a name is an error. ``uses_peers``: its
+    ``compute`` reads the peers' poses (then the other agents send it their STATE)."""
     if name in _REGISTRY:
         raise ValueError(f"controller registry: {name!r} is already registered")
     _REGISTRY[name] = factory
+    _USES_PEERS[name] = bool(uses_peers)
+
+
+def uses_peers(name: str) -> bool:
+    """Whether the controller registered as ``name`` reads its peers' poses."""
+    if name not in _REGISTRY:
+        raise ValueError(f"controller registry: unknown controller {name!r}; available: {available()}")
+    return _USES_PEERS[name]
 
 
 def available() -> list[str]:

@@ -66,8 +66,10 @@ class AgentCore:
         else:
             self.peers[msg.robot_index] = msg.pose
 
-    def on_sensor(self, msg) -> tuple[CommandMsg, StateMsg, TelemetryMsg]:
-        """Advance to the SENSOR's time and decide this tick's command."""
+    def on_sensor(self, msg, state: bool = True, telemetry: bool = True) -> tuple[CommandMsg, StateMsg | None, TelemetryMsg | None]:
+        """Advance to the SENSOR's time and decide this tick's command; the STATE and the
+        TELEMETRY of the tick too, unless the caller does not want them this tick (None then:
+        they are sent at their own rates, and building a message validates every field)."""
         t = msg.time_s
         self.est.add_odometry(t, msg.left_counts, msg.right_counts, list(msg.gyro_radps) or 0.0)
         if self.lockstep:
@@ -110,18 +112,22 @@ class AgentCore:
         else:
             v, w = 0.0, 0.0
         self.outbox = self._fuse(msg.tick, t) if self.fusion_centre is not None else []
-        cov = covariance_upper(self.est.covariance)
         command = CommandMsg(self.index, msg.tick, v, w, halt_reason=reason)
-        state = StateMsg(self.index, t, x, y, yaw, cov, calibrating=self.est.calibrating, halted=reason != HaltReason.NONE)
-        mz = self.mocap_pose if self.mocap_pose is not None else (np.nan, np.nan, np.nan)
-        telemetry = TelemetryMsg(
-            self.index, msg.tick, t, x, y, yaw, cov, float(mz[0]), float(mz[1]), float(mz[2]), v, w,
-            mocap_received=self.est.mocap_received, yaw_rejections=self.est.yaw_rejections,
-            deadline_misses=self.deadline_misses, halts=self.halts, gate_rejections=self.est.gate_rejections,
-            relocks=self.est.relocks, mocap_unusable=self.est.mocap_unusable, halt_reason=reason,
-            calibrating=self.est.calibrating,
-        )
-        return command, state, telemetry
+        if not (state or telemetry):
+            return command, None, None
+        cov = covariance_upper(self.est.covariance)
+        if state:
+            state = StateMsg(self.index, t, x, y, yaw, cov, calibrating=self.est.calibrating, halted=reason != HaltReason.NONE)
+        if telemetry:
+            mz = self.mocap_pose if self.mocap_pose is not None else (np.nan, np.nan, np.nan)
+            telemetry = TelemetryMsg(
+                self.index, msg.tick, t, x, y, yaw, cov, float(mz[0]), float(mz[1]), float(mz[2]), v, w,
+                mocap_received=self.est.mocap_received, yaw_rejections=self.est.yaw_rejections,
+                deadline_misses=self.deadline_misses, halts=self.halts, gate_rejections=self.est.gate_rejections,
+                relocks=self.est.relocks, mocap_unusable=self.est.mocap_unusable, halt_reason=reason,
+                calibrating=self.est.calibrating,
+            )
+        return command, state or None, telemetry or None
 
     def _fuse(self, tick: int, t: float) -> list:
         """Fuse the measurements taken at or before this tick (the simulator sends a period's

@@ -23,7 +23,7 @@ from ..transport.endpoints import read_run_info
 from ..transport.udp import Endpoint
 from .agent_core import AgentCore
 from .counters import reporting_counters
-from .config import controller_params, fusion_config, handshake_wait_s, mocap_transform, seeds
+from .config import controller_params, fusion_config, handshake_wait_s, mocap_transform, seeds, share_targets
 from .run_signing import child_signing
 from ..scenario import load_scenario
 
@@ -44,7 +44,7 @@ def main(argv: list[str]) -> int:
     sim = next(e for e in eps if e.role == Role.SIM).address
     recorder = next(e for e in eps if e.role == Role.RECORDER).address
     agents = {e.robot_id: e.address for e in eps if e.role == Role.AGENT}
-    peers = [a for i, a in agents.items() if i != index]
+    peers = [agents[j] for j in share_targets(scn, index) if j in agents]
     n = len(scn.robots)
     rng = np.random.default_rng(seeds(scn)[f"agent{index}"])
     fc = None
@@ -99,7 +99,9 @@ def main(argv: list[str]) -> int:
                 elif isinstance(msg, SensorMsg):
                     started = True
                     last_sensor_tick = msg.tick
-                    command, state, telemetry = core.on_sensor(msg)
+                    share = msg.tick % share_every == 0 and bool(peers)
+                    report = msg.tick % telemetry_every == 0 or msg.tick == last_tick
+                    command, state, telemetry = core.on_sensor(msg, state=share, telemetry=report)
                     # GOALs first: queued at the sensors before the simulator can start the next tick.
                     for out in core.outbox:
                         if isinstance(out, GoalMsg) and out.robot_index != index and out.robot_index in agents:
@@ -107,10 +109,10 @@ def main(argv: list[str]) -> int:
                         ep.send(out, recorder)
                     ep.send(command, sim)
                     # Each datagram wakes its receiver: share and report at their own rates.
-                    if msg.tick % share_every == 0:
+                    if share:
                         for p in peers:
                             ep.send(state, p)
-                    if msg.tick % telemetry_every == 0 or msg.tick == last_tick:
+                    if report:
                         ep.send(telemetry, recorder)
                     if msg.tick % map_every == 0 or msg.tick == last_tick:
                         cmap = core.coverage_map_msg(msg.tick, msg.time_s)

@@ -102,6 +102,17 @@ def coverage_grid(scn):
     return Grid(n_rows=max(2, int(round(h / s))), n_cols=scn.coverage.cells, spacing_m=s)
 
 
+def share_targets(scn, index: int) -> list[int]:
+    """The robots robot ``index``'s agent sends its STATE to: every other agent whose controller
+    reads its peers' poses (``testbed.control.registry.uses_peers``), a tracking run's fusion
+    centre (it places the sensors by them), and every outside program (drive: external), which
+    may use them for anything."""
+    from ..control.registry import uses_peers
+    fusion = scn.fusion_index if scn.tracking.enabled else None
+    return [j for j, r in enumerate(scn.robots)
+            if j != index and (r.drive == "external" or r.drive == "agent" and (uses_peers(r.agent.controller) or j == fusion))]
+
+
 def controller_params(scn, index: int) -> dict:
     """A robot's controller parameters, with the scenario context a coverage controller needs."""
     robot = scn.robots[index]

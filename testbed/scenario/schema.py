@@ -226,7 +226,7 @@ class Agent(_Frozen):
     settle_s: float = Field(2.0, gt=0, le=60, allow_inf_nan=False, description="Gyro-zero calibration at the start [s]: the robot stands still and the estimate follows the mocap (thesis: 6 s).")
     halt_after_s: PositiveFloat = Field(0.5, le=10, description="Halt when the newest accepted mocap pose is older than this [s] (thesis: 500 ms after the last packet; here a stream of rejected or untracked poses counts as stale too).")
     yaw_gate_rad: PositiveFloat = Field(0.25, le=3.2, description="Reject (and count) a mocap yaw further than this from the estimate [rad].")
-    share_hz: float = Field(10.0, gt=0, le=1000, allow_inf_nan=False, description="Rate [Hz] at which the agent sends its estimate (STATE) to every peer; at most physics.control_hz. Every datagram wakes a process, and peers also see each other in every mocap frame.")
+    share_hz: float = Field(10.0, gt=0, le=1000, allow_inf_nan=False, description="Rate [Hz] at which the agent sends its estimate (STATE) to every peer that uses it (coverage controllers, a fusion centre, outside programs); at most physics.control_hz. Every datagram wakes a process, and peers also see each other in every mocap frame.")
     kalman: Kalman = Kalman()
     mocap_gate: MocapGate = MocapGate()
 
