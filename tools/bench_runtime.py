@@ -4,9 +4,15 @@ For 3 and 10 robots with waypoint controllers in the thesis arena: the full stac
 mocap and one agent process per robot over UDP, lockstep, recording on) and bare physics (the
 same world stepped by the same Simulator with no processes and no recording). Both are timed
 on the same machine within the same run, interleaved (bare, full, bare, full, ...) so that a
-noisy neighbour hits both alike; the medians and their ratio are what to compare.
+noisy neighbour hits both alike; the medians and their ratio are what to compare. Each full
+run also gives its start-up: the wall time from the launch to the first tick, every process
+spawned, imported and handshaken (metrics.json's `startup_s`).
 
-    python tools/bench_runtime.py [--robots 3 10] [--sim-seconds 10] [--repeats 3]
+Then the scaling cases (`--many`, default 30 and 40 robots), one full-stack run each after a
+bare one: whether they start within the default `runtime.startup_timeout_s` and run, their
+start-up and real-time factor.
+
+    python tools/bench_runtime.py [--robots 3 10] [--sim-seconds 10] [--repeats 3] [--many 30 40] [--many-seconds 5]
 """
 
 from __future__ import annotations
@@ -14,12 +20,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import statistics
 import sys
 import tempfile
 import time
 
-from testbed.runtime.sim_node import run_distributed
+from testbed.runtime.sim_node import RunError, run_distributed
 from testbed.scenario import validate_scenario
 from testbed.sim.simulator import Simulator
 
@@ -51,29 +58,60 @@ def bare(scn) -> float:
     return scn.duration_s / wall
 
 
+def full(scn) -> dict:
+    """One full-stack run: its real-time factor, start-up, deadline misses (or its error)."""
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory() as d:
+        try:
+            m = run_distributed(scn, d, progress=False)
+        except RunError as exc:
+            return {"error": str(exc)[:300], "whole_run_s": round(time.perf_counter() - t0, 2)}
+    return {"error": m["error"], "rtf": m["real_time_factor"], "startup_s": m["startup_s"],
+            "whole_run_s": round(time.perf_counter() - t0, 2),
+            "deadline_misses": sum(r["agent"]["deadline_misses"] for r in m["robots"].values())}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--robots", type=int, nargs="+", default=[3, 10])
     ap.add_argument("--sim-seconds", type=float, default=10.0)
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--many", type=int, nargs="*", default=[30, 40])
+    ap.add_argument("--many-seconds", type=float, default=5.0)
     args = ap.parse_args(argv)
     results = []
     for n in args.robots:
         scn = scenario(n, args.sim_seconds)
-        bares, fulls, misses = [], [], 0
+        bares, runs = [], []
         for _ in range(args.repeats):
             bares.append(bare(scn))
-            with tempfile.TemporaryDirectory() as d:
-                m = run_distributed(scn, d, progress=False)
-            fulls.append(m["real_time_factor"])
-            misses += sum(r["agent"]["deadline_misses"] for r in m["robots"].values())
-        b, f = statistics.median(bares), statistics.median(fulls)
+            runs.append(full(scn))
+        ok = [r for r in runs if r["error"] is None]
+        b = statistics.median(bares)
+        f = statistics.median(r["rtf"] for r in ok) if ok else None
         results.append({"robots": n, "sim_s": args.sim_seconds, "physics_hz": scn.physics.hz,
                         "control_hz": scn.physics.control_hz, "repeats": args.repeats,
-                        "bare_physics_rtf": round(b, 3), "full_stack_rtf": round(f, 3), "ratio": round(f / b, 3),
+                        "bare_physics_rtf": round(b, 3), "full_stack_rtf": None if f is None else round(f, 3),
+                        "ratio": None if f is None else round(f / b, 3),
+                        "startup_s": round(statistics.median(r["startup_s"] for r in ok), 2) if ok else None,
                         "bare_physics_rtf_samples": [round(x, 3) for x in bares],
-                        "full_stack_rtf_samples": [round(x, 3) for x in fulls], "deadline_misses": misses})
-    print(json.dumps({"results": results}, indent=2))
+                        "full_stack_rtf_samples": [round(r["rtf"], 3) for r in ok],
+                        "startup_s_samples": [round(r["startup_s"], 2) for r in ok],
+                        "deadline_misses": sum(r["deadline_misses"] for r in ok),
+                        "errors": [r["error"] for r in runs if r["error"] is not None]})
+    many = []
+    for n in args.many:
+        scn = scenario(n, args.many_seconds)
+        b = bare(scn)
+        r = full(scn)
+        many.append({"robots": n, "sim_s": args.many_seconds, "startup_timeout_s": scn.runtime.startup_timeout_s,
+                     "started": r["error"] is None, "bare_physics_rtf": round(b, 3),
+                     "full_stack_rtf": round(r["rtf"], 3) if r.get("rtf") else None,
+                     "ratio": round(r["rtf"] / b, 3) if r.get("rtf") else None,
+                     "startup_s": round(r["startup_s"], 2) if r.get("startup_s") else None,
+                     "whole_run_s": r["whole_run_s"], "deadline_misses": r.get("deadline_misses"), "error": r["error"]})
+    print(json.dumps({"cpus": os.cpu_count(), "load_average_1min": round(os.getloadavg()[0], 2),
+                      "results": results, "many_robots": many}, indent=2))
     return 0
 
 

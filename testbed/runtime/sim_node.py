@@ -226,6 +226,8 @@ class _Run:
     # ------------------------------------------------------------------ main loop
     def execute(self) -> dict:
         scn = self.scn
+        begin = time.perf_counter()
+        self.startup_s = None  # wall time from here to the first tick (every process started)
         # The children first: their imports (about a second of CPU each) overlap the world's
         # and the recorder's set-up here instead of following it.
         self._start_processes()
@@ -267,6 +269,7 @@ class _Run:
                 # rescanning it (the recorder's and PyBullet's heaps) in every collection.
                 gc.freeze()
                 wall0 = time.perf_counter()
+                self.startup_s = wall0 - begin
                 clock = (_LockstepClock if lockstep else _RealtimeClock)(self, sim, recorder, n_ticks)
                 run_ticks(sim, n_ticks, clock, participants, bar)
                 self._drain_reports(recorder, wait_s=0.2)
@@ -481,6 +484,7 @@ class _Run:
             "scenario": scn.name, "seed": scn.seed, "clock": scn.runtime.clock,
             "interrupted": interrupted, "error": error,
             "sim_time_s": sim_t, "wall_time_s": wall, "real_time_factor": sim_t / wall if wall > 0 else None,
+            "startup_s": self.startup_s,
             "physics_hz": scn.physics.hz, "control_hz": scn.physics.control_hz,
             "process_events": self.events,
             "stale_commands_dropped": self.stale_commands,
