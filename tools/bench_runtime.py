@@ -66,7 +66,7 @@ def full(scn) -> dict:
             m = run_distributed(scn, d, progress=False)
         except RunError as exc:
             return {"error": str(exc)[:300], "whole_run_s": round(time.perf_counter() - t0, 2)}
-    return {"error": m["error"], "rtf": m["real_time_factor"], "startup_s": m["startup_s"],
+    return {"error": m["error"], "rtf": m["real_time_factor"], "startup_s": m.get("startup_s", float("nan")),
             "whole_run_s": round(time.perf_counter() - t0, 2),
             "deadline_misses": sum(r["agent"]["deadline_misses"] for r in m["robots"].values())}
 
