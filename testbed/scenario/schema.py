@@ -370,7 +370,7 @@ class Runtime(_Frozen):
     recorder_port: int = Field(0, ge=0, le=65535, description="UDP port of the recorder; 0 picks a free one.")
     tick_timeout_s: PositiveFloat = Field(1.0, le=60, description="Lockstep: longest wall-clock wait for a tick's mocap frame and commands [s]; a missing command is a deadline miss.")
     silent_after_misses: int = Field(20, ge=1, le=100000, description="Lockstep: after this many consecutive deadline misses a process is treated as silent and no longer waited for (it is waited for again once it answers).")
-    startup_timeout_s: PositiveFloat = Field(30.0, le=600, description="Longest wait for spawned processes to say HELLO [s].")
+    startup_timeout_s: PositiveFloat = Field(30.0, le=600, description="Longest wait for a spawned process to say HELLO, from its own spawn [s]. A large run spawns its processes in waves of at most twice the CPU count, as earlier ones say HELLO (forty importing at once on two cores would all be late).")
     external_wait_s: PositiveFloat = Field(60.0, le=3600, description="Longest wait for external agents to say HELLO [s].")
     sim_silent_s: PositiveFloat = Field(30.0, le=3600, description="A spawned agent or mocap that hears nothing from the simulator for this long [s] of wall time (after START; before it, this plus both start-up waits) stops its robot and exits.")
     signing: Signing = Field(default_factory=Signing, description="Message authentication.")
