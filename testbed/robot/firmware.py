@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .motor import motor_torque  # noqa: F401 - the law control() writes out (tests hold them equal)
+from .motor import motor_torque
 
 
 @dataclass(frozen=True)
@@ -104,7 +104,6 @@ class Firmware:
         self._speed_scale = side(params.counts_per_m * self.dt)  # counts per step at 1 m/s
         self._kp, self._ki = side(params.kp), side(params.ki)
         self._stall = side(params.stall_torque_nm)
-        self._stall_neg = -self._stall
         self._limit = self._stall * (1 - 1e-9)
         self._no_load = side(params.no_load_speed_radps)
         self._one, self._minus_one = np.ones((n, 2)), -np.ones((n, 2))
@@ -156,7 +155,7 @@ class Firmware:
         saturated = over & (duty_raw * err > self._zero2)
         self.integral = np.where(saturated, self.integral, integral)
         duty = np.minimum(np.maximum(duty_raw, self._minus_one), self._one)
-        tau = np.minimum(np.maximum(self._stall * (duty - wheel_speed_radps / self._no_load), self._stall_neg), self._stall)
+        tau = motor_torque(duty, wheel_speed_radps, self._stall, self._no_load)
         self.duty, self.duty_raw, self.torque_nm = duty, duty_raw, tau
         self.at_limit = over | (np.abs(tau) >= self._limit)
         return tau

@@ -14,5 +14,7 @@ def motor_torque(duty: np.ndarray, wheel_speed_radps: np.ndarray, stall_torque_n
     motion the same formula would exceed the stall torque; the driver's current limit clips it
     to +/- stall. Shapes broadcast: (N, 2) speeds with (N, 1) parameters.
     """
-    tau = stall_torque_nm * (np.clip(duty, -1.0, 1.0) - wheel_speed_radps / no_load_speed_radps)
-    return np.clip(tau, -stall_torque_nm, stall_torque_nm)
+    # np.minimum/np.maximum, not np.clip: the same numbers at a fraction of the call's cost,
+    # and the firmware calls this at physics rate.
+    tau = stall_torque_nm * (np.minimum(np.maximum(duty, -1.0), 1.0) - wheel_speed_radps / no_load_speed_radps)
+    return np.minimum(np.maximum(tau, -stall_torque_nm), stall_torque_nm)
