@@ -23,7 +23,7 @@ from ..transport.endpoints import read_run_info
 from ..transport.udp import Endpoint
 from .agent_core import AgentCore, SlamAgentCore
 from .counters import reporting_counters
-from .config import controller_params, fusion_config, mocap_transform, seeds
+from .config import controller_params, fusion_config, handshake_wait_s, mocap_transform, seeds, share_targets
 from .run_signing import child_signing
 from ..scenario import load_scenario
 
@@ -39,12 +39,12 @@ def main(argv: list[str]) -> int:
     eps = info.endpoints
     # Before START the simulator may be waiting for external agents: silence is expected that long.
     silent_s = scn.runtime.sim_silent_s
-    handshake_s = silent_s + scn.runtime.startup_timeout_s + scn.runtime.external_wait_s
+    handshake_s = handshake_wait_s(scn)
     me = next(e for e in eps if e.role == Role.AGENT and e.robot_id == index)
     sim = next(e for e in eps if e.role == Role.SIM).address
     recorder = next(e for e in eps if e.role == Role.RECORDER).address
     agents = {e.robot_id: e.address for e in eps if e.role == Role.AGENT}
-    peers = [a for i, a in agents.items() if i != index]
+    peers = [agents[j] for j in share_targets(scn, index) if j in agents]
     n = len(scn.robots)
     rng = np.random.default_rng(seeds(scn)[f"agent{index}"])
     fc = None
@@ -106,7 +106,9 @@ def main(argv: list[str]) -> int:
                 elif isinstance(msg, SensorMsg):
                     started = True
                     last_sensor_tick = msg.tick
-                    command, state, telemetry = core.on_sensor(msg)
+                    share = msg.tick % share_every == 0 and bool(peers)
+                    report = msg.tick % telemetry_every == 0 or msg.tick == last_tick
+                    command, state, telemetry = core.on_sensor(msg, state=share, telemetry=report)
                     # GOALs first: queued at the sensors before the simulator can start the next tick.
                     for out in core.outbox:
                         if isinstance(out, GoalMsg) and out.robot_index != index and out.robot_index in agents:
@@ -114,10 +116,10 @@ def main(argv: list[str]) -> int:
                         ep.send(out, recorder)
                     ep.send(command, sim)
                     # Each datagram wakes its receiver: share and report at their own rates.
-                    if msg.tick % share_every == 0:
+                    if share:
                         for p in peers:
                             ep.send(state, p)
-                    if msg.tick % telemetry_every == 0 or msg.tick == last_tick:
+                    if report:
                         ep.send(telemetry, recorder)
                     if msg.tick % map_every == 0 or msg.tick == last_tick:
                         cmap = core.coverage_map_msg(msg.tick, msg.time_s)

@@ -53,7 +53,7 @@ from ..protocol.signing import Signing
 from ..transport.endpoints import EndpointInfo, write_endpoints
 from ..transport.udp import Endpoint
 from .clock import DeadlineClock
-from .config import mocap_transform, seeds
+from .config import mocap_transform, seeds, spawn_window, spawned_wait_s
 from .run_signing import CHILD_ENV, run_key, signing_doc
 from .counters import read_counters
 from .ports import resolve
@@ -160,12 +160,25 @@ class _Run:
         return subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT, env=env)
 
     def _start_processes(self) -> None:
-        self.mocap_proc = self._spawn("mocap_node")
-        self.procs.append(("mocap", self.mocap_proc))
-        for r in self.robots:
-            if r.drive == "agent":
+        """Spawn the mocap and the agents, at most ``spawn_window()`` still starting at a time
+        (the rest from _await_hellos, as HELLOs come in): forty processes importing at once on
+        two cores all finish late together, and none would say HELLO within its wait."""
+        self._to_spawn = [("mocap", None)] + [("agent", r.index) for r in self.robots if r.drive == "agent"]
+        self._spawned_at: dict = {}  # each spawned process's wait for HELLO counts from its spawn
+        self._spawn_next(spawn_window())
+
+    def _spawn_next(self, n: int) -> None:
+        n = max(0, n)
+        for key in self._to_spawn[:n]:
+            if key[0] == "mocap":
+                self.mocap_proc = self._spawn("mocap_node")
+                self.procs.append(("mocap", self.mocap_proc))
+            else:
+                r = self.robots[key[1]]
                 r.proc = self._spawn("agent_node", r.index)
                 self.procs.append((f"agent {r.id}", r.proc))
+            self._spawned_at[key] = time.monotonic()
+        del self._to_spawn[:n]
 
     def _await_hellos(self) -> None:
         rt = self.scn.runtime
@@ -190,9 +203,11 @@ class _Run:
                           f"({max(0.0, rt.external_wait_s - elapsed):.0f} s left; see {self.out / 'endpoints.json'})",
                           file=sys.stderr, flush=True)
                 next_note = now + 10.0
-            if need_spawned and elapsed > rt.startup_timeout_s:
-                names = ", ".join("mocap" if k == "mocap" else f"agent {self.robots[i].id}" for k, i in need_spawned)
-                raise StartupTimeout(f"{len(need_spawned)} of {len(self.procs)} spawned processes did not say HELLO within "
+            late = [key for key in need_spawned if key in self._spawned_at]
+            if late and (now - min(self._spawned_at[key] for key in late) > rt.startup_timeout_s
+                         or now - min(self._spawned_at.values()) > spawned_wait_s(self.scn)):
+                names = ", ".join("mocap" if k == "mocap" else f"agent {self.robots[i].id}" for k, i in late)
+                raise StartupTimeout(f"{len(late)} of {len(self.procs)} spawned processes did not say HELLO within "
                                f"{rt.startup_timeout_s:g} s: {names}. On a busy or small machine, raise "
                                f"runtime.startup_timeout_s (e.g. --set runtime.startup_timeout_s=120); their logs are in {self.out}")
             if need_external and elapsed > rt.external_wait_s:
@@ -208,6 +223,7 @@ class _Run:
                     for pending in (need_spawned, need_external):
                         if key in pending:
                             pending.remove(key)
+            self._spawn_next(spawn_window() - sum(key in self._spawned_at for key in need_spawned))
 
     def _broadcast(self, msg) -> None:
         self.ep.send(msg, self.mocap_addr)
@@ -217,11 +233,20 @@ class _Run:
     # ------------------------------------------------------------------ main loop
     def execute(self) -> dict:
         scn = self.scn
-        sim = Simulator(scn, rng=np.random.default_rng(seeds(scn)["sim"]))
-        from ..recording.recorder import Recorder
-        self.monitor = monitor = _coverage_monitor(scn)
-        recorder = Recorder(self.out / "recording.rrd", scn, sim.world.geometry,
-                            recording_id=f"{scn.name}-seed{scn.seed}", coverage=monitor) if scn.outputs.recording else None
+        begin = time.perf_counter()
+        self.startup_s = None  # wall time from here to the first tick (every process started)
+        # The children first: their imports (about a second of CPU each) overlap the world's
+        # and the recorder's set-up here instead of following it.
+        self._start_processes()
+        try:
+            sim = Simulator(scn, rng=np.random.default_rng(seeds(scn)["sim"]))
+            from ..recording.recorder import Recorder
+            self.monitor = monitor = _coverage_monitor(scn)
+            recorder = Recorder(self.out / "recording.rrd", scn, sim.world.geometry,
+                                recording_id=f"{scn.name}-seed{scn.seed}", coverage=monitor) if scn.outputs.recording else None
+        except BaseException:
+            self._shutdown(ShutdownReason.ERROR, 0)
+            raise
         metrics = RunMetrics([r.id for r in scn.robots], [o.id for o in scn.obstacles],
                              np.array([o.position_m for o in scn.obstacles]), scn.arena.size_m,
                              1.0 / scn.physics.control_hz)
@@ -249,7 +274,6 @@ class _Run:
         bar = _progress(scn.duration_s, self.progress)
         try:
             with interrupts_as_keyboard_interrupt():
-                self._start_processes()
                 self._await_hellos()
                 self.start_msg = StartMsg(self.run_id, ClockMode.LOCKSTEP if lockstep else ClockMode.REALTIME,
                                           len(scn.robots), 0, 0.0, float(scn.physics.control_hz), float(scn.physics.hz),
@@ -259,6 +283,7 @@ class _Run:
                 # rescanning it (the recorder's and PyBullet's heaps) in every collection.
                 gc.freeze()
                 wall0 = time.perf_counter()
+                self.startup_s = wall0 - begin
                 clock = (_LockstepClock if lockstep else _RealtimeClock)(self, sim, recorder, n_ticks)
                 run_ticks(sim, n_ticks, clock, participants, bar)
                 self._drain_reports(recorder, wait_s=0.2)
@@ -481,6 +506,7 @@ class _Run:
             "scenario": scn.name, "seed": scn.seed, "clock": scn.runtime.clock,
             "interrupted": interrupted, "error": error,
             "sim_time_s": sim_t, "wall_time_s": wall, "real_time_factor": sim_t / wall if wall > 0 else None,
+            "startup_s": self.startup_s,
             "physics_hz": scn.physics.hz, "control_hz": scn.physics.control_hz,
             "process_events": self.events,
             "stale_commands_dropped": self.stale_commands,

@@ -226,7 +226,7 @@ class Agent(_Frozen):
     settle_s: float = Field(2.0, gt=0, le=60, allow_inf_nan=False, description="Gyro-zero calibration at the start [s]: the robot stands still and the estimate follows the mocap (thesis: 6 s).")
     halt_after_s: PositiveFloat = Field(0.5, le=10, description="Halt when the newest accepted mocap pose is older than this [s] (thesis: 500 ms after the last packet; here a stream of rejected or untracked poses counts as stale too).")
     yaw_gate_rad: PositiveFloat = Field(0.25, le=3.2, description="Reject (and count) a mocap yaw further than this from the estimate [rad].")
-    share_hz: float = Field(10.0, gt=0, le=1000, allow_inf_nan=False, description="Rate [Hz] at which the agent sends its estimate (STATE) to every peer; at most physics.control_hz. Every datagram wakes a process, and peers also see each other in every mocap frame.")
+    share_hz: float = Field(10.0, gt=0, le=1000, allow_inf_nan=False, description="Rate [Hz] at which the agent sends its estimate (STATE) to every peer that uses it (coverage controllers, a fusion centre, outside programs); at most physics.control_hz. Every datagram wakes a process, and peers also see each other in every mocap frame.")
     kalman: Kalman = Kalman()
     mocap_gate: MocapGate = MocapGate()
 
@@ -370,7 +370,7 @@ class Runtime(_Frozen):
     recorder_port: int = Field(0, ge=0, le=65535, description="UDP port of the recorder; 0 picks a free one.")
     tick_timeout_s: PositiveFloat = Field(5.0, le=60, description="Lockstep: longest wall-clock wait for a tick's mocap frame and commands [s]; a missing command is a deadline miss, and the run is then no longer reproducible. Generous on purpose: a loaded machine can leave a process unscheduled for a second or more, and a dead process is detected at once anyway.")
     silent_after_misses: int = Field(4, ge=1, le=100000, description="Lockstep: after this many consecutive deadline misses a process is treated as silent and no longer waited for (it is waited for again once it answers); with tick_timeout_s, how long a hung process stalls the run (20 s by default).")
-    startup_timeout_s: PositiveFloat = Field(30.0, le=600, description="Longest wait for spawned processes to say HELLO [s].")
+    startup_timeout_s: PositiveFloat = Field(30.0, le=600, description="Longest wait for a spawned process to say HELLO, from its own spawn [s]. A large run spawns its processes in waves of at most twice the CPU count, as earlier ones say HELLO (forty importing at once on two cores would all be late).")
     external_wait_s: PositiveFloat = Field(60.0, le=3600, description="Longest wait for external agents to say HELLO [s].")
     sim_silent_s: PositiveFloat = Field(30.0, le=3600, description="A spawned agent or mocap that hears nothing from the simulator for this long [s] of wall time (after START; before it, this plus both start-up waits) stops its robot and exits.")
     signing: Signing = Field(default_factory=Signing, description="Message authentication.")
