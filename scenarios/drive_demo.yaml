@@ -20,7 +20,8 @@ robots:
     script: [[8, 0.3, 0.0], [4, -0.2, 0.0], [6, 0.3, 0.6]]
 # What the run shows (`testbed test` checks it; `testbed run` prints each line at the end).
 expect:
-  - {metric: robots.r2.contacts, op: ">=", value: 1, message: "r2's straight run ends against obstacle o1"}
+  - {metric: series.robots.r2.contacts, op: ">=", value: 1, when: eventually, before_s: 3.0,
+     message: "r2's straight run ends against obstacle o1 (at about 2.8 s)"}
   - {metric: robots.r0.contacts, op: "<=", value: 1, message: "r0's open-loop square drifts and grazes o1 once (about 9.7 s): a script has no feedback"}
   - {metric: robots.r1.contacts, op: "==", value: 0, message: r1's spin and arcs touch nothing}
   - {metric: series.robots.r0.speed_mps, op: ">", value: 0.36, when: eventually, before_s: 2.0,

@@ -38,6 +38,7 @@ SERIES_DOC = {
     "series.robots.<id>.speed_mps": "true speed in the plane [m/s], every control tick",
     "series.robots.<id>.command_v_mps": "the forward speed the firmware tracks (the robot's command, saturated) [m/s]",
     "series.robots.<id>.command_omega_radps": "the turn rate the firmware tracks [rad/s]",
+    "series.robots.<id>.contacts": "contact events the robot had so far (robots and obstacles), every control tick",
     "series.robots.<id>.nearest_robot_m": "distance to the nearest other robot, centre to centre [m] (two robots or more)",
     "series.robots.<id>.nearest_obstacle_m": "distance to the nearest obstacle, centre to centre [m] (with obstacles)",
     "series.robots.<id>.estimation_error_m": "agent robots: position error of the agent's estimate against the truth, per TELEMETRY [m]",
@@ -92,7 +93,8 @@ def series_names(scn) -> set[str]:
     ids = [r.id for r in scn.robots]
     names = set()
     for r in scn.robots:
-        names |= {f"series.robots.{r.id}.{k}" for k in ("x_m", "y_m", "speed_mps", "command_v_mps", "command_omega_radps")}
+        names |= {f"series.robots.{r.id}.{k}" for k in ("x_m", "y_m", "speed_mps", "command_v_mps", "command_omega_radps",
+                                                         "contacts")}
         if len(ids) > 1:
             names.add(f"series.robots.{r.id}.nearest_robot_m")
         if scn.obstacles:

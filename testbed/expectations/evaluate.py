@@ -9,7 +9,8 @@ passes at the first that meets it.
 A window the run did not reach cannot be judged: a short run (``--duration 10``) of a scenario
 that expects something after 400 s *skips* that expectation instead of failing it, so CI can run
 short versions of long scenarios and still check everything the short version covers.
-``eventually`` is skipped likewise while its window had not closed when the run ended.
+``eventually`` is skipped likewise while its window had not closed when the run ended (a window
+without ``before_s`` closes with the run: not met by then is a failure).
 """
 
 from __future__ import annotations
@@ -126,7 +127,7 @@ def _series(i, e, series, end: float) -> Outcome:
             if ok.any():
                 k = int(ok.argmax())
                 outcomes.append((PASS, name, float(vw[k]), float(tw[k]), "first sample that meets it"))
-            elif end < hi:
+            elif e.before_s is not None and end < e.before_s:
                 outcomes.append((SKIP, name, None, None, f"not met when the run ended at {end:g} s, before the "
                                                          f"window closes at {hi:g} s"))
             else:

@@ -58,7 +58,9 @@ class SeriesMonitor(Participant):
         self.series, self.ids = series, list(robot_ids)
         self.obstacle_xy = np.asarray(obstacle_xy, dtype=float).reshape(-1, 2)
         fields = ("x_m", "y_m", "speed_mps", "command_v_mps", "command_omega_radps", "nearest_robot_m",
-                  "nearest_obstacle_m")
+                  "nearest_obstacle_m", "contacts")
+        self.contacts = np.zeros(len(self.ids))
+        self.index = {rid: i for i, rid in enumerate(self.ids)}
         self.want = {f: [(i, f"series.robots.{rid}.{f}") for i, rid in enumerate(self.ids)
                          if series.wants(f"series.robots.{rid}.{f}")] for f in fields}
         self.want_min = series.wants("series.min_robot_distance_m")
@@ -78,6 +80,12 @@ class SeriesMonitor(Participant):
             values["nearest_robot_m"] = lambda: nearest
             if self.want_min:
                 self.series.add("series.min_robot_distance_m", t, nearest.min())
+        if self.want["contacts"]:
+            for c in st.contacts:
+                for who in (c.a, c.b):
+                    if who in self.index:
+                        self.contacts[self.index[who]] += 1
+            values["contacts"] = lambda: self.contacts
         if self.want["nearest_obstacle_m"]:
             values["nearest_obstacle_m"] = lambda: np.linalg.norm(
                 xy[:, None, :] - self.obstacle_xy[None, :, :], axis=2).min(axis=1)

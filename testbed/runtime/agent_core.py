@@ -216,7 +216,8 @@ class SlamAgentCore(AgentCore):
         if msg.robot_index == self.index:
             self.pending_beacons.append(msg)
 
-    def on_sensor(self, msg) -> tuple[CommandMsg, StateMsg, TelemetryMsg]:
+    def on_sensor(self, msg, state: bool = True, telemetry: bool = True) -> tuple[CommandMsg, StateMsg | None, TelemetryMsg | None]:
+        """As AgentCore.on_sensor: the tick's STATE and TELEMETRY only when the caller wants them."""
         t = msg.time_s
         slam = self.slam
         slam.add_odometry(t, msg.left_counts, msg.right_counts, list(msg.gyro_radps))
@@ -252,7 +253,9 @@ class SlamAgentCore(AgentCore):
             v, w = 0.0, 0.0
         cov = covariance_upper(est.cov[:3, :3])
         command = CommandMsg(self.index, msg.tick, v, w, halt_reason=reason)
-        state = StateMsg(self.index, t, x, y, yaw, cov, calibrating=slam.calibrating, halted=reason != HaltReason.NONE)
-        telemetry = TelemetryMsg(self.index, msg.tick, t, x, y, yaw, cov, np.nan, np.nan, np.nan, v, w,
-                                 deadline_misses=self.deadline_misses, halt_reason=reason, calibrating=slam.calibrating)
-        return command, state, telemetry
+        state_msg = StateMsg(self.index, t, x, y, yaw, cov, calibrating=slam.calibrating,
+                             halted=reason != HaltReason.NONE) if state else None
+        telemetry_msg = TelemetryMsg(self.index, msg.tick, t, x, y, yaw, cov, np.nan, np.nan, np.nan, v, w,
+                                     deadline_misses=self.deadline_misses, halt_reason=reason,
+                                     calibrating=slam.calibrating) if telemetry else None
+        return command, state_msg, telemetry_msg

@@ -113,7 +113,9 @@ def test_eventually_passes_at_the_first_sample_that_meets_it():
     assert o.passed and o.at_s == 4.61
     o = one(ex("series.coverage.error", "<", 0.01, when="eventually", before_s=4.0), series=s)
     assert not o.passed and o.at_s == 4.0 and o.measured == pytest.approx(np.exp(-4.0))  # the closest it came
-    assert not one(ex("series.coverage.error", "<", 1e-6, when="eventually"), series=s).passed
+    # Without before_s the window closes with the run: never met is a failure, not a skip.
+    o = one(ex("series.coverage.error", "<", 1e-6, when="eventually"), series=s)
+    assert o.status == "fail" and o.at_s == 10.0
 
 
 def test_a_window_the_run_did_not_reach_is_skipped_not_failed():

@@ -361,7 +361,8 @@ def test_outside_fusion_centre_with_a_singular_covariance_is_counted_not_fatal(l
     """An outside fusion centre (s1) reports one good and one singular TRACK per period; the
     simulator scores the good ones, counts the others, and the run ends normally."""
     tracking = SCENARIOS.parent / "tracking" / "two_sensors.yaml"
-    proc, out = launch(tracking, "--duration", "5", "--set", "robots.s1.drive=external",
+    # The broken fusion centre breaks the scenario's tracking claims (expectations off: exit 0).
+    proc, out = launch(tracking, "--duration", "5", "--set", "robots.s1.drive=external", "--set", "expect=[]",
                        "--set", f"robots.s1.agent.port={free_port()}", "--set", "runtime.external_wait_s=60")
     wait_for(lambda: (out / "endpoints.json").exists(), 60, "endpoints.json")
     agent = OutsideAgent(out, 1)

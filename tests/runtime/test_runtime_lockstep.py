@@ -115,7 +115,9 @@ def test_mocap_stall_halts_every_robot_within_500ms(tmp_path):
 
 
 def test_killed_agent_stops_its_robot_and_the_run_goes_on(tmp_path, launch):
-    proc, out = launch(SCENARIOS / "waypoints3.yaml", "--duration", "12", progress=True)
+    # Killing an agent breaks the scenario's own claims (no deadline miss, every robot drives):
+    # its expectations would fail the run (exit 5); this test is about the fault handling.
+    proc, out = launch(SCENARIOS / "waypoints3.yaml", "--duration", "12", "--set", "expect=[]", progress=True)
     clock = SimClock(proc)
     agent = wait_for(lambda: [p for p in processes_mentioning(str(out)) if b"agent_node" in open(f"/proc/{p}/cmdline", "rb").read()
                               and open(f"/proc/{p}/cmdline", "rb").read().split(b"\0")[-3:-2] == [b"0"]], 60, "agent 0")
