@@ -133,10 +133,20 @@ def test_bad_scenario_exits_2_with_the_field_named(tmp_path):
 
 # Scenarios with an external robot need an outside program: tests/runtime drives those.
 SCENARIOS = sorted(p for p in (ROOT / "scenarios").rglob("*.yaml") if "drive: external" not in p.read_text())
+# One of each kind of run runs here; CI runs every shipped scenario on its own expectations
+# (`testbed test scenarios --duration 10`, after pytest), so the variants are not run twice.
+KINDS = [ROOT / "scenarios" / k for k in ("drive_demo.yaml", "thesis/exp1.yaml", "tracking/two_sensors.yaml",
+                                          "slam/multistep3.yaml", "runtime/mocap_link_fault.yaml")]
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=[str(p.relative_to(ROOT / "scenarios")) for p in SCENARIOS])
-def test_every_shipped_scenario_runs_headless(tmp_path, path):
+def test_every_shipped_scenario_validates_and_states_what_it_shows(path):
+    from testbed.scenario import load_scenario
+    assert load_scenario(path).expect, f"{path.name}: every shipped scenario states what it shows (expect:)"
+
+
+@pytest.mark.parametrize("path", KINDS, ids=[str(p.relative_to(ROOT / "scenarios")) for p in KINDS])
+def test_each_kind_of_shipped_scenario_runs_headless(tmp_path, path):
     from testbed.runner import run_scenario
     from testbed.scenario import load_scenario
     from testbed.expectations.catalogue import metric_paths
@@ -154,7 +164,6 @@ def test_every_shipped_scenario_runs_headless(tmp_path, path):
              or p.startswith("slam.") and m["slam"]["steps"] == 0}
     assert written <= catalogue, sorted(written - catalogue)
     assert catalogue - maybe <= written, sorted(catalogue - maybe - written)
-    assert scn.expect, f"{path.name}: every shipped scenario states what it shows (expect:)"
 
 
 def test_push_contest_the_stronger_motor_wins(testbed_run):
