@@ -132,9 +132,14 @@ def test_the_python_api(tmp_path):
 
 
 def test_the_pytest_fixture(testbed_run):
-    result = testbed_run(ROOT / "scenarios" / "push_contest.yaml")
-    assert result.passed, result.report()
+    result = testbed_run(ROOT / "scenarios" / "push_contest.yaml", duration_s=3.5)
+    assert result.metrics["sim_time_s"] == pytest.approx(3.5)
     assert result.out.name == "run1" and (result.out / "metrics.json").exists()
+    # 3.5 s: they have met (about 3 s), but the weak robot is not pushed back yet, nor long at its
+    # torque limit: those two expectations fail, the meeting passes.
+    assert [o.metric for o in result.failures] == ["final_poses.weak.0", "robots.weak.torque_limit_fraction"], \
+        result.report()
+    assert testbed_run(ROOT / "scenarios" / "drive_demo.yaml", duration_s=1.0).out.name == "run2"
 
 
 def test_the_pool_never_runs_more_than_its_core_budget(tmp_path):

@@ -121,7 +121,7 @@ def test_a_short_full_stack_run_is_consistent_and_beats_dead_reckoning(launch):
     assert rows["/plots/slam/trace_per_state"] >= 8
 
 
-@pytest.mark.long
+@pytest.mark.slow  # minutes on 2 cores; CI checks the 10 s versions of every SLAM scenario (testbed test)
 def test_the_full_fifty_step_mission_and_a_repeatable_lockstep_run(launch, tmp_path):
     m, _ = _run(launch, SLAM / "multistep3.yaml")
     s = m["slam"]
