@@ -9,7 +9,6 @@ mocap:
   link_faults:
     - {robot: r1, start_s: 8.0}
 expect:
-  - {metric: robots.r1.agent.halt_reason_at_end, op: "==", value: mocap_stale, message: "r1's agent halts it for stale mocap"}
   # The last frame is captured at 7.99 s; the agent halts once it is more than 0.5 s old (at its
   # 8.50 s tick), and its zero command acts during the next tick, which ends at 8.52 s.
   - {metric: series.robots.r1.command_v_mps, op: "==", value: 0.0, after_s: 8.525,

@@ -127,6 +127,8 @@ def _series(i, e, series, end: float) -> Outcome:
             if ok.any():
                 k = int(ok.argmax())
                 outcomes.append((PASS, name, float(vw[k]), float(tw[k]), "first sample that meets it"))
+            elif end < lo:
+                outcomes.append((SKIP, name, None, None, f"the run ended at {end:g} s, before the window"))
             elif e.before_s is not None and end < e.before_s:
                 outcomes.append((SKIP, name, None, None, f"not met when the run ended at {end:g} s, before the "
                                                          f"window closes at {hi:g} s"))

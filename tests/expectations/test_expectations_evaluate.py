@@ -125,6 +125,8 @@ def test_a_window_the_run_did_not_reach_is_skipped_not_failed():
     # eventually: not met by the end, and the window was still open then
     o = one(ex("series.coverage.error", "<", 1e-6, when="eventually", before_s=489.9), series=s)
     assert o.status == "skip" and "489.9" in o.why
+    # eventually in a window the run never reached: skipped too, with or without before_s
+    assert one(ex("series.coverage.error", "<", 0.5, when="eventually", after_s=20.0), series=s).status == "skip"
     # ... but a window that closed inside the run fails
     assert one(ex("series.coverage.error", "<", 1e-6, when="eventually", before_s=9.0), series=s).status == "fail"
     # A skip never hides a failure: the part of an always-window the run covered counts.

@@ -90,7 +90,7 @@ def test_mocap_link_fault_halts_that_robot_only(testbed_run):
     assert result.passed and result.metrics["expectations"]["skipped"] == 0, result.report()
     m = result.metrics
     r1 = m["robots"]["r1"]["agent"]
-    assert r1["halts"] == 1
+    assert r1["halts"] == 1 and r1["halt_reason_at_end"] == "mocap_stale"
     assert r1["mocap_packets_received"] == 800  # 8 s at 100 Hz, then nothing
     assert m["robots"]["r1"]["final_speed_mps"] < 0.01
     for rid in ("r0", "r2"):
