@@ -18,6 +18,7 @@ from pathlib import Path
 
 from . import exit_codes
 from .batch import Job, cores, run_cost, run_jobs, testbed_run_argv
+from .runtime.run_signing import key_problem
 from .scenario import ScenarioError, load_scenario
 
 PASSED, FAILED, ERROR = "passed", "failed", "error"
@@ -66,7 +67,6 @@ def run_tests(paths: list[Path], out: Path, keywords: list[str], overrides: list
             if f in paths or "expect:" in f.read_text(errors="replace"):
                 bad.append(str(exc))
             continue
-        from .runtime.run_signing import key_problem
         problem = key_problem(scn)
         if problem and scn.expect:
             bad.append(f"{f}: {problem}")

@@ -176,9 +176,9 @@ def _time_of(path: str, flat: dict) -> float | None:
     """When a whole-run figure happened, where metrics.json says: the `<name>_at.t_s` beside a
     closest approach, the first entry's `t_s` of an event list."""
     head, _, leaf = path.rpartition(".")
-    for key in (f"{head}.{leaf.removesuffix('_m')}_at.t_s" if head else f"{leaf.removesuffix('_m')}_at.t_s",):
-        if isinstance(flat.get(key), (int, float)):
-            return float(flat[key])
+    at = f"{head}.{leaf.removesuffix('_m')}_at.t_s" if head else f"{leaf.removesuffix('_m')}_at.t_s"
+    if isinstance(flat.get(at), (int, float)):
+        return float(flat[at])
     v = flat.get(path)
     if isinstance(v, list) and v and isinstance(v[0], dict) and "t_s" in v[0]:
         return float(v[0]["t_s"])

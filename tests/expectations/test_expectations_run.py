@@ -144,8 +144,8 @@ def test_the_pytest_fixture(testbed_run):
 
 def test_the_pool_never_runs_more_than_its_core_budget(tmp_path):
     log = tmp_path / "events"
-    script = ("import sys, time, pathlib; p = pathlib.Path(sys.argv[1]); "
-              "p.open('a').write(f'start {time.monotonic()}\\n'); time.sleep(0.3); p.open('a').write(f'end {time.monotonic()}\\n')")
+    # Each job only appends a line; what is checked is the pool's own accounting of what runs at once.
+    script = "import sys, pathlib; pathlib.Path(sys.argv[1]).open('a').write('start\\n')"
     jobs = [Job(f"j{k}", [sys.executable, "-c", script, str(log)], cost, tmp_path / f"j{k}.log")
             for k, cost in enumerate([1.0, 1.0, 2.0, 1.0, 3.0])]
     running, peak = [0.0], [0.0]
