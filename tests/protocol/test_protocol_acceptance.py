@@ -229,6 +229,11 @@ def test_with_signing_a_datagram_signed_as_one_process_from_anothers_address_is_
         run.close()
 
 
+def _flip_last(data: bytes) -> bytes:
+    # Flipped, not zeroed: the tag covers a timestamp, so its last byte is 0 one run in 256.
+    return data[:-1] + bytes([data[-1] ^ 0xFF])
+
+
 def _first_kind(rx, tx, data):
     before = rx.counters
     tx.send(data, rx.address, sign=False)
@@ -256,7 +261,7 @@ def test_a_datagram_breaking_two_rules_is_counted_under_the_first_in_section_5s_
                 (tx, cmd[:6] + b"\x63" + cmd[7:], "type"),                        # 5
                 (tx, cmd[:7] + b"\x02" + cmd[8:-1], "value"),                     # 6 (flags) before length
                 (tx, cmd[:-1], "unsigned"),                                       # 7 before the type's length
-                (tx, sign(cmd[:-1], project=True)[:-1] + b"\x00", "signature"),   # 7
+                (tx, _flip_last(sign(cmd[:-1], project=True)), "signature"),      # 7
                 (tx, sign(cmd[:-1], project=True), "length"),                     # 8
                 (tx, sign(CommandMsg(1, 5, 0.1, 0.0).encode(2)[:-1] + b"\x09", project=True), "value"),  # 11
                 (tx, sign(StateMsg(1, 1.0, 0, 0, 0, COV).encode(3), project=True), "role"),            # 14
