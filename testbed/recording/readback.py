@@ -121,3 +121,26 @@ def static_components(path: str | Path, entity: str | None = None) -> dict:
                 value = batch.column(k).to_pylist()[-1]
                 ent[name] = value[0] if isinstance(value, list) and len(value) == 1 else value
     return out.get(entity, {}) if entity is not None else out
+
+
+def transforms(path: str | Path, entity: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(sim time [s], translation (T, 3), quaternion (T, 4) xyzw) of a Transform3D entity such as
+    '/world/robots/r0' (the truth of a robot), sorted by time."""
+    from rerun.chunk import RrdReader
+    ts, xyz, quat = [], [], []
+    for chunk in RrdReader(str(path)).stream():
+        if chunk.entity_path != entity:
+            continue
+        batch = chunk.to_record_batch()
+        names = batch.schema.names
+        if TIMELINE not in names or "Transform3D:translation" not in names:
+            continue
+        t = batch.column(names.index(TIMELINE)).to_numpy(zero_copy_only=False)
+        ts.append(t.astype("timedelta64[ns]").astype(np.int64) / 1e9)
+        xyz.append(np.array([v[0] for v in batch.column(names.index("Transform3D:translation")).to_pylist()], dtype=float))
+        quat.append(np.array([v[0] for v in batch.column(names.index("Transform3D:quaternion")).to_pylist()], dtype=float))
+    if not ts:
+        raise KeyError(f"{entity}: no transforms in {path}")
+    t = np.concatenate(ts)
+    order = np.argsort(t, kind="stable")
+    return t[order], np.concatenate(xyz)[order], np.concatenate(quat)[order]

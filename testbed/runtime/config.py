@@ -130,3 +130,20 @@ def controller_params(scn, index: int) -> dict:
             "grid": coverage_grid(scn), "c_star": scn.coverage.c_star,
         }
     return params
+
+
+def natnet_server(scn, system, where: dict):
+    """The mocap process's NatNet server (testbed.natnet) for the scenario, bound where
+    endpoints.json's "natnet" says, streaming what ``system`` (its MocapSystem) measures."""
+    from ..natnet.packets import parse_version
+    from ..natnet.server import NatNetServer
+    from ..natnet.stream import StreamConfig, mean_marker_error_m
+    nat = scn.mocap.natnet
+    cam = system.camera
+    stream = StreamConfig(
+        robot_ids=tuple(r.id for r in scn.robots), height_m=cam.plate.height_m,
+        mean_error_m=mean_marker_error_m(cam.config.pixel_noise_px, cam.config.quantisation_px, cam.metres_per_pixel),
+        up_axis=nat.up_axis, units=nat.units)
+    return NatNetServer(stream, host=where["host"], command_port=where["command_port"], data_port=where["data_port"],
+                        version=parse_version(nat.version), multicast_group=nat.multicast_group,
+                        client_timeout_s=nat.client_timeout_s, max_clients=nat.max_clients)

@@ -3,7 +3,10 @@
 
 It receives TRUTH from the simulator, measures the robots with the overhead-camera model
 (noise, quantisation, field of view, faults) and publishes one thesis-format packet per robot
-per frame to that robot's agent (and every packet to each extra destination).
+per frame to that robot's agent (and every packet to each extra destination). With
+mocap.natnet enabled it also serves the same frames as NatNet (testbed.natnet.server), a
+participant of this loop: its requests are answered whenever the loop wakes, and every
+published frame goes to its clients.
 lockstep: one frame per TRUTH, then TICK_DONE to the simulator.
 realtime: frames on its own wall-clock deadline loop at the control rate, from the latest TRUTH.
 """
@@ -11,6 +14,7 @@ realtime: frames on its own wall-clock deadline loop at the control rate, from t
 from __future__ import annotations
 
 import gc
+import json
 import time
 from pathlib import Path
 
@@ -22,7 +26,7 @@ from ..transport.endpoints import read_run_info
 from ..transport.udp import Endpoint
 from .clock import DeadlineClock
 from .counters import reporting_counters
-from .config import handshake_wait_s, mocap_system, seeds
+from .config import handshake_wait_s, mocap_system, natnet_server, seeds
 from .run_signing import child_signing
 from ..scenario import load_scenario
 
@@ -45,6 +49,16 @@ def main(argv: list[str]) -> int:
     realtime = scn.runtime.clock == "realtime"
     endpoint = Endpoint(me.host, me.port, n_robots=len(scn.robots), me=Peer(Role.MOCAP), peers=info.peers(),
                         signing=child_signing(info))
+    natnet = natnet_server(scn, system, info.natnet) if info.natnet else None
+    try:
+        return _loop(run_dir, scn, info, system, endpoint, natnet, sim, agents, extras, silent_s, handshake_s, realtime)
+    finally:
+        if natnet is not None:
+            natnet.close()
+            (run_dir / "natnet.counters.json").write_text(json.dumps(natnet.counters))
+
+
+def _loop(run_dir, scn, info, system, endpoint, natnet, sim, agents, extras, silent_s, handshake_s, realtime) -> int:
     with reporting_counters(endpoint, run_dir, "mocap") as ep:
 
         def publish(truth: np.ndarray) -> None:
@@ -57,6 +71,9 @@ def main(argv: list[str]) -> int:
                 for x in extras:
                     # Outside the run: the thesis format as it is (such a listener cannot verify).
                     ep.send(data, x, sign=False)
+            if natnet is not None:
+                f = pub.frame
+                natnet.publish(natnet.stream.frame(f.frame, f.capture_t_s, pub.publish_t_s, f.poses))
 
         gc.freeze()  # start-up objects live for the whole run: keep the cyclic GC off them
         started, latest, last_heard, next_hello = False, None, time.monotonic(), 0.0
@@ -69,7 +86,10 @@ def main(argv: list[str]) -> int:
             if now - last_heard > (silent_s if started else handshake_s):
                 return 3
             wait = 0.2 if clock is None else max(0.0, clock.t0 + (clock.k + 1) * clock.period - now)
-            for d in ep.poll(wait):
+            batch = ep.poll(wait)
+            if natnet is not None:
+                natnet.service()
+            for d in batch:
                 msg = d.message
                 last_heard = time.monotonic()
                 if isinstance(msg, StartMsg):
@@ -80,7 +100,8 @@ def main(argv: list[str]) -> int:
                     if realtime and clock is None:
                         clock = DeadlineClock(1.0 / scn.physics.control_hz)
                 elif isinstance(msg, ShutdownMsg):
-                    print(f"mocap: {system.next_frame} frames, cpu {time.process_time():.2f} s", flush=True)
+                    served = "" if natnet is None else f", NatNet to {len(natnet.clients)} client(s)"
+                    print(f"mocap: {system.next_frame} frames{served}, cpu {time.process_time():.2f} s", flush=True)
                     return 0
                 elif isinstance(msg, TruthMsg):
                     started = True

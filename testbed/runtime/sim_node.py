@@ -114,8 +114,13 @@ def run_distributed(scn: Scenario, out_dir: str | Path, progress: bool = True) -
     # Random, not the seed: a run's datagrams must not pass for another run's (START, signatures).
     run_id = secrets.randbits(32)
     key = run_key(scn, out)
+    nat = scn.mocap.natnet
+    natnet = None if not nat.enabled else {
+        "host": nat.host, "command_port": resolve(nat.host, nat.command_port, taken),
+        "data_port": resolve(nat.host, nat.data_port, taken), "multicast_group": nat.multicast_group,
+        "version": nat.version}
     write_endpoints(out / "endpoints.json", infos, run_id=run_id, signing=signing_doc(scn),
-                    mocap_to_arena=mocap_transform(scn).to_json())
+                    mocap_to_arena=mocap_transform(scn).to_json(), natnet=natnet)
     peers = {i.address: Peer(i.role, i.robot_id) for i in infos}
     n = len(scn.robots)
     signing = None if key is None else Signing(key, run_id, scn.runtime.signing.replay_window_s)

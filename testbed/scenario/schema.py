@@ -321,6 +321,35 @@ class Camera(_Frozen):
     quantisation_px: NonNegFloat = Field(1.0, le=50, description="Corner positions are rounded to this grid [px]; 0 disables.")
 
 
+class NatNet(_Frozen):
+    """A NatNet stream served by the mocap process beside the thesis packets, as OptiTrack Motive serves it (docs/protocol.md section 8): each robot a rigid body (id = robot index + 1, name = robot id)."""
+
+    enabled: bool = Field(False, description="Serve NatNet (command port and frames of data) from the mocap process.")
+    host: str = Field("127.0.0.1", description="Address the command and data ports bind (loopback unless you mean otherwise; NatNet has no authentication).")
+    command_port: int = Field(0, ge=0, le=65535, description="UDP command port (Motive: 1510); 0 picks a free one, written to DIR/endpoints.json.")
+    data_port: int = Field(0, ge=0, le=65535, description="UDP port frames are sent from, and the multicast group's port (Motive: 1511); 0 picks a free one, written to DIR/endpoints.json.")
+    multicast_group: str | None = Field(None, description="Also multicast every frame to this IPv4 group on the data port (Motive's default 239.255.42.99); null: unicast only, to the clients that connected.")
+    version: Literal["3.0", "3.1", "4.0", "4.1"] = Field("3.1", description="NatNet bitstream version streamed; a unicast client may ask for another of these with the command 'Bitstream,X.Y'.")
+    up_axis: Literal["y", "z"] = Field("y", description="Up axis of the streamed frame: y (Motive's default: position (x, height, -y) of the mocap frame) or z (x, y, height).")
+    units: Literal["m", "mm"] = Field("m", description="Position units streamed: metres (Motive's default) or millimetres.")
+    client_timeout_s: PositiveFloat = Field(10.0, le=3600, description="A unicast client not heard from (requests, keep-alives) for this long [s] gets no more frames.")
+    max_clients: int = Field(16, ge=1, le=1024, description="Most unicast clients served at once; more connect requests are refused (counted).")
+
+    @field_validator("multicast_group")
+    @classmethod
+    def _group(cls, v):
+        if v is None:
+            return v
+        import ipaddress
+        try:
+            ok = ipaddress.IPv4Address(v).is_multicast
+        except ValueError:
+            ok = False
+        if not ok:
+            raise ValueError(f"expected an IPv4 multicast address (224.0.0.0/4), got {v!r}")
+        return v
+
+
 class Mocap(_Frozen):
     """The simulated motion-capture system: one frame per control tick (physics.control_hz)."""
 
@@ -336,6 +365,7 @@ class Mocap(_Frozen):
     corruptions: tuple[CorruptionCfg, ...] = Field((), description="Windows of wrong poses (outliers, marker swaps, a moved origin), to test how the agents cope.")
     extra_destinations: tuple[str, ...] = Field((), description="Extra 'host:port' listeners that receive every robot's packets.")
     port: int = Field(0, ge=0, le=65535, description="UDP port of the mocap process; 0 picks a free one.")
+    natnet: NatNet = Field(default_factory=NatNet, description="A NatNet (OptiTrack Motive) stream of the same frames, for the tools a lab already runs.")
 
     @field_validator("origin_in_arena_m", mode="before")
     @classmethod

@@ -61,6 +61,7 @@ class RunInfo:
     signing: dict
     mocap_to_arena: dict | None
     endpoints: tuple[EndpointInfo, ...]
+    natnet: dict | None = None  # {"host", "command_port", "data_port", "multicast_group", "version"} when served
 
     def peers(self) -> dict[tuple[str, int], object]:
         """address -> ``Peer``, for ``Endpoint(peers=...)``."""
@@ -72,11 +73,14 @@ class RunInfo:
 
 
 def write_endpoints(path: str | Path, endpoints: Iterable[EndpointInfo], *, run_id: int = 0,
-                    signing: dict | None = None, mocap_to_arena: dict | None = None) -> None:
-    """Write ``endpoints.json`` (atomically: a reader never sees half a file)."""
+                    signing: dict | None = None, mocap_to_arena: dict | None = None, natnet: dict | None = None) -> None:
+    """Write ``endpoints.json`` (atomically: a reader never sees half a file). natnet: where the
+    mocap process serves NatNet, when it does (the key is left out otherwise)."""
     path = Path(path)
     doc = {"protocol_version": PROTOCOL_VERSION, "run_id": int(run_id), "signing": signing or {"required": False},
            "mocap_to_arena": mocap_to_arena, "endpoints": [e.to_json() for e in endpoints]}
+    if natnet is not None:
+        doc["natnet"] = natnet
     tmp = path.with_suffix(path.suffix + ".tmp")
     tmp.write_text(json.dumps(doc, indent=2) + "\n")
     tmp.replace(path)
@@ -105,4 +109,8 @@ def read_run_info(path: str | Path) -> RunInfo:
     signing = doc.get("signing") or {"required": False}
     if not isinstance(signing, dict) or not isinstance(signing.get("required"), bool):
         raise ValueError(f"{path}: signing must be an object with a boolean 'required', got {signing!r}")
-    return RunInfo(run_id, signing, doc.get("mocap_to_arena"), tuple(out))
+    natnet = doc.get("natnet")
+    if natnet is not None and not (isinstance(natnet, dict) and all(
+            isinstance(natnet.get(k), int) and 1 <= natnet[k] <= 65535 for k in ("command_port", "data_port"))):
+        raise ValueError(f"{path}: natnet must name a command_port and a data_port, got {natnet!r}")
+    return RunInfo(run_id, signing, doc.get("mocap_to_arena"), tuple(out), natnet)
