@@ -49,7 +49,18 @@ def main(argv: list[str] | None = None) -> int:
     tst.add_argument("--junit", type=Path, default=None, metavar="FILE", help="write JUnit XML here")
     tst.add_argument("--keep-passing", action="store_true", help="keep the run folders of passing scenarios too")
 
+    br = sub.add_parser("mocap-bridge", help="read a NatNet (OptiTrack Motive) stream and publish the thesis mocap packets")
+    src = br.add_mutually_exclusive_group(required=True)
+    src.add_argument("--config", type=Path, help="bridge configuration (YAML: server, robots by name or id, destinations)")
+    src.add_argument("--scenario", type=Path, help="take the robots (names = robot ids) from a scenario")
+    br.add_argument("--server", default=None, metavar="HOST:PORT", help="the NatNet server's command port (overrides the file's)")
+    br.add_argument("--to", action="append", default=[], metavar="HOST:PORT", help="also send every robot's packet here")
+    br.add_argument("--duration", type=float, default=None, metavar="S", help="stop after S seconds of wall time")
+    br.add_argument("--stats", type=Path, default=None, metavar="FILE", help="write the bridge's counters here (JSON) at the end")
+
     args = ap.parse_args(argv)
+    if args.cmd == "mocap-bridge":
+        return _mocap_bridge(args)
     if args.cmd == "schema":
         from .scenario.reference import reference_markdown
         print(reference_markdown())
@@ -143,6 +154,25 @@ def main(argv: list[str] | None = None) -> int:
         from .expectations.evaluate import format_outcomes
         print(format_outcomes(result["expectations"]), file=sys.stderr)
     return exit_codes.of_run(result, args.strict)
+
+
+def _mocap_bridge(args) -> int:
+    from .natnet.bridge_config import BridgeConfigError, from_scenario, load_bridge_file
+    from .natnet.bridge_loop import run_bridge
+    try:
+        if args.config is not None:
+            cfg = load_bridge_file(args.config)
+        else:
+            cfg = from_scenario(load_scenario(args.scenario))
+        update = {"to": cfg.to + tuple(args.to)}
+        if args.server:
+            update["server"] = args.server
+        cfg = type(cfg).model_validate({**cfg.model_dump(), **update})
+    except (BridgeConfigError, ScenarioError, ValueError) as exc:
+        print(exc, file=sys.stderr)
+        return exit_codes.BAD_INPUT
+    print(json.dumps(run_bridge(cfg, args.duration, args.stats), indent=2))
+    return exit_codes.OK
 
 
 if __name__ == "__main__":
