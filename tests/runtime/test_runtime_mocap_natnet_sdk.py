@@ -3,12 +3,16 @@ sample client (the natnetsdk package), in unicast mode, against a running scenar
 
 import json
 import math
+import threading
 
 import numpy as np
+import pytest
 
 from natnet_helpers import SdkClient, natnet_where, wait_for_server
 from runtime_helpers import SCENARIOS, wait_for
 from testbed.mocap.camera import CameraConfig, OverheadCamera
+from testbed.natnet.server import NatNetServer
+from testbed.natnet.stream import StreamConfig
 from testbed.recording.readback import transforms
 
 
@@ -73,3 +77,70 @@ def test_natnet_sample_client_reads_model_defs_and_frames_matching_the_truth(lau
     assert invalid > 0, "the 5 % trackable dropout should mark some bodies invalid"
     counters = json.loads((out / "metrics.json").read_text())["datagram_counters"]["natnet"]
     assert counters["malformed"] == 0 and counters["accepted"] > 0
+
+
+class ServedInThread:
+    """A NatNetServer (the mocap process's) on its own thread: it answers requests and publishes
+    the frames given to ``frame`` at about 100 Hz until closed."""
+
+    def __init__(self, version):
+        self.server = NatNetServer(StreamConfig(("r0", "r1"), 0.15, 0.0017), version=version)
+        self.poses = np.array([[0.4, -1.2, 2.0], [np.nan] * 3])
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _run(self):
+        k = 0
+        while not self._stop.wait(0.01):
+            self.server.service()
+            self.server.publish(self.server.stream.frame(k, k / 100, k / 100, self.poses))
+            k += 1
+
+    def close(self):
+        self._stop.set()
+        self._thread.join(timeout=30)
+        self.server.close()
+
+
+def _check_bodies(frames):
+    """Every frame decoded as the server meant it: r0 at (0.4, -1.2) yaw 2.0 Y-up, r1 invalid."""
+    assert len(frames) >= 10
+    for _, _, rbs in frames:
+        (id0, pos0, rot0, valid0, _), (id1, _, _, valid1, _) = rbs
+        assert (id0, valid0, id1, valid1) == (1, True, 2, False)
+        np.testing.assert_allclose(pos0, (0.4, 0.15, 1.2), rtol=1e-6)
+        assert math.isclose(2 * math.atan2(rot0[1], rot0[3]), 2.0, rel_tol=1e-6)
+
+
+
+@pytest.mark.parametrize("version", [(3, 0), (3, 1), (4, 0), (4, 1)])
+def test_sample_client_decodes_every_version_the_server_streams(version):
+    served = ServedInThread(version)
+    try:
+        with SdkClient(*served.server.command_address) as client:
+            wait_for(lambda: len(client.frames) >= 20, 30, "20 frames")
+            frames = list(client.frames)
+            assert client.client.get_nat_net_version_server()[:2] == list(version)
+    finally:
+        served.close()
+    _check_bodies(frames)
+
+
+def test_sample_client_asks_for_another_version_and_gets_it():
+    """natnetsdk may change the bitstream of a 4.x server in unicast: it sends 'Bitstream,3.1',
+    then decodes every frame as 3.1 (a 4.1 frame read as 3.1 would not give these values)."""
+    served = ServedInThread((4, 1))
+    try:
+        with SdkClient(*served.server.command_address) as client:
+            wait_for(lambda: len(client.frames) >= 5, 30, "5 frames")
+            assert client.client.can_change_bitstream_version()
+            assert client.client.set_nat_net_version(3, 1) >= 0
+            n = len(client.frames)
+            wait_for(lambda: len(client.frames) >= n + 20, 30, "20 frames in 3.1")
+            frames = list(client.frames)[n:]
+            assert (client.client.get_major(), client.client.get_minor()) == (3, 1)
+            assert [c.version for c in served.server.clients.values()] == [(3, 1)]
+    finally:
+        served.close()
+    _check_bodies(frames)
