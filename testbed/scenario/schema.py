@@ -335,6 +335,12 @@ class NatNet(_Frozen):
     client_timeout_s: PositiveFloat = Field(10.0, le=3600, description="A unicast client not heard from (requests, keep-alives) for this long [s] gets no more frames.")
     max_clients: int = Field(16, ge=1, le=1024, description="Most unicast clients served at once; more connect requests are refused (counted).")
 
+    @field_validator("version", mode="before")
+    @classmethod
+    def _version(cls, v):
+        # YAML reads an unquoted 3.1 as a number: take it as the version it spells.
+        return str(v) if isinstance(v, float) else v
+
     @field_validator("multicast_group")
     @classmethod
     def _group(cls, v):
