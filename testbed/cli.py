@@ -25,6 +25,9 @@ def main(argv: list[str] | None = None) -> int:
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.add_argument("--overwrite", action="store_true", help="replace an earlier run in --out (otherwise a non-empty folder is refused)")
     run.add_argument("--strict", action="store_true", help=f"exit {exit_codes.WARNINGS} when the run finished with warnings (for CI)")
+    run.add_argument("--viewer", nargs="?", const="spawn", default=None, metavar="URL",
+                     help="also stream the recording live to a Rerun viewer: without URL, spawn a local one; "
+                          "or a viewer or server's gRPC URL, e.g. rerun+http://127.0.0.1:9876/proxy")
 
     val = sub.add_parser("validate", help="check scenario files and report every problem")
     val.add_argument("files", type=Path, nargs="+")
@@ -114,6 +117,13 @@ def main(argv: list[str] | None = None) -> int:
     if problem:
         print(f"{args.scenario}: {problem}", file=sys.stderr)
         return exit_codes.BAD_INPUT
+    if args.viewer not in (None, "spawn") and not args.viewer.startswith(("rerun://", "rerun+http://", "rerun+https://")):
+        print(f"--viewer: expected a Rerun gRPC URL such as rerun+http://127.0.0.1:9876/proxy, got {args.viewer!r}",
+              file=sys.stderr)
+        return exit_codes.BAD_INPUT
+    if args.viewer and not scn.outputs.recording:
+        print("--viewer: the scenario has outputs.recording: false, so there is nothing to view", file=sys.stderr)
+        return exit_codes.BAD_INPUT
     from .run_folder import RunFolderError, prepare_run_folder
     out = args.out or Path("runs") / scn.name
     try:
@@ -125,7 +135,7 @@ def main(argv: list[str] | None = None) -> int:
     from .runner import run_scenario
     from .runtime.sim_node import RunError
     try:
-        result = run_scenario(scn, out, progress=not args.no_progress)
+        result = run_scenario(scn, out, progress=not args.no_progress, viewer=args.viewer)
     except RunError as exc:
         print(f"run failed: {exc}", file=sys.stderr)
         return exit_codes.RUN_FAILED

@@ -24,15 +24,16 @@ from .sim.simulator import Simulator
 from .tick_loop import InProcessClock, RecordingMonitor, SafetyMonitor, ScriptedDrives, run_ticks
 
 
-def run_scenario(scn: Scenario, out_dir: str | Path, progress: bool = True) -> dict:
+def run_scenario(scn: Scenario, out_dir: str | Path, progress: bool = True, viewer: str | None = None) -> dict:
     """Run `scn` headless into `out_dir`; return the metrics written to metrics.json.
 
     A scenario whose robots are all scripted or idle runs in this process; one with agents
     runs the full stack (simulator, mocap and agent processes over UDP, see runtime.sim_node).
+    viewer: also stream the recording live ("spawn" or a Rerun gRPC URL, recording.Recorder).
     """
     if scn.distributed:
         from .runtime.sim_node import run_distributed
-        return run_distributed(scn, out_dir, progress)
+        return run_distributed(scn, out_dir, progress, viewer)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     (out / "scenario.resolved.yaml").write_text(dump_scenario(scn))
@@ -41,7 +42,8 @@ def run_scenario(scn: Scenario, out_dir: str | Path, progress: bool = True) -> d
     recorder = None
     if scn.outputs.recording:
         from .recording.recorder import Recorder  # rerun is only imported when recording
-        recorder = Recorder(out / "recording.rrd", scn, sim.world.geometry, recording_id=f"{scn.name}-seed{scn.seed}")
+        recorder = Recorder(out / "recording.rrd", scn, sim.world.geometry, recording_id=f"{scn.name}-seed{scn.seed}",
+                            viewer=viewer)
     metrics = RunMetrics([r.id for r in scn.robots], [o.id for o in scn.obstacles],
                          np.array([o.position_m for o in scn.obstacles]), scn.arena.size_m,
                          1.0 / scn.physics.control_hz)

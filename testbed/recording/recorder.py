@@ -139,15 +139,42 @@ def _topdown(x0: float, x1: float, y0: float, y1: float, aspect: float = 1.0) ->
                              look_target=[cx, cy, 0.0], eye_up=[0.0, 1.0, 0.0])
 
 
+VIEWER_FLUSH_S = 10.0  # longest wait at the end of a run for a live viewer to take the rest
+SPAWN_PORT = 9876      # Rerun's default: a viewer already open there is reused
+
+
+def viewer_url(viewer: str) -> str:
+    """The gRPC URL a live stream goes to: ``"spawn"`` starts (or reuses) a local viewer on
+    Rerun's default port; a URL must be Rerun's (rerun://, rerun+http://, rerun+https://)."""
+    if viewer == "spawn":
+        rr.spawn(port=SPAWN_PORT, connect=False)
+        return f"rerun+http://127.0.0.1:{SPAWN_PORT}/proxy"
+    if not viewer.startswith(("rerun://", "rerun+http://", "rerun+https://")):
+        raise ValueError(f"recorder: viewer must be 'spawn' or a Rerun gRPC URL such as "
+                         f"rerun+http://127.0.0.1:9876/proxy, got {viewer!r}")
+    return viewer
+
+
+def live_sinks(path: Path, viewer: str) -> tuple:
+    """The recording file and the live stream, fed the same data (and the same blueprint)."""
+    return rr.FileSink(str(path)), rr.GrpcSink(viewer_url(viewer))
+
+
 class Recorder:
     """Buffers tick states and writes them to `path` as a Rerun recording."""
 
-    def __init__(self, path: Path, scn, geometry, recording_id: str, coverage=None):
+    def __init__(self, path: Path, scn, geometry, recording_id: str, coverage=None, viewer: str | None = None):
+        """viewer: also stream live to a Rerun viewer or server, a gRPC URL
+        (``rerun+http://HOST:PORT/proxy``) or ``"spawn"`` (start a local viewer); see ``live_sinks``."""
         self.scn = scn
         self.ids = [r.id for r in scn.robots]
         self._index = {rid: i for i, rid in enumerate(self.ids)}
         self.rec = rr.RecordingStream(f"testbed_{scn.name}", recording_id=recording_id)
-        self.rec.save(str(path))
+        self.viewer = viewer
+        if viewer is None:
+            self.rec.save(str(path))
+        else:
+            self.rec.set_sinks(*live_sinks(path, viewer))
         self.every = max(1, round(scn.physics.control_hz / scn.outputs.record_hz))
         self.flush_ticks = max(1, round(scn.outputs.flush_every_s * scn.physics.control_hz))
         self.seg_rows = max(1, round(TRAIL_SEGMENT_S * scn.physics.control_hz / self.every))
@@ -702,5 +729,6 @@ class Recorder:
                 step = max(1, len(path) // PATH_MAX_POINTS)
                 self.rec.log(f"world/trajectories/{rid}/path",
                              rr.LineStrips3D([path[::step] + [0, 0, 0.005]], colors=[robot_color(i)], radii=0.008))
-        self.rec.flush()
+        # A live viewer that went away must not hold the run's end: its share is bounded.
+        self.rec.flush(timeout_sec=VIEWER_FLUSH_S) if self.viewer else self.rec.flush()
         self.rec.disconnect()

@@ -94,7 +94,7 @@ def _gyro_for_packet(samples: np.ndarray) -> tuple:
     return tuple(float(x) for x in np.add.reduceat(samples, np.arange(0, n, k)) / np.diff(np.append(np.arange(0, n, k), n)))
 
 
-def run_distributed(scn: Scenario, out_dir: str | Path, progress: bool = True) -> dict:
+def run_distributed(scn: Scenario, out_dir: str | Path, progress: bool = True, viewer: str | None = None) -> dict:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     (out / "scenario.resolved.yaml").write_text(dump_scenario(scn))
@@ -126,6 +126,7 @@ def run_distributed(scn: Scenario, out_dir: str | Path, progress: bool = True) -
     signing = None if key is None else Signing(key, run_id, scn.runtime.signing.replay_window_s)
     fusion = scn.fusion_index if scn.tracking.enabled else None
     run = _Run(scn, out, robots, sim_addr, agent_addr, mocap_addr, progress, run_id, key)
+    run.viewer = viewer
     with Endpoint(*sim_addr, me=Peer(Role.SIM), peers=peers, n_robots=n, signing=signing) as ep, \
             Endpoint(*rec_addr, me=Peer(Role.RECORDER), peers=peers, n_robots=n, fusion_index=fusion, signing=signing) as rec_ep:
         run.ep, run.rec_ep = ep, rec_ep
@@ -152,6 +153,7 @@ class _Run:
         self.slam = None              # the _SlamMonitor of a SLAM run (scores the reports)
         self.fusion_addr = None       # the fusion centre's address (tracking)
         self.start_msg = None         # sent again to a process whose HELLO comes after it
+        self.viewer = None            # a live Rerun viewer the recording also streams to
 
     # ------------------------------------------------------------------ start-up
     def _spawn(self, module: str, *args) -> subprocess.Popen:
@@ -248,7 +250,8 @@ class _Run:
             from ..recording.recorder import Recorder
             self.monitor = monitor = _coverage_monitor(scn)
             recorder = Recorder(self.out / "recording.rrd", scn, sim.world.geometry,
-                                recording_id=f"{scn.name}-seed{scn.seed}", coverage=monitor) if scn.outputs.recording else None
+                                recording_id=f"{scn.name}-seed{scn.seed}", coverage=monitor,
+                                viewer=self.viewer) if scn.outputs.recording else None
         except BaseException:
             self._shutdown(ShutdownReason.ERROR, 0)
             raise
