@@ -69,6 +69,9 @@ def metric_paths(scn) -> set[str]:
         paths |= {"clock", "process_events", "stale_commands_dropped", "startup_s"}
         processes = ["sim", "recorder", "mocap", *(f"agent-{r.id}" for r in scn.robots if r.drive == "agent")]
         paths |= {f"datagram_counters.{p}.{k}" for p in processes for k in COUNTER_KINDS}
+        if scn.mocap.natnet.enabled:
+            from ..natnet.server import COUNTER_KINDS as NATNET_KINDS
+            paths |= {f"datagram_counters.natnet.{k}" for k in NATNET_KINDS}
         for r in scn.robots:
             paths.add(f"robots.{r.id}.drive")
             if r.drive in ("agent", "external"):
