@@ -181,7 +181,12 @@ def _mocap_bridge(args) -> int:
     except (BridgeConfigError, ScenarioError, ValueError) as exc:
         print(exc, file=sys.stderr)
         return exit_codes.BAD_INPUT
-    print(json.dumps(run_bridge(cfg, args.duration, args.stats), indent=2))
+    try:
+        result = run_bridge(cfg, args.duration, args.stats)
+    except OSError as exc:  # an address that cannot be bound, a group that cannot be joined
+        print(f"mocap-bridge: {exc}", file=sys.stderr)
+        return exit_codes.RUN_FAILED
+    print(json.dumps(result, indent=2))
     return exit_codes.OK
 
 

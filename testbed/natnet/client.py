@@ -17,6 +17,10 @@ import time
 from . import packets as nn
 from .packets import Frame, NatNetError, RigidBodyDef, ServerInfo
 
+class NatNetJoinError(OSError):
+    """The multicast group cannot be joined (a setting to fix, not a datagram to drop)."""
+
+
 COUNTER_KINDS = ("received", "accepted", "sent", "malformed", "foreign", "unexpected", "recv_errors", "send_errors")
 
 
@@ -83,10 +87,15 @@ class NatNetClient:
 
     def _join(self, port: int) -> None:
         s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        s.bind(("", port))
-        s.setsockopt(socket.IPPROTO_IP, socket.IP_ADD_MEMBERSHIP,
-                     socket.inet_aton(self.multicast_group) + socket.inet_aton(self._local_host))
+        try:
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            s.bind(("", port))
+            s.setsockopt(socket.IPPROTO_IP, socket.IP_ADD_MEMBERSHIP,
+                         socket.inet_aton(self.multicast_group) + socket.inet_aton(self._local_host))
+        except OSError as exc:
+            s.close()
+            raise NatNetJoinError(f"NatNet client: cannot read the multicast group {self.multicast_group} on port "
+                                  f"{port} from {self._local_host}: {exc}") from None
         s.setblocking(False)
         self._sel.register(s, selectors.EVENT_READ)
         self._mcast = s

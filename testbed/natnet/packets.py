@@ -154,7 +154,7 @@ def decode_server_info(payload: bytes) -> ServerInfo:
         raise NatNetError(f"NatNet server info: {len(payload)} bytes, expected {_SERVER_INFO.size}")
     f = _SERVER_INFO.unpack_from(payload)
     name = f[0].split(b"\0", 1)[0].decode("utf-8", errors="replace")
-    group = ".".join(str(b) for b in f[14:18])
+    group = ".".join(str(b) for b in f[12:16])
     return ServerInfo(name, tuple(f[1:5]), (f[5], f[6]), f[9], f[10], group if f[11] else None)
 
 

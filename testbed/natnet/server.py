@@ -48,7 +48,8 @@ class NatNetServer:
         self.frames_published = 0
         self._cmd = _bind(host, command_port)
         try:
-            self._data = _bind(host, data_port)
+            # With a group, a client on this machine binds the data port too, to read the group.
+            self._data = _bind(host, data_port, shared=bool(multicast_group))
         except BaseException:
             self._cmd.close()
             raise
@@ -186,9 +187,11 @@ class NatNetServer:
         self.close()
 
 
-def _bind(host: str, port: int) -> socket.socket:
+def _bind(host: str, port: int, shared: bool = False) -> socket.socket:
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     try:
+        if shared:
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         s.bind((host, port))
         s.setblocking(False)
     except BaseException:

@@ -307,13 +307,24 @@ def test_garbage_on_the_command_port_is_counted_and_never_answered(server, raw):
 
 
 def test_multicast_frames_go_to_the_group_on_the_data_port():
-    with NatNetServer(STREAM, multicast_group="239.255.42.99") as server:
-        info = server.server_info((3, 1))
-        assert info.multicast_group == "239.255.42.99"
-        sent = server.counters["sent"] + server.counters["send_errors"]
-        server.publish(STREAM.frame(1, 0.01, 0.01, POSES))
-        # No client: the one datagram is the group's (loopback may not route multicast: then an error).
-        assert server.counters["sent"] + server.counters["send_errors"] == sent + 1
+    """A client that reads only the group (the server has no unicast client) gets the frames."""
+    group = "239.255.42.99"
+    with NatNetServer(STREAM, multicast_group=group) as server, \
+            NatNetClient(server.command_address, multicast_group=group, retry_s=0.05) as client:
+        deadline = time.monotonic() + 30
+        while client.info is None and time.monotonic() < deadline:
+            server.service()
+            client.poll(0.01)
+        assert client.info.multicast_group == group and client.info.data_port == server.data_address[1]
+        server.clients.clear()  # only the group is left
+        got, k = [], 0
+        while not got and time.monotonic() < deadline:
+            server.publish(STREAM.frame(k, k / 100, k / 100, POSES))
+            if server.counters["send_errors"]:
+                pytest.skip("this machine routes no multicast on loopback")
+            got += client.poll(0.05)
+            k += 1
+        assert got and got[0].bodies[0].valid
 
 
 # ---------------------------------------------------------------------------- 8.8 bridge
