@@ -34,6 +34,7 @@ def main() -> int:
     ap.add_argument("--duration", type=float, default=20.0, help="sim (= wall, realtime) seconds of the run")
     ap.add_argument("--version", default="3.1", help="NatNet version the server streams")
     args = ap.parse_args()
+    parse_version(args.version)  # refuse an unsupported version before starting a run
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "run"
         proc = subprocess.Popen(
