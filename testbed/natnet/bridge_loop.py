@@ -37,14 +37,20 @@ def run_bridge(cfg: BridgeFile, duration_s: float | None = None, stats_path: Pat
     t0 = time.monotonic()
     first = last = None
     try:
+        # Retries every 0.2 s: a server that comes up (a run starting) is found within that.
         with NatNetClient(split_address(cfg.server), local_host=cfg.local_host,
                           version=parse_version(cfg.version) if cfg.version else None,
-                          multicast_group=cfg.multicast_group) as client:
+                          multicast_group=cfg.multicast_group, retry_s=0.2) as client:
+            print(f"mocap-bridge: connecting to {cfg.server}", file=sys.stderr, flush=True)
             while not stopping and (duration_s is None or time.monotonic() - t0 < duration_s):
                 frames = client.poll(0.1)
                 if client.model is not None and bridge.needs_model:
                     missing = bridge.set_model(client.model)
-                    if missing and not missing_reported:
+                    if not missing:
+                        names = {d.name: bridge.resolved[d.id] for d in client.model if d.id in bridge.resolved}
+                        print(f"mocap-bridge: {client.info.app_name} NatNet {client.version[0]}.{client.version[1]}, "
+                              f"bodies -> robot indices {names}", file=sys.stderr, flush=True)
+                    elif not missing_reported:
                         print(f"mocap-bridge: no rigid body named {missing} in the server's model definitions",
                               file=sys.stderr, flush=True)
                         missing_reported = True

@@ -13,8 +13,8 @@ import threading
 
 import numpy as np
 
-from natnet_helpers import natnet_where, wait_for_server
-from runtime_helpers import ROOT, SCENARIOS, wait_for
+from natnet_helpers import natnet_where
+from runtime_helpers import ROOT, SCENARIOS, free_port, wait_for
 
 
 class Listener:
@@ -55,19 +55,26 @@ def by_frame_and_receiver(datagrams):
 def test_bridge_republishes_the_natnet_stream_as_the_thesis_packets(launch, tmp_path):
     direct, bridged = Listener(), Listener()
     bridge = None
+    # Fixed (free) NatNet ports, so the bridge can be up and retrying before the run starts:
+    # it then has the model before the first frame, and the stall is inside what it forwards.
+    server = ("127.0.0.1", free_port())
+    bridge_log = tmp_path / "bridge.log"
     try:
+        bridge = subprocess.Popen(
+            [sys.executable, "-m", "testbed.cli", "mocap-bridge", "--scenario", str(SCENARIOS / "natnet.yaml"),
+             "--server", f"{server[0]}:{server[1]}", "--to", f"127.0.0.1:{bridged.port}",
+             "--stats", str(tmp_path / "bridge.json")], cwd=ROOT, stdout=subprocess.PIPE, stderr=bridge_log.open("wb"))
+        wait_for(lambda: "connecting to" in bridge_log.read_text() or bridge.poll() is not None, 60, "the bridge")
         proc, out = launch(SCENARIOS / "natnet.yaml", "--duration", "3",
+                           "--set", f"mocap.natnet.command_port={server[1]}",
                            "--set", f"mocap.extra_destinations=['127.0.0.1:{direct.port}']",
                            "--set", "mocap.trackable_dropout_prob=0.1", "--set", "mocap.frame_dropout_prob=0.05",
                            "--set", "mocap.stalls=[{start_s: 1.5, end_s: 1.8}]")
         wait_for(lambda: (out / "endpoints.json").exists() or proc.poll() is not None, 60, "endpoints.json")
-        where = natnet_where(out)
-        server = (where["host"], where["command_port"])
-        wait_for_server(*server)
-        bridge = subprocess.Popen(
-            [sys.executable, "-m", "testbed.cli", "mocap-bridge", "--scenario", str(out / "scenario.resolved.yaml"),
-             "--server", f"{server[0]}:{server[1]}", "--to", f"127.0.0.1:{bridged.port}",
-             "--stats", str(tmp_path / "bridge.json")], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        assert natnet_where(out)["command_port"] == server[1]
+        # The bridge has the server's model: the server is up (and its robots known).
+        wait_for(lambda: "bodies -> robot indices" in bridge_log.read_text() or bridge.poll() is not None, 60,
+                 "the bridge to read the model definitions")
         # Hostile requests on the command port while the run goes on: all counted, none answered.
         rng = random.Random(3)
         garbage = [b"", b"\x00", b"\x07\x00\xff\xff", struct.pack("<HH", 2, 60000) + b"x"]
@@ -78,7 +85,8 @@ def test_bridge_republishes_the_natnet_stream_as_the_thesis_packets(launch, tmp_
         assert proc.wait(timeout=120) == 0, proc.stderr.read().decode()[-3000:]
         wait_for(lambda: by_frame_and_receiver(bridged.got), 30, "a packet from the bridge")
         bridge.send_signal(signal.SIGTERM)
-        assert bridge.wait(timeout=60) == 0, bridge.stderr.read().decode()[-3000:]
+        assert bridge.wait(timeout=60) == 0, bridge_log.read_text()[-3000:]
+        assert "testbed NatNet 3.1, bodies -> robot indices {'r0': 0, 'r1': 1, 'r2': 2}" in bridge_log.read_text()
     finally:
         direct.close()
         bridged.close()
