@@ -136,7 +136,7 @@ SCENARIOS = sorted(p for p in (ROOT / "scenarios").rglob("*.yaml") if "drive: ex
 # One of each kind of run runs here; CI runs every shipped scenario on its own expectations
 # (`testbed test scenarios --duration 10`, after pytest), so the variants are not run twice.
 KINDS = [ROOT / "scenarios" / k for k in ("drive_demo.yaml", "thesis/exp1.yaml", "tracking/two_sensors.yaml",
-                                          "slam/multistep3.yaml", "runtime/mocap_link_fault.yaml", "runtime/natnet.yaml")]
+                                          "slam/multistep3.yaml", "runtime/mocap_link_fault.yaml")]
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=[str(p.relative_to(ROOT / "scenarios")) for p in SCENARIOS])

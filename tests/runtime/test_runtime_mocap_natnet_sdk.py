@@ -10,10 +10,12 @@ import pytest
 
 from natnet_helpers import SdkClient, natnet_where, wait_for_server
 from runtime_helpers import SCENARIOS, wait_for
+from testbed.expectations.catalogue import metric_paths
 from testbed.mocap.camera import CameraConfig, OverheadCamera
 from testbed.natnet.server import NatNetServer
 from testbed.natnet.stream import StreamConfig
 from testbed.recording.readback import transforms
+from testbed.scenario import load_scenario
 
 
 def _camera_accuracy_m() -> float:
@@ -23,7 +25,7 @@ def _camera_accuracy_m() -> float:
 
 
 def test_natnet_sample_client_reads_model_defs_and_frames_matching_the_truth(launch):
-    proc, out = launch(SCENARIOS / "natnet.yaml", "--duration", "3",
+    proc, out = launch(SCENARIOS / "natnet.yaml", "--duration", "2",
                        "--set", "mocap.trackable_dropout_prob=0.05")
     wait_for(lambda: (out / "endpoints.json").exists() or proc.poll() is not None, 60, "endpoints.json")
     where = natnet_where(out)
@@ -77,6 +79,9 @@ def test_natnet_sample_client_reads_model_defs_and_frames_matching_the_truth(lau
     assert invalid > 0, "the 5 % trackable dropout should mark some bodies invalid"
     counters = json.loads((out / "metrics.json").read_text())["datagram_counters"]["natnet"]
     assert counters["malformed"] == 0 and counters["accepted"] > 0
+    # What the run reports of the server is what expectations may name.
+    paths = metric_paths(load_scenario(out / "scenario.resolved.yaml"))
+    assert {f"datagram_counters.natnet.{k}" for k in counters} <= paths
 
 
 class ServedInThread:
