@@ -117,7 +117,7 @@ def test_mocap_stall_halts_every_robot_within_500ms(tmp_path):
 def test_killed_agent_stops_its_robot_and_the_run_goes_on(tmp_path, launch):
     # Killing an agent breaks the scenario's own claims (no deadline miss, every robot drives):
     # its expectations would fail the run (exit 5); this test is about the fault handling.
-    proc, out = launch(SCENARIOS / "waypoints3.yaml", "--duration", "12", "--set", "expect=[]", progress=True)
+    proc, out = launch(SCENARIOS / "waypoints3.yaml", "--duration", "7", "--set", "expect=[]", progress=True)
     clock = SimClock(proc)
     agent = wait_for(lambda: [p for p in processes_mentioning(str(out)) if b"agent_node" in open(f"/proc/{p}/cmdline", "rb").read()
                               and open(f"/proc/{p}/cmdline", "rb").read().split(b"\0")[-3:-2] == [b"0"]], 60, "agent 0")
@@ -130,7 +130,7 @@ def test_killed_agent_stops_its_robot_and_the_run_goes_on(tmp_path, launch):
     events = r0["agent"]["process_events"]
     assert events and "exited with code -9" in events[0]["event"]
     t_kill = events[0]["t_s"]
-    assert 3.0 <= t_kill < 11.0
+    assert 3.0 <= t_kill < 6.0
     # Its robot: no more commands, the firmware watchdog stopped it.
     assert r0["watchdog_trips"] == 1 and r0["final_speed_mps"] < 0.01
     # The tick it died in may miss; after that it is a dead process, not a miss per tick.
