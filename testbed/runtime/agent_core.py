@@ -2,9 +2,11 @@
 
 Per control tick the simulator's SENSOR message is the agent's clock. Mocap packets are applied
 after the odometry prediction up to the SENSOR time, then the controller runs. In lockstep the
-mocap works one tick ahead, so at SENSOR(k) the frames captured before tick k (numbers < k) have
-certainly arrived and frame k may or may not have: only frames < k are used, the rest wait for
-the next SENSOR, so the result never depends on which datagram the OS delivered first. Peer
+mocap works one tick ahead, so at SENSOR(k) the frames published before tick k have certainly
+arrived and those published at tick k may or may not have: only the former are used, the rest
+wait for the next SENSOR, so the result never depends on which datagram the OS delivered first.
+A frame is published `mocap_latency_frames` (L) ticks after its capture, so the frames used at
+SENSOR(k) are those numbered < k - L. Peer
 estimates (STATE) are used from two ticks on: a peer sends STATE(k - 2) before its COMMAND(k - 1),
 which the simulator awaits before SENSOR(k), so STATE(k - 2) is certainly here at SENSOR(k) and a
 newer one may or may not be. They are applied before the mocap frames, which are newer.
@@ -26,8 +28,9 @@ class AgentCore:
     fusion centre (then ``outbox`` collects, per SENSOR, the GOALs and the TRACK it produced)."""
 
     def __init__(self, robot_index: int, fusion: FusionConfig, controller, transform: MocapTransform,
-                 lockstep: bool = True, fusion_centre=None):
+                 lockstep: bool = True, fusion_centre=None, mocap_latency_frames: int = 0):
         self.index = robot_index
+        self.mocap_latency_frames = mocap_latency_frames
         self.est = AgentEstimator(fusion)
         self.controller = controller
         self.transform = transform
@@ -80,8 +83,9 @@ class AgentCore:
             for m in ready:
                 self.peers[m.robot_index] = m.pose
             self._sensor_times = (self._sensor_times + [t])[-2:]
-        due = [p for p in self.pending_mocap if not self.lockstep or p.frame < msg.tick]
-        self.pending_mocap = [p for p in self.pending_mocap if self.lockstep and p.frame >= msg.tick]
+        published_before = msg.tick - self.mocap_latency_frames
+        due = [p for p in self.pending_mocap if not self.lockstep or p.frame < published_before]
+        self.pending_mocap = [p for p in self.pending_mocap if self.lockstep and p.frame >= published_before]
         for pkt in due:
             self._apply_mocap(t, pkt)
 

@@ -60,7 +60,7 @@ def main(argv: list[str]) -> int:
                              slam_link.schedule(scn), lockstep=lockstep)
     else:
         core = AgentCore(index, fusion_config(scn, robot), controller, mocap_transform(scn), lockstep=lockstep,
-                         fusion_centre=fc)
+                         fusion_centre=fc, mocap_latency_frames=scn.mocap.latency_frames)
     hz = scn.physics.control_hz
     share_every = max(1, round(hz / robot.agent.share_hz))
     telemetry_every = max(1, round(hz / scn.outputs.record_hz))

@@ -34,3 +34,20 @@ def test_realtime_takes_states_at_once():
     core = AgentCore(0, FusionConfig(), IdleController(), MocapTransform(), lockstep=False)
     core.on_state(_state(2, 5.0, 3.0))
     assert core.peers[2].x_m == 3.0
+
+
+def test_with_mocap_latency_the_frames_used_are_those_published_before_the_tick():
+    # L = 2: TRUTH(k) publishes the frame captured at k - 2, racing SENSOR(k); frame k - 3 was
+    # published a tick earlier and is certainly here. Using frame k - 2 at SENSOR(k) made two
+    # lockstep runs of one scenario differ, depending on which datagram the OS delivered first.
+    import numpy as np
+    from testbed.mocap.packet import MocapPacket
+
+    core = AgentCore(0, FusionConfig(), IdleController(), MocapTransform(), mocap_latency_frames=2)
+    poses = np.zeros((1, 3))
+    core.on_mocap(MocapPacket(poses, np.zeros(1), 7, 0))  # published at tick 9
+    core.on_mocap(MocapPacket(poses, np.zeros(1), 6, 0))  # published at tick 8
+    core.on_sensor(SensorMsg(0, 9, 0.09, 0, 0))
+    assert [p.frame for p in core.pending_mocap] == [7]
+    core.on_sensor(SensorMsg(0, 10, 0.10, 0, 0))
+    assert core.pending_mocap == []

@@ -51,9 +51,10 @@ def test_waypoint_robots_on_the_full_stack(tmp_path):
 
 
 def test_lockstep_is_reproducible_from_the_seed(tmp_path):
-    a, _ = run(tmp_path, "waypoints3.yaml", "duration_s=4", sub="a")
-    b, _ = run(tmp_path, "waypoints3.yaml", "duration_s=4", sub="b")
-    c, _ = run(tmp_path, "waypoints3.yaml", "duration_s=4", "seed=8", sub="c")
+    # With mocap latency: the frames an agent uses then are not the ones it sees first.
+    a, _ = run(tmp_path, "waypoints3.yaml", "duration_s=4", "mocap.latency_frames=2", sub="a")
+    b, _ = run(tmp_path, "waypoints3.yaml", "duration_s=4", "mocap.latency_frames=2", sub="b")
+    c, _ = run(tmp_path, "waypoints3.yaml", "duration_s=4", "mocap.latency_frames=2", "seed=8", sub="c")
     assert a["final_poses"] == b["final_poses"]
     for rid in a["robots"]:
         assert a["robots"][rid]["agent"]["estimation_rms_position_m"] == b["robots"][rid]["agent"]["estimation_rms_position_m"]
