@@ -49,7 +49,27 @@ def main(argv: list[str] | None = None) -> int:
     tst.add_argument("--junit", type=Path, default=None, metavar="FILE", help="write JUnit XML here")
     tst.add_argument("--keep-passing", action="store_true", help="keep the run folders of passing scenarios too")
 
+    swp = sub.add_parser("sweep", help="many runs of a scenario over seeds and parameters, tabulated (see sweeps/)")
+    swp.add_argument("sweep", type=Path, help="the sweep file")
+    swp.add_argument("--out", type=Path, default=None, help="the sweep's folder (default: runs/sweeps/<sweep name>)")
+    swp.add_argument("--workers", type=float, default=None, metavar="CORES",
+                     help="cores the runs may use together (default: all of this machine's; ray: the local cluster's CPUs)")
+    swp.add_argument("--backend", choices=("local", "ray"), default="local",
+                     help="local: child processes on this machine; ray: Ray tasks (pip install -e '.[ray]')")
+    swp.add_argument("--address", default=None, metavar="HOST:PORT",
+                     help="ray: the cluster to join (`ray start --head` prints it); default: a local Ray for this sweep")
+    swp.add_argument("--shared", action="store_true",
+                     help="ray: --out is on a filesystem every node sees; runs write there instead of sending their folders back")
+    swp.add_argument("--resume", action="store_true",
+                     help="continue the sweep in --out: runs already complete for the same resolved scenario are kept")
+    swp.add_argument("--no-progress", action="store_true", help="no progress bar")
+
     args = ap.parse_args(argv)
+    if args.cmd == "sweep":
+        from .sweep.command import run_sweep
+        out = args.out or Path("runs") / "sweeps" / args.sweep.stem
+        return run_sweep(args.sweep, out, args.workers, args.backend, args.address, args.resume, args.shared,
+                         progress=not args.no_progress)
     if args.cmd == "schema":
         from .scenario.reference import reference_markdown
         print(reference_markdown())

@@ -18,3 +18,16 @@ def of_run(result: dict, strict: bool = False) -> int:
     if result.get("expectations", {}).get("failed"):
         return EXPECTATIONS_FAILED
     return WARNINGS if strict and result["warnings"] else OK
+
+
+def of_batch(codes: list[int | None], interrupted: bool, expectations_fail: bool = True) -> int:
+    """The exit code of many runs (`testbed test`, `testbed sweep`) from each run's code (None:
+    never ran). `testbed sweep` passes expectations_fail=False: a sweep measures, and a point
+    that breaks a scenario's claims is a result, shown in its table."""
+    if interrupted:
+        return INTERRUPTED
+    if any(c not in (OK, WARNINGS, EXPECTATIONS_FAILED) for c in codes):
+        return RUN_FAILED
+    if expectations_fail and EXPECTATIONS_FAILED in codes:
+        return EXPECTATIONS_FAILED
+    return OK

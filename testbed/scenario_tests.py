@@ -113,11 +113,8 @@ def run_tests(paths: list[Path], out: Path, keywords: list[str], overrides: list
     print(_table(cases, wall), file=stream)
     if junit:
         write_junit(junit, cases, wall)
-    if interrupted:
-        return exit_codes.INTERRUPTED
-    if any(c.status == ERROR for c in cases):
-        return exit_codes.RUN_FAILED
-    return exit_codes.EXPECTATIONS_FAILED if any(c.status == FAILED for c in cases) else exit_codes.OK
+    as_code = {PASSED: exit_codes.OK, FAILED: exit_codes.EXPECTATIONS_FAILED, ERROR: exit_codes.RUN_FAILED}
+    return exit_codes.of_batch([as_code[c.status] for c in cases], interrupted)
 
 
 def _run_args(overrides: list[str]) -> list[str]:

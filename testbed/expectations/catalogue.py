@@ -129,16 +129,23 @@ def expectation_problems(scn, expectations=None) -> list[tuple[str, str]]:
     `expectations` (index, Expectation) pairs, default those of `scn`."""
     out = []
     for i, e in (enumerate(scn.expect) if expectations is None else expectations):
-        series = e.metric.startswith("series.")
-        names = series_names(scn) if series else metric_paths(scn)
-        if matches(e.metric, names):
-            continue
-        close = difflib.get_close_matches(e.metric, sorted(_as_patterns(names, e.metric)), n=3, cutoff=0.6)
-        hint = f"; did you mean {', '.join(close)}?" if close else ""
-        what = "time series" if series else "metric"
-        out.append((f"expect[{i}].metric", f"no run of this scenario has the {what} {e.metric!r}{hint} "
-                                           f"(`testbed metrics SCENARIO` lists them)"))
+        problem = metric_problem(scn, e.metric)
+        if problem:
+            out.append((f"expect[{i}].metric", problem))
     return out
+
+
+def metric_problem(scn, pattern: str) -> str | None:
+    """Why no run of `scn` has the metric or time series `pattern` (with the closest names), or
+    None when some run does."""
+    series = pattern.startswith("series.")
+    names = series_names(scn) if series else metric_paths(scn)
+    if matches(pattern, names):
+        return None
+    close = difflib.get_close_matches(pattern, sorted(_as_patterns(names, pattern)), n=3, cutoff=0.6)
+    hint = f"; did you mean {', '.join(close)}?" if close else ""
+    what = "time series" if series else "metric"
+    return f"no run of this scenario has the {what} {pattern!r}{hint} (`testbed metrics SCENARIO` lists them)"
 
 
 def _as_patterns(names, pattern: str) -> set[str]:

@@ -1,0 +1,200 @@
+"""`testbed sweep`: plan every run, skip the finished ones when resuming, run the rest, and
+tabulate.
+
+The output folder:
+  sweep.yaml            the sweep file as given
+  plan.json             every run: id, point, parameters, seed, scenario hash
+  scenarios/<id>.yaml   each run's resolved scenario (`testbed run` it to redo that run alone)
+  runs/<id>/            each run's ordinary run folder
+  logs/<id>.log         each run's output
+  results.csv           one row per run, rewritten as runs finish (an interrupted sweep keeps its table)
+  summary.json          per point: the spread over seeds of every numeric metric
+  summary.png           the chosen metrics against the varied parameter
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+import sys
+import time
+from pathlib import Path
+
+from .. import exit_codes
+from ..batch import cores
+from .backends import run_local, run_ray, scenario_path
+from .plan import PlannedRun, plan, points
+from .spec import SweepError, SweepSpec, load_sweep
+from .tables import EXPECTATIONS_FAILED, MEASURED, OK, WARNINGS, RunRow, choose, summarise, write_results_csv
+
+_STATUS = {exit_codes.OK: OK, exit_codes.WARNINGS: WARNINGS, exit_codes.EXPECTATIONS_FAILED: EXPECTATIONS_FAILED,
+           exit_codes.RUN_FAILED: "run_failed", exit_codes.INTERRUPTED: "interrupted", exit_codes.BAD_INPUT: "bad_input"}
+
+
+def status_of(returncode: int | None) -> str:
+    if returncode is None:
+        return "not_run"
+    return _STATUS.get(returncode, "crashed")
+
+
+def finished(out: Path, run: PlannedRun) -> dict | None:
+    """The metrics of a run whose folder is complete for this very scenario (same content hash
+    of the resolved scenario, metrics written, not interrupted, measured), else None."""
+    folder = out / "runs" / run.run_id
+    try:
+        resolved = (folder / "scenario.resolved.yaml").read_text()
+        metrics = json.loads((folder / "metrics.json").read_text())
+    except (OSError, ValueError):
+        return None
+    if hashlib.sha256(resolved.encode()).hexdigest() != run.scenario_hash:
+        return None
+    if metrics.get("interrupted") or metrics.get("error"):
+        return None
+    return metrics
+
+
+def run_sweep(sweep_file: Path, out: Path, workers: float | None = None, backend: str = "local",
+              address: str | None = None, resume: bool = False, shared: bool = False, progress: bool = True,
+              stream=sys.stderr) -> int:
+    """The `testbed sweep` command; returns its exit code."""
+    try:
+        spec = load_sweep(sweep_file)
+        runs = plan(spec, sweep_file)
+        _prepare(out, sweep_file, resume)
+    except SweepError as exc:
+        print(exc, file=stream)
+        return exit_codes.BAD_INPUT
+    pts = [p.params for p in points(spec, sweep_file)]
+    varied = spec.varied()
+    _write_plan(out, sweep_file, runs)
+
+    rows: dict[str, RunRow] = {}
+    todo = []
+    earlier = _earlier_nodes(out) if resume else {}
+    for r in runs:
+        metrics = finished(out, r) if resume else None
+        if metrics is not None:
+            rows[r.run_id] = _row(spec, r, metrics, "resumed")
+            rows[r.run_id].node = earlier.get(r.run_id, "")
+        else:
+            rows[r.run_id] = RunRow(r.run_id, r.point.index, r.point.params, r.seed, "not_run", None, {})
+            todo.append(r)
+    budget = float(workers) if workers else float(cores())
+    print(f"sweep {sweep_file}: {len(runs)} runs ({len(pts)} points x {len(spec.seed_list())} seeds), "
+          f"{len(runs) - len(todo)} already complete, {backend} backend"
+          + (f", {budget:g} cores" if backend == "local" else ""), file=stream, flush=True)
+
+    from tqdm import tqdm
+    bar = tqdm(total=len(runs), initial=len(runs) - len(todo), unit="run", file=stream, disable=not progress,
+               dynamic_ncols=True)
+
+    def done(r: PlannedRun, returncode: int | None, wall_s: float, log: str, where: str) -> None:
+        log_file = out / "logs" / f"{r.run_id}.log"
+        if backend != "local":
+            log_file.parent.mkdir(parents=True, exist_ok=True)
+            log_file.write_text(log)
+        status = status_of(returncode)
+        try:
+            metrics = json.loads((out / "runs" / r.run_id / "metrics.json").read_text())
+        except (OSError, ValueError):
+            metrics = {}
+        row = _row(spec, r, metrics, wall_s)
+        row.status, row.node = status, where
+        if status not in MEASURED:
+            tail = " | ".join(log.strip().splitlines()[-3:])
+            row.error = f"exit {returncode} on {where}: {tail} (log {log_file})"
+            bar.write(f"run {r.run_id} {status}: {row.error}", file=stream)
+        rows[r.run_id] = row
+        write_results_csv(out / "results.csv", list(rows.values()), varied)
+        bar.update(1)
+
+    from .._signals import interrupts_as_keyboard_interrupt
+    interrupted = False
+    t0 = time.perf_counter()
+    try:
+        with interrupts_as_keyboard_interrupt():
+            if backend == "ray":
+                run_ray(todo, out, address, shared, done, budget=workers)
+            else:
+                run_local(todo, out, budget, done)
+    except KeyboardInterrupt:
+        interrupted = True
+    except RuntimeError as exc:  # the backend could not start (Ray missing, cluster unreachable)
+        bar.close()
+        print(f"sweep: {exc}", file=stream)
+        return exit_codes.RUN_FAILED
+    finally:
+        bar.close()
+    wall = time.perf_counter() - t0
+    table = list(rows.values())
+    _write_outputs(out, spec, sweep_file, table, pts, varied)
+    counts = {s: sum(r.status == s for r in table) for s in dict.fromkeys(r.status for r in table)}
+    print(f"{len(table)} runs in {wall:.1f} s: " + ", ".join(f"{n} {s}" for s, n in counts.items())
+          + f"\nresults: {out / 'results.csv'}, {out / 'summary.json'}, {out / 'summary.png'}", file=stream)
+    if interrupted:
+        print("interrupted: finished runs are kept; continue with --resume", file=stream)
+    return exit_codes.of_batch([_code(r.status) for r in table], interrupted, expectations_fail=False)
+
+
+def _earlier_nodes(out: Path) -> dict[str, str]:
+    """Where each run of an earlier sweep in `out` ran, from its results.csv."""
+    import csv
+    try:
+        with open(out / "results.csv", newline="") as f:
+            return {row["run_id"]: row.get("node", "") for row in csv.DictReader(f)}
+    except (OSError, KeyError, csv.Error):
+        return {}
+
+
+def _code(status: str) -> int | None:
+    for code, s in _STATUS.items():
+        if s == status:
+            return code
+    return None if status == "not_run" else exit_codes.CRASH
+
+
+def _row(spec: SweepSpec, r: PlannedRun, metrics: dict, wall_s) -> RunRow:
+    status = OK
+    if metrics.get("expectations", {}).get("failed"):
+        status = EXPECTATIONS_FAILED
+    wall = metrics.get("wall_time_s") if wall_s == "resumed" else wall_s
+    return RunRow(r.run_id, r.point.index, r.point.params, r.seed, status, wall, choose(metrics, spec.metrics))
+
+
+def _prepare(out: Path, sweep_file: Path, resume: bool) -> None:
+    """The output folder: new, empty, or (with --resume) an earlier sweep's. An earlier sweep's
+    folder is never cleared: its finished runs are what --resume keeps."""
+    if out.exists() and not out.is_dir():
+        raise SweepError(f"--out {out}: exists and is not a folder")
+    if out.is_dir() and any(out.iterdir()):
+        if not (out / "plan.json").exists():
+            raise SweepError(f"--out {out}: not empty and not a sweep folder (no plan.json); choose another --out")
+        if not resume:
+            raise SweepError(f"--out {out}: holds an earlier sweep; pass --resume to continue it "
+                             "(finished runs of the same scenarios are kept), or choose another --out")
+    out.mkdir(parents=True, exist_ok=True)
+
+
+def _write_plan(out: Path, sweep_file: Path, runs: list[PlannedRun]) -> None:
+    if Path(sweep_file).resolve() != (out / "sweep.yaml").resolve():
+        shutil.copyfile(sweep_file, out / "sweep.yaml")
+    for r in runs:
+        f = scenario_path(out, r)
+        f.parent.mkdir(parents=True, exist_ok=True)
+        f.write_text(r.scenario_text)
+    plan_rows = [{"run_id": r.run_id, "point": r.point.index, "params": r.point.params, "seed": r.seed,
+                  "scenario": str(r.point.scenario), "scenario_hash": r.scenario_hash, "cores": r.cost} for r in runs]
+    (out / "plan.json").write_text(json.dumps({"runs": plan_rows}, indent=1, default=str))
+
+
+def _write_outputs(out: Path, spec: SweepSpec, sweep_file: Path, table: list[RunRow], pts: list[dict], varied: list[str]) -> None:
+    from .figure import plot_summary
+
+    write_results_csv(out / "results.csv", table, varied)
+    summary = summarise(table, pts)
+    names = list(dict.fromkeys(k for p in summary for k in p["metrics"]))
+    shown = plot_summary(out / "summary.png", table, pts, names, Path(sweep_file).stem)
+    (out / "summary.json").write_text(json.dumps({"sweep": str(sweep_file), "varied": varied,
+                                                  "seeds": spec.seed_list(), "plotted": shown,
+                                                  "points": summary}, indent=1, default=str))

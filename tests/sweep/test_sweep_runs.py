@@ -1,0 +1,115 @@
+"""`testbed sweep` end to end on this machine: real `testbed run` children, interrupted with
+Ctrl-C, resumed, changed and resumed again, and its tables checked against the run folders."""
+
+import csv
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[2]
+CALIBRATION = ROOT / "scenarios" / "calibration" / "drive_calibration.yaml"
+METRICS = ["robots.r0.distance_travelled_m", "robots.r0.peak_speed_mps"]
+
+
+def _sweep_file(tmp_path, speeds):
+    f = tmp_path / "speeds.yaml"
+    f.write_text(yaml.safe_dump({
+        "scenario": str(CALIBRATION), "set": {"duration_s": 1.5, "expect": []}, "seeds": [1, 2], "recording": False,
+        "grid": {"robots.r0.script": [[[10.0, v, 0.0]] for v in speeds]}, "metrics": METRICS}, sort_keys=False))
+    return f
+
+
+def _sweep(*args, **kw):
+    return subprocess.Popen([sys.executable, "-m", "testbed", "sweep", *map(str, args), "--no-progress"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT, **kw)
+
+
+def _rows(out):
+    try:
+        return list(csv.DictReader(open(out / "results.csv")))
+    except FileNotFoundError:
+        return []
+
+
+def _mtimes(out, ids):
+    return {i: (out / "runs" / i / "metrics.json").stat().st_mtime_ns for i in ids}
+
+
+def test_interrupt_resume_change_resume_loses_no_finished_run(tmp_path):
+    f, out = _sweep_file(tmp_path, [0.2, 0.3]), tmp_path / "out"
+    proc = _sweep(f, "--out", out, "--workers", 1)
+    deadline = time.monotonic() + 120
+    while not any(r["status"] == "ok" for r in _rows(out)) and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "continue with --resume" in err
+    before = {r["run_id"]: r for r in _rows(out)}
+    done = [i for i, r in before.items() if r["status"] == "ok"]
+    assert 1 <= len(done) < 4, before
+    assert {r["status"] for i, r in before.items() if i not in done} <= {"not_run", "interrupted"}
+    stamps = _mtimes(out, done)
+
+    again = _sweep(f, "--out", out)
+    _, err = again.communicate(timeout=120)
+    assert again.returncode == 2 and "--resume" in err, "an earlier sweep's folder is never cleared"
+
+    resumed = _sweep(f, "--out", out, "--resume")
+    _, err = resumed.communicate(timeout=300)
+    assert resumed.returncode == 0, err
+    n_kept = int(re.search(r"(\d+) already complete", err).group(1))
+    assert n_kept >= len(done)
+    assert _mtimes(out, done) == stamps, "a finished run was run again"
+    rows = _rows(out)
+    assert [r["run_id"] for r in rows] == ["p000-s1", "p000-s2", "p001-s1", "p001-s2"]
+    assert all(r["status"] == "ok" for r in rows)
+
+    # The table is the run folders' metrics, and the summary their spread.
+    for r in rows:
+        m = json.loads((out / "runs" / r["run_id"] / "metrics.json").read_text())
+        assert float(r["robots.r0.distance_travelled_m"]) == m["robots"]["r0"]["distance_travelled_m"]
+        assert (out / "scenarios" / f"{r['run_id']}.yaml").exists() and not (out / "runs" / r["run_id"] / "recording.rrd").exists()
+    summary = json.loads((out / "summary.json").read_text())
+    slow, fast = (p["metrics"]["robots.r0.distance_travelled_m"] for p in summary["points"])
+    d = [float(r["robots.r0.distance_travelled_m"]) for r in rows]
+    assert slow["count"] == fast["count"] == 2 and slow["mean"] == (d[0] + d[1]) / 2
+    assert fast["min"] > slow["max"], "the faster script drives further"
+    assert summary["points"][1]["params"] == {"robots.r0.script": [[10.0, 0.3, 0.0]]}
+    assert (out / "summary.png").stat().st_size > 10_000
+
+    # Change one point: only its runs are redone (the hash of the resolved scenario, not the id).
+    f = _sweep_file(tmp_path, [0.2, 0.25])
+    stamps = _mtimes(out, [r["run_id"] for r in rows])
+    changed = _sweep(f, "--out", out, "--resume")
+    _, err = changed.communicate(timeout=300)
+    assert changed.returncode == 0, err
+    now = _mtimes(out, stamps)
+    assert [i for i in stamps if now[i] != stamps[i]] == ["p001-s1", "p001-s2"]
+    assert "2 already complete" in err
+
+
+def test_a_failing_run_is_recorded_and_the_sweep_goes_on(tmp_path):
+    # A run that cannot be written (its folder is a file) fails; the other runs still run.
+    f = tmp_path / "s.yaml"
+    f.write_text(yaml.safe_dump({"scenario": str(CALIBRATION), "set": {"duration_s": 0.5}, "seeds": [1, 2],
+                                 "recording": False, "metrics": METRICS}))
+    out = tmp_path / "out"
+    (out / "runs").mkdir(parents=True)
+    (out / "plan.json").write_text("{}")
+    (out / "runs" / "s1").write_text("in the way")
+    proc = _sweep(f, "--out", out, "--resume")
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 3, err
+    rows = {r["run_id"]: r for r in _rows(out)}
+    assert rows["s1"]["status"] == "bad_input" and "exit 2" in rows["s1"]["error"]
+    assert "not a folder" in rows["s1"]["error"]
+    assert rows["s2"]["status"] == "ok" and float(rows["s2"]["robots.r0.peak_speed_mps"]) > 0
+    assert "run s1 bad_input" in err
