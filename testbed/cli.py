@@ -62,6 +62,8 @@ def main(argv: list[str] | None = None) -> int:
                      help="ray: --out is on a filesystem every node sees; runs write there instead of sending their folders back")
     swp.add_argument("--resume", action="store_true",
                      help="continue the sweep in --out: runs already complete for the same resolved scenario are kept")
+    swp.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
+                     help="override a value in every run, after the sweep's own `set` (e.g. --set duration_s=60)")
     swp.add_argument("--no-progress", action="store_true", help="no progress bar")
 
     args = ap.parse_args(argv)
@@ -69,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
         from .sweep.command import run_sweep
         out = args.out or Path("runs") / "sweeps" / args.sweep.stem
         return run_sweep(args.sweep, out, args.workers, args.backend, args.address, args.resume, args.shared,
-                         progress=not args.no_progress)
+                         progress=not args.no_progress, overrides=args.overrides)
     if args.cmd == "schema":
         from .scenario.reference import reference_markdown
         print(reference_markdown())

@@ -167,6 +167,7 @@ def _match_segments(pattern: list[str], name: list[str]) -> bool:
 
 def _objects(paths: set[str]) -> set[str]:
     """Paths that are mappings (a parent of another path), not values; lists stay (by length)."""
-    lists = {p for p in paths if any(q.startswith(p + ".") and q[len(p) + 1:].isdigit() for q in paths)}
-    parents = {p.rsplit(".", 1)[0] for p in paths if "." in p}
+    split = [p.rsplit(".", 1) for p in paths if "." in p]
+    parents = {parent for parent, _ in split}
+    lists = {parent for parent, leaf in split if leaf.isdigit()} & paths  # a vector: `final_poses.r1` and its `.0`
     return parents - lists

@@ -112,7 +112,8 @@ def _expectation_paths(data: dict) -> list[tuple[str, str]]:
 
 def dump_scenario(scn: Scenario) -> str:
     """The fully resolved scenario as YAML: loading it back gives the same Scenario."""
-    return yaml.safe_dump(scn.model_dump(mode="json"), sort_keys=False)
+    # libyaml's emitter when present: the same text, ten times faster (a sweep resolves hundreds).
+    return yaml.dump(scn.model_dump(mode="json"), Dumper=getattr(yaml, "CSafeDumper", yaml.SafeDumper), sort_keys=False)
 
 
 def format_loc(loc: tuple) -> str:

@@ -56,11 +56,11 @@ def finished(out: Path, run: PlannedRun) -> dict | None:
 
 def run_sweep(sweep_file: Path, out: Path, workers: float | None = None, backend: str = "local",
               address: str | None = None, resume: bool = False, shared: bool = False, progress: bool = True,
-              stream=sys.stderr) -> int:
+              overrides: list[str] = (), stream=sys.stderr) -> int:
     """The `testbed sweep` command; returns its exit code."""
     try:
         spec = load_sweep(sweep_file)
-        runs = plan(spec, sweep_file)
+        runs = plan(spec, sweep_file, overrides)
         _prepare(out, sweep_file, resume)
     except SweepError as exc:
         print(exc, file=stream)

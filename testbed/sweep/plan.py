@@ -93,14 +93,15 @@ def run_id(spec: SweepSpec, point: Point, seed: int, n_points_per_scenario: int)
     return "-".join(parts + [f"s{seed}"])
 
 
-def plan(spec: SweepSpec, sweep_file: Path) -> list[PlannedRun]:
+def plan(spec: SweepSpec, sweep_file: Path, extra: list[str] = ()) -> list[PlannedRun]:
     """Every run of the sweep, validated; SweepError lists every run that is not a valid
-    scenario, with its parameters and the scenario's problems."""
+    scenario, with its parameters and the scenario's problems. `extra`: `--set` texts applied
+    to every run after the sweep's own `set` (a shorter duration for a quick look)."""
     from ..batch import run_cost
 
     pts = points(spec, sweep_file)
     per_scenario = len(pts) // len(scenario_files(spec, sweep_file))
-    fixed = [override(p, v) for p, v in spec.set.items()]
+    fixed = [override(p, v) for p, v in spec.set.items()] + list(extra)
     if not spec.recording:
         fixed.append(override("outputs.recording", False))
     runs, problems = [], []

@@ -99,3 +99,15 @@ def test_an_override_keeps_the_type_of_its_value():
     assert override("a", [1.0, 2]) == "a=[1.0, 2]"
     assert override("a", True) == "a=true"
     assert override("a", None) == "a=null"
+
+
+def test_every_shipped_sweep_plans_and_a_command_line_override_reaches_every_run():
+    for f in sorted((ROOT / "sweeps").glob("*.yaml")):
+        spec = load_sweep(f)
+        runs = plan(spec, f)
+        assert len(runs) == len(points(spec, f)) * len(spec.seed_list()), f
+        assert len(spec.seed_list()) >= (20 if "tracking" in f.name else 10 if "thesis" in f.name else 3), f
+    f = ROOT / "sweeps" / "mocap_latency.yaml"
+    runs, short = plan(load_sweep(f), f), plan(load_sweep(f), f, ["duration_s=2"])
+    assert all(yaml.safe_load(r.scenario_text)["duration_s"] == 2 for r in short)
+    assert {r.scenario_hash for r in short}.isdisjoint(r.scenario_hash for r in runs), "--resume must not take one for the other"

@@ -1,0 +1,18 @@
+# What mocap latency does to safe coverage: thesis experiment 1 (three robots, two obstacles)
+# for its first 120 s with the camera's frames published 0, 3, 10 and 30 frames late (0 to
+# 300 ms at 100 Hz), 3 seeds each. The agents' Kalman filters take each frame as a measurement
+# of the present, so a late frame is a wrong one: the estimation error, and with it the closest
+# approach between robots, grow with the latency.
+#   testbed sweep sweeps/mocap_latency.yaml --out runs/sweeps/mocap_latency
+scenario: ../scenarios/thesis/exp1.yaml
+set: {duration_s: 120}
+seeds: [1, 2, 3]
+grid:
+  mocap.latency_frames: [0, 3, 10, 30]
+metrics:
+  - coverage.final_coverage_error
+  - coverage.time_inside_r_s
+  - robots.*.min_distance_to_robot_m
+  - robots.*.agent.estimation_rms_position_m
+  - robots.*.contacts
+recording: false

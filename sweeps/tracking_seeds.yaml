@@ -1,0 +1,18 @@
+# Zhou & Roumeliotis's robot experiment (scenarios/tracking/two_sensors.yaml, 30 s) over 20 seeds:
+# the paper's Gauss-Seidel relaxation (gsr) against random motion within v_max (rm). The seed
+# draws the measurement noise, the gyros' and the camera's noise, and the random planner's moves.
+#   testbed sweep sweeps/tracking_seeds.yaml --out runs/sweeps/tracking_seeds
+scenario: ../scenarios/tracking/two_sensors.yaml
+seeds: {start: 0, count: 20}
+grid:
+  tracking.method: [gsr, rm]
+metrics:
+  - tracking.rms_error_second_half_m
+  - tracking.max_error_second_half_m
+  - tracking.final_error_m
+  - tracking.steady_state_sigma_m.*
+  - tracking.mean_nees
+  - tracking.inside_3sigma_fraction
+  - tracking.min_distance_to_target_m.*
+  - robots.*.contacts
+recording: false
