@@ -10,6 +10,7 @@ The output folder:
   results.csv           one row per run, rewritten as runs finish (an interrupted sweep keeps its table)
   summary.json          per point: the spread over seeds of every numeric metric
   summary.png           the chosen metrics against the varied parameter
+  summary.md            the summary as a Markdown table (mean ± sd over seeds, and the range)
 """
 
 from __future__ import annotations
@@ -26,7 +27,8 @@ from ..batch import cores
 from .backends import run_local, run_ray, scenario_path
 from .plan import PlannedRun, plan, points
 from .spec import SweepError, SweepSpec, load_sweep
-from .tables import EXPECTATIONS_FAILED, MEASURED, OK, WARNINGS, RunRow, choose, summarise, write_results_csv
+from .tables import (EXPECTATIONS_FAILED, MEASURED, OK, WARNINGS, RunRow, choose, markdown_table, summarise,
+                     write_results_csv)
 
 _STATUS = {exit_codes.OK: OK, exit_codes.WARNINGS: WARNINGS, exit_codes.EXPECTATIONS_FAILED: EXPECTATIONS_FAILED,
            exit_codes.RUN_FAILED: "run_failed", exit_codes.INTERRUPTED: "interrupted", exit_codes.BAD_INPUT: "bad_input"}
@@ -131,7 +133,8 @@ def run_sweep(sweep_file: Path, out: Path, workers: float | None = None, backend
     _write_outputs(out, spec, sweep_file, table, pts, varied)
     counts = {s: sum(r.status == s for r in table) for s in dict.fromkeys(r.status for r in table)}
     print(f"{len(table)} runs in {wall:.1f} s: " + ", ".join(f"{n} {s}" for s, n in counts.items())
-          + f"\nresults: {out / 'results.csv'}, {out / 'summary.json'}, {out / 'summary.png'}", file=stream)
+          + f"\nresults: {out / 'results.csv'}, {out / 'summary.json'}, {out / 'summary.png'}, {out / 'summary.md'}",
+          file=stream)
     if interrupted:
         print("interrupted: finished runs are kept; continue with --resume", file=stream)
     return exit_codes.of_batch([_code(r.status) for r in table], interrupted, expectations_fail=False)
@@ -195,6 +198,7 @@ def _write_outputs(out: Path, spec: SweepSpec, sweep_file: Path, table: list[Run
     summary = summarise(table, pts)
     names = list(dict.fromkeys(k for p in summary for k in p["metrics"]))
     shown = plot_summary(out / "summary.png", table, pts, names, Path(sweep_file).stem)
+    (out / "summary.md").write_text(markdown_table(summary, varied, names if spec.metrics else shown))
     (out / "summary.json").write_text(json.dumps({"sweep": str(sweep_file), "varied": varied,
                                                   "seeds": spec.seed_list(), "plotted": shown,
                                                   "points": summary}, indent=1, default=str))

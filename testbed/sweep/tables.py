@@ -107,3 +107,24 @@ def summarise(rows: list[RunRow], points: list[dict[str, Any]]) -> list[dict[str
                     "seeds": [r.seed for r in measured],
                     "metrics": {k: spread([r.metrics.get(k) for r in measured]) for k in names}})
     return out
+
+
+def markdown_table(points: list[dict[str, Any]], varied: list[str], metrics: list[str], digits: int = 3) -> str:
+    """The summary as a Markdown table: a row per point, its parameters, how many runs were
+    measured, and each metric's mean ± sd over seeds with its range."""
+    head = [*varied, "runs", *metrics]
+    lines = ["| " + " | ".join(f"`{h}`" if h in metrics or h in varied else h for h in head) + " |",
+             "|" + " --- |" * len(head)]
+    for p in points:
+        cells = [_param(p["params"].get(v)) for v in varied] + [f"{p['measured']}/{p['runs']}"]
+        for m in metrics:
+            s = p["metrics"].get(m, {"count": 0})
+            cells.append("–" if not s["count"] else
+                         f"{s['mean']:.{digits}g} ± {s['sd']:.2g} ({s['min']:.{digits}g}–{s['max']:.{digits}g})"
+                         + ("" if s["count"] == p["measured"] else f", n={s['count']}"))
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _param(v: Any) -> str:
+    return "" if v is None else f"{v:.4g}" if isinstance(v, float) else str(v)

@@ -84,6 +84,8 @@ def test_interrupt_resume_change_resume_loses_no_finished_run(tmp_path):
     assert fast["min"] > slow["max"], "the faster script drives further"
     assert summary["points"][1]["params"] == {"robots.r0.script": [[10.0, 0.3, 0.0]]}
     assert (out / "summary.png").stat().st_size > 10_000
+    table = (out / "summary.md").read_text().splitlines()
+    assert len(table) == 2 + 2 and table[2].startswith("| [[10.0, 0.2, 0.0]] | 2/2 | ")
 
     # Change one point: only its runs are redone (the hash of the resolved scenario, not the id).
     f = _sweep_file(tmp_path, [0.2, 0.25])

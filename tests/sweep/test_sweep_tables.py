@@ -44,3 +44,14 @@ def test_results_csv_has_a_row_per_run_and_a_column_per_metric(tmp_path):
     assert got[0] == {"run_id": "a", "point": "0", "g": "1.5", "seed": "1", "status": "ok", "wall_s": "1.250", "node": "",
                       "e": "0.1", "error": ""}
     assert got[1]["e"] == "" and got[1]["error"] == "exit 3" and got[1]["wall_s"] == ""
+
+
+def test_the_markdown_table_has_a_row_per_point_with_mean_sd_and_range():
+    rows = [RunRow("a", 0, {"g": 1.5}, 1, "ok", 1.0, {"e": 1.0}), RunRow("b", 0, {"g": 1.5}, 2, "ok", 1.0, {"e": 3.0}),
+            RunRow("c", 1, {"g": 2.5}, 1, "run_failed", 1.0, {})]
+    from testbed.sweep.tables import markdown_table
+    text = markdown_table(summarise(rows, [{"g": 1.5}, {"g": 2.5}]), ["g"], ["e"])
+    lines = text.splitlines()
+    assert lines[0] == "| `g` | runs | `e` |"
+    assert lines[2] == "| 1.5 | 2/2 | 2 ± 1.4 (1–3) |"
+    assert lines[3] == "| 2.5 | 0/1 | – |"
