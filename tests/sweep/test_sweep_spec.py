@@ -7,7 +7,7 @@ import pytest
 import yaml
 
 from testbed.sweep.plan import override, plan, points
-from testbed.sweep.spec import SweepError, load_sweep
+from testbed.sweep.spec import SweepError, SweepSpec, load_sweep
 
 ROOT = Path(__file__).resolve().parents[2]
 CALIBRATION = ROOT / "scenarios" / "calibration" / "drive_calibration.yaml"
@@ -111,3 +111,13 @@ def test_every_shipped_sweep_plans_and_a_command_line_override_reaches_every_run
     runs, short = plan(load_sweep(f), f), plan(load_sweep(f), f, ["duration_s=2"])
     assert all(yaml.safe_load(r.scenario_text)["duration_s"] == 2 for r in short)
     assert {r.scenario_hash for r in short}.isdisjoint(r.scenario_hash for r in runs), "--resume must not take one for the other"
+
+
+def test_the_readme_sweep_example_plans(tmp_path):
+    text = (ROOT / "README.md").read_text()
+    block = text[text.index("## Many runs"):].split("```yaml\n", 1)[1].split("```", 1)[0]
+    f = ROOT / "sweeps" / "readme_example.yaml"  # where its relative scenario path points from
+    spec = SweepSpec.model_validate(yaml.safe_load(block))
+    assert spec.seed_list() == [1, 2, 3]
+    runs = plan(spec.model_copy(update={"seeds": [1]}), f)  # every point is valid; its seeds change nothing of that
+    assert len(runs) == 4 * 2 * 8
