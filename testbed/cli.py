@@ -58,6 +58,8 @@ def main(argv: list[str] | None = None) -> int:
     src.add_argument("--scenario", type=Path, help="take the robots (names = robot ids) from a scenario")
     br.add_argument("--server", default=None, metavar="HOST:PORT", help="the NatNet server's command port (overrides the file's)")
     br.add_argument("--to", action="append", default=[], metavar="HOST:PORT", help="also send every robot's packet here")
+    br.add_argument("--send-from", default=None, metavar="HOST:PORT",
+                    help="send the packets from this address (the mocap's entry in the agents' endpoints.json)")
     br.add_argument("--duration", type=float, default=None, metavar="S", help="stop after S seconds of wall time")
     br.add_argument("--stats", type=Path, default=None, metavar="FILE", help="write the bridge's counters here (JSON) at the end")
 
@@ -199,6 +201,8 @@ def _mocap_bridge(args) -> int:
         update = {"to": cfg.to + tuple(args.to)}
         if args.server:
             update["server"] = args.server
+        if args.send_from:
+            update["send_from"] = args.send_from
         cfg = type(cfg).model_validate({**cfg.model_dump(), **update})
     except (BridgeConfigError, ScenarioError, ValueError) as exc:
         print(exc, file=sys.stderr)

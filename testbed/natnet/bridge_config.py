@@ -12,6 +12,8 @@ robots:                          # in robot index order: robot 0 first
   - {name: robot1, destination: "192.168.1.31:5005"}   # a body by its Motive name ...
   - {id: 2, destination: "192.168.1.32:5005"}          # ... or by its streaming id
 to: []                           # extra host:port listeners that get every robot's packet
+send_from: null                  # host:port to send from: the testbed's agents take mocap packets only
+                                 # from the mocap's entry in endpoints.json (docs/protocol.md section 2)
 ```
 """
 
@@ -76,6 +78,12 @@ class BridgeFile(_Strict):
     transform: TransformEntry = TransformEntry()
     robots: tuple[RobotEntry, ...] = Field(min_length=1)
     to: tuple[str, ...] = ()
+    send_from: str | None = Field(None, description="host:port the packets are sent from; default an ephemeral port on local_host.")
+
+    @field_validator("send_from")
+    @classmethod
+    def _send_from(cls, v):
+        return None if v is None else _address(v)
 
     @field_validator("server")
     @classmethod

@@ -33,7 +33,7 @@ def run_bridge(cfg: BridgeFile, duration_s: float | None = None, stats_path: Pat
     counts = {"frames_in": 0, "frames_forwarded": 0, "before_model": 0, "packets_sent": 0, "send_errors": 0}
     missing_reported = False
     out = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    out.bind((cfg.local_host, 0))
+    out.bind(split_address(cfg.send_from) if cfg.send_from else (cfg.local_host, 0))
     t0 = time.monotonic()
     first = last = None
     try:

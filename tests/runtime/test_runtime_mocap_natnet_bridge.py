@@ -26,14 +26,16 @@ class Listener:
         self.sock.bind(("127.0.0.1", 0))
         self.sock.settimeout(0.2)
         self.port = self.sock.getsockname()[1]
-        self.got, self._stop = [], False
+        self.got, self.senders, self._stop = [], set(), False
         self._thread = threading.Thread(target=self._read, daemon=True)
         self._thread.start()
 
     def _read(self):
         while not self._stop:
             try:
-                self.got.append(self.sock.recvfrom(65535)[0])
+                data, addr = self.sock.recvfrom(65535)
+                self.got.append(data)
+                self.senders.add(addr)
             except socket.timeout:
                 continue
 
@@ -57,12 +59,13 @@ def test_bridge_republishes_the_natnet_stream_as_the_thesis_packets(launch, tmp_
     bridge = None
     # Fixed (free) NatNet ports, so the bridge can be up and retrying before the run starts:
     # it then has the model before the first frame, and the stall is inside what it forwards.
-    server = ("127.0.0.1", free_port())
+    server, send_from = ("127.0.0.1", free_port()), ("127.0.0.1", free_port())
     bridge_log = tmp_path / "bridge.log"
     try:
         bridge = subprocess.Popen(
             [sys.executable, "-m", "testbed.cli", "mocap-bridge", "--scenario", str(SCENARIOS / "natnet.yaml"),
              "--server", f"{server[0]}:{server[1]}", "--to", f"127.0.0.1:{bridged.port}",
+             "--send-from", f"{send_from[0]}:{send_from[1]}",
              "--stats", str(tmp_path / "bridge.json")], cwd=ROOT, stdout=subprocess.PIPE, stderr=bridge_log.open("wb"))
         wait_for(lambda: "connecting to" in bridge_log.read_text() or bridge.poll() is not None, 60, "the bridge")
         proc, out = launch(SCENARIOS / "natnet.yaml", "--duration", "3",
@@ -95,6 +98,7 @@ def test_bridge_republishes_the_natnet_stream_as_the_thesis_packets(launch, tmp_
             bridge.wait()
 
     sent, got = by_frame_and_receiver(direct.got), by_frame_and_receiver(bridged.got)
+    assert bridged.senders == {send_from}
     stats = json.loads((tmp_path / "bridge.json").read_text())
     assert stats["client"]["malformed"] == 0 and stats["natnet_version"] == "3.1"
     # The bridge never invents a frame: the frames the mocap dropped or stalled are missing from both.
