@@ -151,6 +151,18 @@ def test_malformed_frames_raise_natnet_errors_only():
             pass
 
 
+def test_absurd_counts_long_names_and_bad_timestamps_are_refused():
+    head = struct.pack("<iii", 1, 0, 0)  # frame 1, no marker sets, no legacy markers (3.1)
+    for count in (-1, 100_001):
+        with pytest.raises(nn.NatNetError, match="count"):
+            nn.decode_frame(head + struct.pack("<i", count), (3, 1))
+    with pytest.raises(nn.NatNetError, match="NUL"):
+        nn.decode_frame(struct.pack("<ii", 1, 1) + b"x" * 300, (3, 1))
+    nan_time = nn.unpack(nn.encode_frame(nn.Frame(1, (), math.nan), (3, 1)))[1]
+    with pytest.raises(nn.NatNetError, match="timestamp"):
+        nn.decode_frame(nan_time, (3, 1))
+
+
 # ---------------------------------------------------------------------------- 8.6 axes
 
 @pytest.mark.parametrize("up_axis", ["y", "z"])
