@@ -192,7 +192,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def _mocap_bridge(args) -> int:
     from .natnet.bridge_config import BridgeConfigError, from_scenario, load_bridge_file
-    from .natnet.bridge_loop import run_bridge
+    from .natnet.bridge_loop import UnsupportedStream, run_bridge
     try:
         if args.config is not None:
             cfg = load_bridge_file(args.config)
@@ -211,6 +211,9 @@ def _mocap_bridge(args) -> int:
         result = run_bridge(cfg, args.duration, args.stats)
     except OSError as exc:  # an address that cannot be bound, a group that cannot be joined
         print(f"mocap-bridge: {exc}", file=sys.stderr)
+        return exit_codes.RUN_FAILED
+    except UnsupportedStream as exc:
+        print(exc, file=sys.stderr)
         return exit_codes.RUN_FAILED
     print(json.dumps(result, indent=2))
     return exit_codes.OK

@@ -18,7 +18,11 @@ from pathlib import Path
 from .bridge import Bridge
 from .bridge_config import BridgeFile, split_address
 from .client import NatNetClient
-from .packets import parse_version
+from .packets import SUPPORTED_VERSIONS, parse_version
+
+
+class UnsupportedStream(RuntimeError):
+    """The server streams a NatNet version this bridge does not read (e.g. Motive 1.x's 2.x)."""
 
 
 def run_bridge(cfg: BridgeFile, duration_s: float | None = None, stats_path: Path | None = None) -> dict:
@@ -44,6 +48,10 @@ def run_bridge(cfg: BridgeFile, duration_s: float | None = None, stats_path: Pat
             print(f"mocap-bridge: connecting to {cfg.server}", file=sys.stderr, flush=True)
             while not stopping and (duration_s is None or time.monotonic() - t0 < duration_s):
                 frames = client.poll(0.1)
+                if client.version is not None and client.version not in SUPPORTED_VERSIONS:
+                    raise UnsupportedStream(
+                        f"mocap-bridge: {cfg.server} streams NatNet {client.version[0]}.{client.version[1]}; this bridge "
+                        f"reads {', '.join(f'{a}.{b}' for a, b in SUPPORTED_VERSIONS)} (set `version:` to ask for one)")
                 if client.model is not None and bridge.needs_model:
                     missing = bridge.set_model(client.model)
                     if not missing:

@@ -1,12 +1,16 @@
 """`testbed mocap-bridge`'s configuration: the YAML file, a scenario's robots, and bad input."""
 
 import math
+import socket
+import struct
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import pytest
 
+from testbed.natnet import packets as nn
 from testbed.natnet.bridge_config import BridgeConfigError, from_scenario, load_bridge_file
 from testbed.scenario import load_scenario
 
@@ -66,3 +70,34 @@ def test_the_command_refuses_a_bad_file_with_exit_2(tmp_path):
     p = subprocess.run([sys.executable, "-m", "testbed.cli", "mocap-bridge", "--config", str(f)], cwd=ROOT,
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 2 and "units" in p.stderr
+
+
+def test_the_bridge_refuses_a_stream_version_it_does_not_read(tmp_path):
+    """A server answering NatNet 2.9 (old Motive): the bridge says so and exits 3, not silently
+    dropping every frame as malformed."""
+    srv = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    srv.bind(("127.0.0.1", 0))
+    srv.settimeout(0.2)
+    done = threading.Event()
+
+    def answer():
+        while not done.is_set():
+            try:
+                data, addr = srv.recvfrom(65535)
+            except socket.timeout:
+                continue
+            if struct.unpack_from("<H", data)[0] == nn.NAT_CONNECT:
+                srv.sendto(nn.encode_server_info(nn.ServerInfo("Motive", (1, 10, 0, 0), (2, 9), 10**7, 1511, None)), addr)
+
+    t = threading.Thread(target=answer, daemon=True)
+    t.start()
+    f = tmp_path / "lab.yaml"
+    f.write_text(f"server: 127.0.0.1:{srv.getsockname()[1]}\nrobots: [{{name: a}}]\n")
+    try:
+        p = subprocess.run([sys.executable, "-m", "testbed.cli", "mocap-bridge", "--config", str(f), "--duration", "60"],
+                           cwd=ROOT, capture_output=True, text=True, timeout=120)
+    finally:
+        done.set()
+        t.join(timeout=10)
+        srv.close()
+    assert p.returncode == 3 and "streams NatNet 2.9" in p.stderr
