@@ -36,6 +36,7 @@ def run_bridge(cfg: BridgeFile, duration_s: float | None = None, stats_path: Pat
     old = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
     counts = {"frames_in": 0, "frames_forwarded": 0, "before_model": 0, "packets_sent": 0, "send_errors": 0}
     missing_reported = False
+    applied = None  # the model definitions the bridge maps bodies by (asked again when Motive's change)
     out = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     out.bind(split_address(cfg.send_from) if cfg.send_from else (cfg.local_host, 0))
     t0 = time.monotonic()
@@ -52,7 +53,8 @@ def run_bridge(cfg: BridgeFile, duration_s: float | None = None, stats_path: Pat
                     raise UnsupportedStream(
                         f"mocap-bridge: {cfg.server} streams NatNet {client.version[0]}.{client.version[1]}; this bridge "
                         f"reads {', '.join(f'{a}.{b}' for a, b in SUPPORTED_VERSIONS)} (set `version:` to ask for one)")
-                if client.model is not None and bridge.needs_model:
+                if client.model is not None and client.model is not applied:
+                    applied = client.model
                     missing = bridge.set_model(client.model)
                     if not missing:
                         names = {d.name: bridge.resolved[d.id] for d in client.model if d.id in bridge.resolved}

@@ -134,6 +134,8 @@ class NatNetClient:
         if message_id == nn.NAT_FRAMEOFDATA and self.version is not None:
             frame = nn.decode_frame(payload, self.version)
             self.counters["accepted"] += 1
+            if frame.params & nn.MODELS_CHANGED and self.model is not None:
+                self.model, self._next_model = None, 0.0  # Motive's bodies changed: ask again
             return frame
         if message_id == nn.NAT_SERVERINFO:
             self._on_server_info(nn.decode_server_info(payload))

@@ -34,6 +34,7 @@ DATASET_RIGID_BODY = 1
 MAX_NAME_BYTES = 256  # sSender's name field, and the longest name a description may carry here
 MAX_PAYLOAD_BYTES = 65535  # the header's size field is a uint16
 TRACKING_VALID = 0x01  # rigid body params bit 0
+MODELS_CHANGED = 0x02  # frame params bit 1: the tracked models (and their descriptions) changed
 
 _HEADER = struct.Struct("<HH")
 _SERVER_INFO = struct.Struct("<256s4B4BQHB4B")

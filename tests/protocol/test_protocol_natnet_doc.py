@@ -397,6 +397,18 @@ def test_bridge_client_drops_foreign_and_garbage_frames_and_keeps_good_ones():
                 frames += client.poll(0.05)
             assert [f.frame for f in frames] == [5]
             assert client.counters["malformed"] == len(garbage) and client.counters["foreign"] == 1
+            # A frame saying the tracked models changed: the client asks for them again.
+            changed = nn.Frame(6, (), 0.06, params=nn.MODELS_CHANGED)
+            srv.sendto(nn.encode_frame(changed, (3, 1)), addr)
+            srv.settimeout(0.05)
+            asked = False
+            while not asked and time.monotonic() < deadline:
+                client.poll(0.01)
+                try:
+                    asked = nn.unpack(srv.recvfrom(65535)[0])[0] == nn.NAT_REQUEST_MODELDEF
+                except socket.timeout:
+                    continue
+            assert asked and client.model is None
     finally:
         srv.close()
         stranger.close()
