@@ -60,6 +60,10 @@ def advisories(scn) -> list[str]:
         if not _loopback(host):
             how = "signed" if scn.runtime.signing.enabled else "UNSIGNED: anyone who can reach them can drive the robots"
             out.append(f"{where} is {host}: the run's ports are reachable from other machines ({how})")
+    nat = scn.mocap.natnet
+    if nat.enabled and not _loopback(nat.host):
+        out.append(f"mocap.natnet.host is {nat.host}: the robots' poses are streamed (NatNet, unauthenticated, read-only) "
+                   f"to anyone who can reach it")
     if scn.coverage.enabled and not any(r.agent.controller == "coverage" and r.drive == "agent" for r in scn.robots):
         out.append("coverage.enabled is true but no robot runs the coverage controller: the coverage "
                    "figures score robots that do not try to cover")

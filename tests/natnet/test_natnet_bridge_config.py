@@ -101,3 +101,11 @@ def test_the_bridge_refuses_a_stream_version_it_does_not_read(tmp_path):
         t.join(timeout=10)
         srv.close()
     assert p.returncode == 3 and "streams NatNet 2.9" in p.stderr
+
+
+def test_a_natnet_stream_beyond_loopback_is_warned_about():
+    from testbed.scenario.checks import advisories
+    scn = load_scenario(ROOT / "scenarios/runtime/natnet.yaml")
+    assert not [a for a in advisories(scn) if "natnet" in a]
+    scn = load_scenario(ROOT / "scenarios/runtime/natnet.yaml", ["mocap.natnet.host=0.0.0.0"])
+    assert any("mocap.natnet.host is 0.0.0.0" in a for a in advisories(scn))
