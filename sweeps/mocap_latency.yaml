@@ -1,11 +1,10 @@
 # What mocap latency does to safe coverage: thesis experiment 1 (three robots, two obstacles)
-# for its first 120 s with the camera's frames published 0, 3, 10 and 30 frames late (0 to
-# 300 ms at 100 Hz), 3 seeds each. The agents' Kalman filters take each frame as a measurement
-# of the present, so a late frame is a wrong one: the estimation error, and with it the closest
-# approach between robots, grow with the latency.
+# for its first 60 s with the camera's frames published 0, 3, 10 and 30 frames late (0 to
+# 300 ms at 100 Hz), 3 seeds each: the agents' estimation error, the coverage error and the
+# closest approach between robots against the latency (the README has the table).
 #   testbed sweep sweeps/mocap_latency.yaml --out runs/sweeps/mocap_latency
 scenario: ../scenarios/thesis/exp1.yaml
-set: {duration_s: 120}
+set: {duration_s: 60}
 seeds: [1, 2, 3]
 grid:
   mocap.latency_frames: [0, 3, 10, 30]

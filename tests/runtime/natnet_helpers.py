@@ -91,4 +91,8 @@ class SdkClient:
         with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as w:
             for s in (c.data_socket, c.command_socket):
                 w.sendto(struct.pack("<HH", NAT_KEEPALIVE, 0), ("127.0.0.1", s.getsockname()[1]))
+        # Its threads end before their sockets close: shutdown() alone closes them under a thread
+        # that may be sending a keep-alive (EBADF in that thread, seen on a loaded machine).
+        for t in (c.command_thread, c.data_thread):
+            t.join(timeout=30)
         c.shutdown()

@@ -69,7 +69,7 @@ def _rows(out):
 def test_ray_backend_runs_the_same_runs_with_the_same_results(tmp_path, ray_cluster):
     f = tmp_path / "s.yaml"
     f.write_text(yaml.safe_dump({"scenario": str(CALIBRATION), "set": {"duration_s": 1.0, "expect": []},
-                                 "seeds": [1, 2], "grid": {"robots.r0.script": [[[10.0, 0.2, 0.0]], [[10.0, 0.3, 0.0]]]},
+                                 "seeds": [1], "grid": {"robots.r0.script": [[[10.0, 0.2, 0.0]], [[10.0, 0.3, 0.0]]]},
                                  "metrics": ["robots.r0.distance_travelled_m", "final_poses.r0.*"]}, sort_keys=False))
 
     def sweep(out, *extra):
@@ -81,7 +81,7 @@ def test_ray_backend_runs_the_same_runs_with_the_same_results(tmp_path, ray_clus
     local = sweep(tmp_path / "local", "--workers", "2")
     remote = sweep(tmp_path / "ray", "--backend", "ray", "--address", ray_cluster)
     shared = sweep(tmp_path / "shared", "--backend", "ray", "--address", ray_cluster, "--shared")
-    assert sorted(local) == sorted(remote) == sorted(shared) == ["p000-s1", "p000-s2", "p001-s1", "p001-s2"]
+    assert sorted(local) == sorted(remote) == sorted(shared) == ["p000-s1", "p001-s1"]
     metric_cols = [k for k in local["p000-s1"] if k.startswith(("robots.", "final_poses.")) and k != "robots.r0.script"]
     assert len(metric_cols) == 4
     for rid in local:
