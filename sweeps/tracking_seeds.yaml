@@ -6,13 +6,10 @@ scenario: ../scenarios/tracking/two_sensors.yaml
 seeds: {start: 0, count: 20}
 grid:
   tracking.method: [gsr, rm]
-metrics:
+metrics:                       # (tabulating others later: --resume re-tabulates without rerunning)
   - tracking.rms_error_second_half_m
-  - tracking.max_error_second_half_m
-  - tracking.final_error_m
   - tracking.steady_state_sigma_m.*
   - tracking.mean_nees
   - tracking.inside_3sigma_fraction
   - tracking.min_distance_to_target_m.*
-  - robots.*.contacts
 recording: false
