@@ -39,9 +39,12 @@ def plot_summary(path: Path, rows: list[RunRow], points: list[dict], metrics: li
                 means.append(float(np.mean(vals)))
                 sds.append(float(np.std(vals, ddof=1)) if len(vals) > 1 else 0.0)
             if xs:
-                ax.errorbar(xs, means, yerr=sds, marker="o", capsize=3, label=label or None)
+                # Points of a categorical parameter are not joined: no order lies between them.
+                ax.errorbar(xs, means, yerr=sds, marker="o", capsize=3, label=label or None,
+                            linestyle="-" if x_param else "none")
         ax.set_title(metric, fontsize=9)
-        ax.set_xlabel(x_param or "point")
+        names = list(points[0]) if points else []
+        ax.set_xlabel(x_param or (names[0] if len(names) == 1 else "point"))
         if not x_param:
             ax.set_xticks(range(len(points)), [_short(p) for p in points], rotation=60, ha="right", fontsize=7)
         if len(groups) > 1:
