@@ -83,6 +83,19 @@ def _ray_run(scenario_text: str, run_id: str, shared_out: str | None) -> dict:
                 "archive": archive, "node_id": ray.get_runtime_context().get_node_id()}
 
 
+def _reachable(address: str, timeout_s: float = 15.0) -> None:
+    """Fail fast on a cluster address nobody answers: ray.init retries it for minutes."""
+    import socket
+    host, sep, port = address.rpartition(":")
+    if not sep or not port.isdigit() or "://" in address:
+        return  # `auto`, `ray://...`: Ray's own forms, left to Ray
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout_s).close()
+    except OSError as exc:
+        raise RuntimeError(f"--address {address}: no Ray cluster answers there ({exc.strerror or exc}); "
+                           "`ray start --head` prints the address to give") from None
+
+
 def run_ray(runs: list[PlannedRun], out: Path, address: str | None, shared: bool, on_done: OnDone,
             budget: float | None = None) -> None:
     """Run as Ray tasks on the cluster at `address` (None: a local Ray started for this sweep,
@@ -92,6 +105,7 @@ def run_ray(runs: list[PlannedRun], out: Path, address: str | None, shared: bool
     except ImportError:
         raise RuntimeError("the ray backend needs Ray: pip install -e '.[ray]'") from None
     if address:
+        _reachable(address)
         ray.init(address=address, log_to_driver=False, configure_logging=False)
     else:
         ray.init(num_cpus=int(budget) if budget else None, include_dashboard=False, log_to_driver=False,

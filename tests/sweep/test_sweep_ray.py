@@ -93,3 +93,13 @@ def test_ray_backend_runs_the_same_runs_with_the_same_results(tmp_path, ray_clus
             folder = tmp_path / out / "runs" / rid
             assert (folder / "metrics.json").exists() and (folder / "recording.rrd").stat().st_size > 0
             assert (tmp_path / out / "logs" / f"{rid}.log").exists()
+
+
+def test_an_address_no_cluster_answers_fails_fast_and_names_it(tmp_path):
+    f = tmp_path / "s.yaml"
+    f.write_text(yaml.safe_dump({"scenario": str(CALIBRATION), "set": {"duration_s": 0.5}}))
+    port = _free_port()  # bound and closed: nothing listens there
+    p = subprocess.run([sys.executable, "-m", "testbed", "sweep", str(f), "--out", str(tmp_path / "out"), "--no-progress",
+                        "--backend", "ray", "--address", f"127.0.0.1:{port}"], capture_output=True, text=True, cwd=ROOT,
+                       timeout=120)
+    assert p.returncode == 3 and f"--address 127.0.0.1:{port}: no Ray cluster answers there" in p.stderr, p.stderr
