@@ -12,6 +12,6 @@ metrics:
   - coverage.final_coverage_error
   - coverage.time_inside_r_s
   - robots.*.min_distance_to_robot_m
-  - robots.*.agent.estimation_rms_position_m
-  - robots.*.contacts
+  - robots.r1.agent.estimation_rms_position_m   # the three agents' are alike
+  - contact_events
 recording: false
