@@ -33,15 +33,17 @@ class NatNetServer:
     ``command_address`` / ``data_address``); version: the bitstream streamed unless a client asks
     for another supported one ('Bitstream,X.Y'); multicast_group: also send every frame there
     (data port, TTL 1), None for unicast only; a client not heard for ``client_timeout_s``
-    (keep-alives count) is dropped; at most ``max_clients`` at once (more are refused)."""
+    (keep-alives count) is dropped; at most ``max_clients`` at once (more are refused); clock:
+    the time source of that timeout (seconds)."""
 
     def __init__(self, stream: StreamConfig, host: str = "127.0.0.1", command_port: int = 0, data_port: int = 0,
                  version: tuple[int, int] = (3, 1), multicast_group: str | None = None,
-                 client_timeout_s: float = 10.0, max_clients: int = 16):
+                 client_timeout_s: float = 10.0, max_clients: int = 16, clock=time.monotonic):
         if version not in nn.SUPPORTED_VERSIONS:
             raise ValueError(f"NatNetServer: version {version} is not one of {nn.SUPPORTED_VERSIONS}")
         self.stream, self.version, self.multicast_group = stream, version, multicast_group
         self.client_timeout_s, self.max_clients = client_timeout_s, max_clients
+        self._clock = clock  # wall seconds; a test passes its own to expire a client without waiting
         self.counters = dict.fromkeys(COUNTER_KINDS, 0)
         self.clients: dict[tuple[str, int], _Client] = {}
         self.latest: Frame | None = None
@@ -77,7 +79,7 @@ class NatNetServer:
 
     def service(self, max_batch: int = 256) -> None:
         """Answer every request queued on the command port now (without blocking)."""
-        now = time.monotonic()
+        now = self._clock()
         for _ in range(max_batch):
             try:
                 data, addr = self._cmd.recvfrom(65535)
@@ -157,7 +159,7 @@ class NatNetServer:
         """Send one frame to every client (each in its bitstream version) and the group."""
         self.latest = frame
         self.frames_published += 1
-        now = time.monotonic()
+        now = self._clock()
         for addr in [a for a, c in self.clients.items() if now - c.last_heard > self.client_timeout_s]:
             del self.clients[addr]
         encoded: dict[tuple[int, int], bytes] = {}

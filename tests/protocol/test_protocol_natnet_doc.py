@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 import random
 import re
+import select
 import socket
 import struct
 import time
@@ -201,12 +202,13 @@ class Raw:
     def recv(self, server: NatNetServer, timeout_s: float = 30.0, want: int | None = None):
         """Service the server until a datagram (of message id ``want``) comes back."""
         deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
+        while (left := deadline - time.monotonic()) > 0:
             server.service()
+            # Wake when a request reaches the server or an answer reaches this client.
+            select.select([self.s, server], [], [], left)
             try:
                 data, addr = self.s.recvfrom(65535)
             except BlockingIOError:
-                time.sleep(0.005)
                 continue
             if want is None or nn.unpack(data)[0] == want:
                 return data, addr
@@ -291,15 +293,18 @@ def test_clients_beyond_the_limit_are_refused_and_disconnect_ends_a_client(serve
 
 
 def test_silent_clients_get_no_more_frames():
-    with NatNetServer(STREAM, client_timeout_s=0.2) as server:
+    now = [100.0]  # the server's clock, moved by hand: no waiting for a timeout to pass
+    with NatNetServer(STREAM, client_timeout_s=0.2, clock=lambda: now[0]) as server:
         c = Raw()
         try:
             c.send(nn.encode_connect(), server.command_address)
             assert c.recv(server, want=nn.NAT_SERVERINFO)
-            heard = time.monotonic()
-            while time.monotonic() - heard <= 0.25:
-                time.sleep(0.05)
+            now[0] += 0.15
             server.publish(STREAM.frame(1, 0.01, 0.01, POSES))
+            assert len(server.clients) == 1, "heard 0.15 s ago: not yet silent"
+            assert c.recv(server, want=nn.NAT_FRAMEOFDATA)
+            now[0] += 0.1  # 0.25 s since it was last heard
+            server.publish(STREAM.frame(2, 0.02, 0.02, POSES))
             assert server.clients == {} and c.recv(server, timeout_s=0.3) is None
         finally:
             c.close()

@@ -10,11 +10,11 @@ import socket
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import pytest
 import yaml
+from progress_helpers import wait_for
 
 ROOT = Path(__file__).resolve().parents[2]
 CALIBRATION = ROOT / "scenarios" / "calibration" / "drive_calibration.yaml"
@@ -45,9 +45,7 @@ def ray_cluster():
     log = open(Path(tmp) / "start.log", "w+")
     proc = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT, start_new_session=True,
                             env=os.environ | {"RAY_USAGE_STATS_ENABLED": "0"})
-    deadline = time.monotonic() + 120
-    while "block forever" not in Path(log.name).read_text() and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.2)
+    wait_for(lambda: "block forever" in Path(log.name).read_text() or proc.poll() is not None, 120, "the Ray head")
     assert proc.poll() is None and "block forever" in Path(log.name).read_text(), Path(log.name).read_text()[-3000:]
     try:
         yield f"127.0.0.1:{port}"

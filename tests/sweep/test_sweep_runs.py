@@ -8,10 +8,10 @@ import re
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import yaml
+from progress_helpers import wait_for
 
 ROOT = Path(__file__).resolve().parents[2]
 CALIBRATION = ROOT / "scenarios" / "calibration" / "drive_calibration.yaml"
@@ -45,9 +45,7 @@ def _mtimes(out, ids):
 def test_interrupt_resume_change_resume_loses_no_finished_run(tmp_path):
     f, out = _sweep_file(tmp_path, [0.2, 0.3]), tmp_path / "out"
     proc = _sweep(f, "--out", out, "--workers", 1)
-    deadline = time.monotonic() + 120
-    while not any(r["status"] == "ok" for r in _rows(out)) and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.05)
+    wait_for(lambda: any(r["status"] == "ok" for r in _rows(out)) or proc.poll() is not None, 120, "a finished run")
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
