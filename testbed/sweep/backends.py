@@ -14,6 +14,7 @@ node).
 from __future__ import annotations
 
 import io
+import shutil
 import signal
 import subprocess
 import tarfile
@@ -132,7 +133,6 @@ def run_ray(runs: list[PlannedRun], out: Path, address: str | None, shared: bool
                 if res["archive"] is not None:
                     dest = out / "runs" / r.run_id
                     if dest.exists():
-                        import shutil
                         shutil.rmtree(dest)
                     dest.mkdir(parents=True)
                     with tarfile.open(fileobj=io.BytesIO(res["archive"])) as tar:

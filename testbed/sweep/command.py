@@ -77,8 +77,8 @@ def run_sweep(sweep_file: Path, out: Path, workers: float | None = None, backend
     for r in runs:
         metrics = finished(out, r) if resume else None
         if metrics is not None:
-            rows[r.run_id] = _row(spec, r, metrics, "resumed")
-            rows[r.run_id].node = earlier.get(r.run_id, "")
+            rows[r.run_id] = _row(spec, r, metrics, metrics.get("wall_time_s"), exit_codes.of_run(metrics),
+                                  earlier.get(r.run_id, ""))
         else:
             rows[r.run_id] = RunRow(r.run_id, r.point.index, r.point.params, r.seed, "not_run", None, {})
             todo.append(r)
@@ -96,17 +96,15 @@ def run_sweep(sweep_file: Path, out: Path, workers: float | None = None, backend
         if backend != "local":
             log_file.parent.mkdir(parents=True, exist_ok=True)
             log_file.write_text(log)
-        status = status_of(returncode)
         try:
             metrics = json.loads((out / "runs" / r.run_id / "metrics.json").read_text())
         except (OSError, ValueError):
             metrics = {}
-        row = _row(spec, r, metrics, wall_s)
-        row.status, row.node = status, where
-        if status not in MEASURED:
+        row = _row(spec, r, metrics, wall_s, returncode, where)
+        if row.status not in MEASURED:
             tail = " | ".join(log.strip().splitlines()[-3:])
             row.error = f"exit {returncode} on {where}: {tail} (log {log_file})"
-            bar.write(f"run {r.run_id} {status}: {row.error}", file=stream)
+            bar.write(f"run {r.run_id} {row.status}: {row.error}", file=stream)
         rows[r.run_id] = row
         write_results_csv(out / "results.csv", list(rows.values()), varied)
         bar.update(1)
@@ -137,7 +135,7 @@ def run_sweep(sweep_file: Path, out: Path, workers: float | None = None, backend
           file=stream)
     if interrupted:
         print("interrupted: finished runs are kept; continue with --resume", file=stream)
-    return exit_codes.of_batch([_code(r.status) for r in table], interrupted, expectations_fail=False)
+    return exit_codes.of_batch([r.exit_code for r in table], interrupted, expectations_fail=False)
 
 
 def _earlier_nodes(out: Path) -> dict[str, str]:
@@ -150,19 +148,9 @@ def _earlier_nodes(out: Path) -> dict[str, str]:
         return {}
 
 
-def _code(status: str) -> int | None:
-    for code, s in _STATUS.items():
-        if s == status:
-            return code
-    return None if status == "not_run" else exit_codes.CRASH
-
-
-def _row(spec: SweepSpec, r: PlannedRun, metrics: dict, wall_s) -> RunRow:
-    status = OK
-    if metrics.get("expectations", {}).get("failed"):
-        status = EXPECTATIONS_FAILED
-    wall = metrics.get("wall_time_s") if wall_s == "resumed" else wall_s
-    return RunRow(r.run_id, r.point.index, r.point.params, r.seed, status, wall, choose(metrics, spec.metrics))
+def _row(spec: SweepSpec, r: PlannedRun, metrics: dict, wall_s: float | None, exit_code: int | None, node: str) -> RunRow:
+    return RunRow(r.run_id, r.point.index, r.point.params, r.seed, status_of(exit_code), wall_s,
+                  choose(metrics, spec.metrics), node=node, exit_code=exit_code)
 
 
 def _prepare(out: Path, sweep_file: Path, resume: bool) -> None:

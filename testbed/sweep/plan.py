@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from ..batch import run_cost
 from ..expectations.catalogue import metric_problem
 from ..scenario import ScenarioError, load_scenario
 from ..scenario.loader import dump_scenario
@@ -97,8 +98,6 @@ def plan(spec: SweepSpec, sweep_file: Path, extra: list[str] = ()) -> list[Plann
     """Every run of the sweep, validated; SweepError lists every run that is not a valid
     scenario, with its parameters and the scenario's problems. `extra`: `--set` texts applied
     to every run after the sweep's own `set` (a shorter duration for a quick look)."""
-    from ..batch import run_cost
-
     pts = points(spec, sweep_file)
     per_scenario = len(pts) // len(scenario_files(spec, sweep_file))
     fixed = [override(p, v) for p, v in spec.set.items()] + list(extra)

@@ -33,6 +33,7 @@ class RunRow:
     metrics: dict[str, Any]     # the chosen scalar metrics
     error: str = ""
     node: str = ""              # where it ran: "local", or the Ray node's address
+    exit_code: int | None = None  # its `testbed run` exit code (None: never ran); status says it in words
 
 
 def scalars(metrics: dict) -> dict[str, float | int | bool | str | None]:
