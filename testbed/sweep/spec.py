@@ -11,17 +11,14 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import Field, ValidationError, field_validator, model_validator
 
 from ..scenario.loader import format_loc
+from ..scenario.schema import _Frozen, describe_error  # a sweep file reads and fails like a scenario
 
 
 class SweepError(ValueError):
     """A sweep file that cannot be used; the message lists every problem under its path."""
-
-
-class _Frozen(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
 
 class SeedRange(_Frozen):
@@ -126,7 +123,7 @@ def load_sweep(path: str | Path) -> SweepSpec:
     try:
         return SweepSpec.model_validate(data)
     except ValidationError as exc:
-        lines = [f"  {format_loc(e['loc']) or '(top level)'}: {e['msg']}" for e in exc.errors()]
+        lines = [f"  {format_loc(e['loc']) or '(top level)'}: {describe_error(e)}" for e in exc.errors()]
         raise SweepError(f"{path}: {len(lines)} problem(s)\n" + "\n".join(lines)) from None
 
 

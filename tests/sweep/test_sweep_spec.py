@@ -25,12 +25,12 @@ def _write(tmp_path, data, name="s.yaml"):
     ({"scenario": "a.yaml", "grid": {"a": []}}, "grid", "a: no values"),
     ({"scenario": "a.yaml", "grid": {"seed": [1, 2]}}, "(top level)", "under `seeds`"),
     ({"scenario": "a.yaml", "grid": {"x": [1]}, "set": {"x": 2}}, "(top level)", "x: varied in more than one place"),
-    ({"scenario": "a.yaml", "seeds": {"start": 1}}, "seeds.SeedRange.count", "Field required"),
+    ({"scenario": "a.yaml", "seeds": {"start": 1}}, "seeds.SeedRange.count", "required key is missing"),
     ({"scenario": "a.yaml", "seeds": [1, 1]}, "(top level)", "repeated"),
     ({"scenario": "a.yaml", "random": {"count": 2, "params": {"x": {"uniform": [1, 0]}}}}, "random.params.x", "below high"),
     ({"scenario": "a.yaml", "random": {"count": 2, "params": {"x": {"uniform": [0, 1], "choice": [1]}}}}, "random.params.x", "exactly one"),
     ({"scenario": "a.yaml", "random": {"count": 2, "params": {"x": {"loguniform": [0, 1]}}}}, "random.params.x", "> 0"),
-    ({"scenario": "a.yaml", "grids": {}}, "grids", "Extra inputs"),
+    ({"scenario": "a.yaml", "grids": {}}, "grids", "unknown key"),
 ])
 def test_a_bad_sweep_file_names_the_field(tmp_path, data, where, what):
     with pytest.raises(SweepError) as e:
