@@ -1,8 +1,8 @@
 """Many runs at once on this machine: `testbed run` commands as child processes, started while
 the cores they need are free.
 
-A run's cost is the cores it keeps busy, estimated from its scenario: an in-process run is one
-core; a full-stack run is the simulator's core plus a quarter of one per other process (agents
+A run's cost is the cores it keeps busy, estimated from its scenario: an in-process run (no
+agents, or runtime.transport inprocess) is one core; a full-stack run is the simulator's core plus a quarter of one per other process (agents
 and mocap mostly wait on their sockets). Runs start while their costs sum to at most the
 budget (the cores this process may use), and one always runs, however costly: five full-stack
 runs of five processes each do not all start on two cores.
@@ -29,7 +29,7 @@ def cores() -> int:
 
 def run_cost(scn) -> float:
     """Cores a run of `scn` keeps busy (see the module docstring)."""
-    if not scn.distributed:
+    if not scn.distributed or scn.runtime.transport == "inprocess":
         return 1.0
     others = 1 + sum(r.drive == "agent" for r in scn.robots)  # the mocap and the spawned agents
     return 1.0 + 0.25 * others

@@ -8,8 +8,13 @@ noisy neighbour hits both alike; the medians and their ratio are what to compare
 run also gives its start-up: the wall time from the launch to the first tick, every process
 spawned, imported and handshaken (metrics.json's `startup_s`).
 
-Then the scaling cases (`--many`, default 30 and 40 robots), one full-stack run each after a
-bare one: whether they start within the default `runtime.startup_timeout_s` and run, their
+Each case is also run with the same nodes inside the simulator's process
+(`runtime.transport: inprocess`, bit-identical to the UDP run): its real-time factor, start-up
+and CPU seconds per simulated second (every process of a run counted), the figure that decides
+how many runs a sweep gets through per hour.
+
+Then the scaling cases (`--many`, default 30 and 40 robots), one full-stack run each (UDP, then
+in-process) after a bare one: whether they start within the default `runtime.startup_timeout_s` and run, their
 start-up and real-time factor.
 
     python tools/bench_runtime.py [--robots 3 10] [--sim-seconds 10] [--repeats 3] [--many 30 40] [--many-seconds 5]
@@ -31,7 +36,7 @@ from testbed.scenario import validate_scenario
 from testbed.sim.simulator import Simulator
 
 
-def scenario(n: int, seconds: float, recording: bool = True):
+def scenario(n: int, seconds: float, recording: bool = True, transport: str = "udp"):
     cols = math.ceil(math.sqrt(n))
     robots = []
     for k in range(n):
@@ -42,7 +47,7 @@ def scenario(n: int, seconds: float, recording: bool = True):
     size = max(5.0, 1.4 + 1.2 * (cols - 1))
     return validate_scenario({"name": f"bench_runtime_{n}", "seed": 1, "duration_s": seconds, "robots": robots,
                               "arena": {"size_m": [size, size]},
-                              "outputs": {"recording": recording}})
+                              "outputs": {"recording": recording}, "runtime": {"transport": transport}})
 
 
 def bare(scn) -> float:
@@ -58,17 +63,29 @@ def bare(scn) -> float:
     return scn.duration_s / wall
 
 
+def _cpu_s() -> float:
+    """CPU time of this process and of its children that have ended (a run waits for its own)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
 def full(scn) -> dict:
-    """One full-stack run: its real-time factor, start-up, deadline misses (or its error)."""
-    t0 = time.perf_counter()
+    """One full-stack run: its real-time factor, start-up, deadline misses, the CPU it took per
+    simulated second, every process of it counted (or its error)."""
+    t0, c0 = time.perf_counter(), _cpu_s()
     with tempfile.TemporaryDirectory() as d:
         try:
             m = run_distributed(scn, d, progress=False)
         except RunError as exc:
             return {"error": str(exc)[:300], "whole_run_s": round(time.perf_counter() - t0, 2)}
     return {"error": m["error"], "rtf": m["real_time_factor"], "startup_s": m.get("startup_s", float("nan")),
-            "whole_run_s": round(time.perf_counter() - t0, 2),
+            "whole_run_s": round(time.perf_counter() - t0, 2), "cpu_s_per_sim_s": (_cpu_s() - c0) / scn.duration_s,
             "deadline_misses": sum(r["agent"]["deadline_misses"] for r in m["robots"].values())}
+
+
+def _median(runs, key, digits=3):
+    ok = [r[key] for r in runs if r["error"] is None]
+    return round(statistics.median(ok), digits) if ok else None
 
 
 def main(argv=None) -> int:
@@ -82,34 +99,45 @@ def main(argv=None) -> int:
     results = []
     for n in args.robots:
         scn = scenario(n, args.sim_seconds)
-        bares, runs = [], []
+        local_scn = scenario(n, args.sim_seconds, transport="inprocess")
+        bares, runs, local = [], [], []
         for _ in range(args.repeats):
             bares.append(bare(scn))
             runs.append(full(scn))
+            local.append(full(local_scn))
         ok = [r for r in runs if r["error"] is None]
         b = statistics.median(bares)
-        f = statistics.median(r["rtf"] for r in ok) if ok else None
+        f, lf = _median(runs, "rtf"), _median(local, "rtf")
         results.append({"robots": n, "sim_s": args.sim_seconds, "physics_hz": scn.physics.hz,
                         "control_hz": scn.physics.control_hz, "repeats": args.repeats,
-                        "bare_physics_rtf": round(b, 3), "full_stack_rtf": None if f is None else round(f, 3),
+                        "bare_physics_rtf": round(b, 3), "full_stack_rtf": f,
                         "ratio": None if f is None else round(f / b, 3),
-                        "startup_s": round(statistics.median(r["startup_s"] for r in ok), 2) if ok else None,
+                        "startup_s": _median(runs, "startup_s", 2),
+                        "cpu_s_per_sim_s": _median(runs, "cpu_s_per_sim_s"),
+                        # The same nodes in the simulator's process (runtime.transport inprocess).
+                        "inprocess_rtf": lf, "inprocess_ratio": None if lf is None else round(lf / b, 3),
+                        "inprocess_startup_s": _median(local, "startup_s", 2),
+                        "inprocess_cpu_s_per_sim_s": _median(local, "cpu_s_per_sim_s"),
                         "bare_physics_rtf_samples": [round(x, 3) for x in bares],
                         "full_stack_rtf_samples": [round(r["rtf"], 3) for r in ok],
+                        "inprocess_rtf_samples": [round(r["rtf"], 3) for r in local if r["error"] is None],
                         "startup_s_samples": [round(r["startup_s"], 2) for r in ok],
                         "deadline_misses": sum(r["deadline_misses"] for r in ok),
-                        "errors": [r["error"] for r in runs if r["error"] is not None]})
+                        "errors": [r["error"] for r in runs + local if r["error"] is not None]})
     many = []
     for n in args.many:
-        scn = scenario(n, args.many_seconds)
-        b = bare(scn)
-        r = full(scn)
-        many.append({"robots": n, "sim_s": args.many_seconds, "startup_timeout_s": scn.runtime.startup_timeout_s,
-                     "started": r["error"] is None, "bare_physics_rtf": round(b, 3),
-                     "full_stack_rtf": round(r["rtf"], 3) if r.get("rtf") else None,
-                     "ratio": round(r["rtf"] / b, 3) if r.get("rtf") else None,
-                     "startup_s": round(r["startup_s"], 2) if r.get("startup_s") else None,
-                     "whole_run_s": r["whole_run_s"], "deadline_misses": r.get("deadline_misses"), "error": r["error"]})
+        b = bare(scenario(n, args.many_seconds))
+        for transport in ("udp", "inprocess"):
+            scn = scenario(n, args.many_seconds, transport=transport)
+            r = full(scn)
+            many.append({"robots": n, "transport": transport, "sim_s": args.many_seconds,
+                         "startup_timeout_s": scn.runtime.startup_timeout_s,
+                         "started": r["error"] is None, "bare_physics_rtf": round(b, 3),
+                         "full_stack_rtf": round(r["rtf"], 3) if r.get("rtf") else None,
+                         "ratio": round(r["rtf"] / b, 3) if r.get("rtf") else None,
+                         "startup_s": round(r["startup_s"], 2) if r.get("startup_s") else None,
+                         "cpu_s_per_sim_s": round(r["cpu_s_per_sim_s"], 2) if r.get("cpu_s_per_sim_s") else None,
+                         "whole_run_s": r["whole_run_s"], "deadline_misses": r.get("deadline_misses"), "error": r["error"]})
     print(json.dumps({"cpus": os.cpu_count(), "load_average_1min": round(os.getloadavg()[0], 2),
                       "results": results, "many_robots": many}, indent=2))
     return 0

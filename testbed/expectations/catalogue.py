@@ -66,7 +66,7 @@ def metric_paths(scn) -> set[str]:
             at = f"robots.{rid}.min_distance_to_{what}_at"
             paths |= {f"{at}.other", f"{at}.t_s"} if there else {at}
     if scn.distributed:
-        paths |= {"clock", "process_events", "stale_commands_dropped", "startup_s"}
+        paths |= {"clock", "transport", "process_events", "stale_commands_dropped", "startup_s"}
         processes = ["sim", "recorder", "mocap", *(f"agent-{r.id}" for r in scn.robots if r.drive == "agent")]
         paths |= {f"datagram_counters.{p}.{k}" for p in processes for k in COUNTER_KINDS}
         if scn.mocap.natnet.enabled:

@@ -32,6 +32,7 @@ import secrets
 import subprocess
 import sys
 import time
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -45,12 +46,13 @@ from ..runner import write_metrics
 from ..protocol.codec import (ClockMode, CommandMsg, HelloMsg, Role, SensorMsg, ShutdownMsg, ShutdownReason,
                               StartMsg, TelemetryMsg, TickDoneMsg, CoverageMapMsg, GoalMsg, SlamEstimateMsg, TrackMsg, TruthMsg,
                               covariance_matrix, MAX_GYRO_SAMPLES)
-from ..scenario import Scenario, dump_scenario
+from ..scenario import Scenario, dump_scenario, load_scenario
 from ..sim.simulator import Simulator
 from ..tick_loop import Participant, RecordingMonitor, SafetyMonitor, ScriptedDrives, run_ticks
 from ..protocol.acceptance import Peer
 from ..protocol.signing import Signing
 from ..transport.endpoints import EndpointInfo, write_endpoints
+from ..transport.inprocess import LocalEndpoint, LocalNetwork, Node
 from ..transport.udp import Endpoint
 from .clock import DeadlineClock
 from .config import mocap_transform, seeds, spawn_window, spawned_wait_s
@@ -127,8 +129,12 @@ def run_distributed(scn: Scenario, out_dir: str | Path, progress: bool = True, v
     fusion = scn.fusion_index if scn.tracking.enabled else None
     run = _Run(scn, out, robots, sim_addr, agent_addr, mocap_addr, progress, run_id, key)
     run.viewer = viewer
-    with Endpoint(*sim_addr, me=Peer(Role.SIM), peers=peers, n_robots=n, signing=signing) as ep, \
-            Endpoint(*rec_addr, me=Peer(Role.RECORDER), peers=peers, n_robots=n, fusion_index=fusion, signing=signing) as rec_ep:
+    endpoint = Endpoint
+    if scn.runtime.transport == "inprocess":
+        run.network = LocalNetwork()
+        endpoint = partial(LocalEndpoint, run.network)
+    with endpoint(*sim_addr, me=Peer(Role.SIM), peers=peers, n_robots=n, signing=signing) as ep, \
+            endpoint(*rec_addr, me=Peer(Role.RECORDER), peers=peers, n_robots=n, fusion_index=fusion, signing=signing) as rec_ep:
         run.ep, run.rec_ep = ep, rec_ep
         return run.execute()
 
@@ -154,10 +160,14 @@ class _Run:
         self.fusion_addr = None       # the fusion centre's address (tracking)
         self.start_msg = None         # sent again to a process whose HELLO comes after it
         self.viewer = None            # a live Rerun viewer the recording also streams to
+        self.network = None           # runtime.transport inprocess: the LocalNetwork the nodes run on
+        self._local_scn = None        # ... and the resolved scenario they read, as a process would
 
     # ------------------------------------------------------------------ start-up
     def _spawn(self, module: str, *args) -> subprocess.Popen:
         name = f"{module}{'-' + str(args[0]) if args else ''}"
+        if self.network is not None:
+            return self._start_node(module, *args)
         cmd = [sys.executable, "-m", "testbed.runtime.process", module, str(self.out), *map(str, args), str(os.getpid())]
         if os.environ.get("TESTBED_PROFILE_CHILDREN"):
             # Developer aid: each child runs under cProfile and leaves DIR/<name>.prof.
@@ -165,6 +175,37 @@ class _Run:
         log = open(self.out / f"{name}.log", "wb")
         env = None if self.key is None else {**os.environ, CHILD_ENV: self.key.hex()}
         return subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT, env=env)
+
+    def _start_node(self, module: str, *args) -> Node:
+        """runtime.transport inprocess: the node inside this process, where its process would be
+        (the same service, from the same files, on a LocalEndpoint with the same rules)."""
+        from ..transport.endpoints import read_run_info
+        if self._local_scn is None:
+            self._local_scn = load_scenario(self.out / "scenario.resolved.yaml")
+        scn, info = self._local_scn, read_run_info(self.out / "endpoints.json")
+        if module == "mocap_node":
+            from .mocap_service import MocapService, mocap_endpoint
+            host, port, rules = mocap_endpoint(scn, info)
+            ep = LocalEndpoint(self.network, host, port, **rules)
+            service, name = MocapService(scn, info, ep), "mocap"
+        else:
+            from .agent_service import AgentService, agent_endpoint
+            host, port, rules = agent_endpoint(scn, info, args[0])
+            ep = LocalEndpoint(self.network, host, port, **rules)
+            service, name = AgentService(scn, args[0], info, ep), f"agent-{scn.robots[args[0]].id}"
+
+        def handle(datagrams) -> int | None:
+            for d in datagrams:
+                rc = service.handle(d)
+                if rc is not None:
+                    node.log(service.summary)
+                    return rc
+            return None
+
+        log = self.out / f"{module}{'-' + str(args[0]) if args else ''}.log"
+        node = Node(self.network, ep, handle, counters_file=self.out / f"{name}.counters.json", log_file=log)
+        ep.send(service.hello(), service.sim)
+        return node
 
     def _start_processes(self) -> None:
         """Spawn the mocap and the agents, at most ``spawn_window()`` still starting at a time
@@ -491,9 +532,10 @@ class _Run:
                                        np.array([m.mocap_x_m, m.mocap_y_m, m.mocap_yaw_rad]), (m.v_mps, m.omega_radps), err)
 
     def _shutdown(self, reason, tick: int) -> None:
-        for _ in range(3):
+        for _ in range(1 if self.network is not None else 3):  # in-process nothing is lost
             self._broadcast(ShutdownMsg(reason, tick))
-            time.sleep(0.05)
+            if self.network is None:
+                time.sleep(0.05)
         deadline = time.monotonic() + 5.0
         for name, proc in self.procs:
             try:
@@ -511,7 +553,7 @@ class _Run:
         robots first: the agents' figures go into those entries, see _AgentFigures)."""
         scn = self.scn
         return {
-            "scenario": scn.name, "seed": scn.seed, "clock": scn.runtime.clock,
+            "scenario": scn.name, "seed": scn.seed, "clock": scn.runtime.clock, "transport": scn.runtime.transport,
             "interrupted": interrupted, "error": error,
             "sim_time_s": sim_t, "wall_time_s": wall, "real_time_factor": sim_t / wall if wall > 0 else None,
             "startup_s": self.startup_s,

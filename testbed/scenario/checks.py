@@ -49,7 +49,7 @@ class Parts:
 
 def problems(p: Parts) -> list[Problem]:
     out: list[Problem] = []
-    for check in (_ids, _timing, _per_robot, _placement, _mocap, _coverage_pairs, _tracking, _slam, _exposure):
+    for check in (_ids, _timing, _per_robot, _placement, _mocap, _coverage_pairs, _tracking, _slam, _exposure, _inprocess):
         out.extend(check(p))
     return out
 
@@ -291,6 +291,26 @@ def _exposure(p: Parts):
         if not _loopback(host):
             yield where, (f"{host} is not a loopback address and the run does not sign its datagrams: set "
                           f"runtime.signing.enabled: true (or runtime.allow_unsigned_exposure: true to accept the risk)")
+
+
+def _inprocess(p: Parts):
+    """An in-process run has no processes and no wire: what needs either cannot be asked of it."""
+    rt = p.runtime
+    if rt is None or rt.transport != "inprocess":
+        return
+    why = "runtime.transport inprocess runs every node inside the simulator's process, without sockets"
+    if rt.clock != "lockstep":
+        yield "runtime.clock", f"{rt.clock}: {why}; it is lockstep only (realtime pacing needs processes of their own)"
+    if rt.signing.enabled:
+        yield "runtime.signing.enabled", f"true: {why}, so there is no datagram on a wire to sign"
+    for k, r in sorted(p.robots.items()):
+        if r.drive == "external":
+            yield f"robots[{k}].drive", f"external: {why}, so no outside program can drive a robot; use transport udp"
+    if p.mocap is not None:
+        if p.mocap.extra_destinations:
+            yield "mocap.extra_destinations", f"{list(p.mocap.extra_destinations)}: {why}; use transport udp"
+        if p.mocap.natnet.enabled:
+            yield "mocap.natnet.enabled", f"true: {why}, so no NatNet client can connect; use transport udp"
 
 
 def _xy(v) -> str:

@@ -401,6 +401,7 @@ class Runtime(_Frozen):
     """How the processes run and talk (used when any robot has drive: agent or external)."""
 
     clock: Literal["lockstep", "realtime"] = Field("lockstep", description="lockstep: the simulator is the master clock and waits (bounded) for every command, reproducible and faster than real time; realtime: every process paces itself on the wall clock.")
+    transport: Literal["udp", "inprocess"] = Field("udp", description="udp: every agent and the mocap a process of its own, over UDP (docs/protocol.md; the only mode for outside programs and hardware in the loop); inprocess: the same agent and mocap code inside the simulator's process, the same datagrams through in-memory queues, bit-identical to a udp lockstep run and cheaper (no processes, no wake-ups): for sweeps and CI. Needs clock lockstep, no external robots, no mocap.extra_destinations or NatNet, no signing.")
     host: str = Field("127.0.0.1", description="Address the simulator, mocap and recorder bind (loopback unless you mean otherwise; 0.0.0.0 binds every interface and needs signing or allow_unsigned_exposure).")
     sim_port: int = Field(0, ge=0, le=65535, description="UDP port of the simulator; 0 picks a free one.")
     recorder_port: int = Field(0, ge=0, le=65535, description="UDP port of the recorder; 0 picks a free one.")
@@ -420,7 +421,9 @@ class TrackingSensor(_Frozen):
     sigma_d_m: PositiveFloat = Field(0.05, le=100, description="Distance noise standard deviation [m] (paper's robot experiment 0.05).")
     sigma_theta_rad: PositiveFloat = Field(0.05, le=3.2, description="Bearing noise standard deviation [rad] (paper 0.05).")
     range_m: float = Field(math.inf, gt=0, description="Sensing range [m]: beyond it the sensor does not detect the target; default unlimited (as in the paper).")
-    rho_m: PositiveFloat = Field(1.0, le=100, description="rho, the minimum distance to keep from the (predicted) target [m] (paper 1 m).")
+    rho_m: PositiveFloat = Field(1.0, le=100, description="rho, the minimum distance to keep from the target [m] (paper 1 m).")
+    rho_margin_sigmas: float = Field(3.0, ge=0, le=100, description="The planner keeps rho about the predicted target, which the true one is not: the keep-out grows by this many standard deviations of the prediction's position (its largest axis), as the paper's footnote asks; 0: rho alone (the paper's planner).")
+    rho_margin_lag: bool = Field(True, description="The keep-out also grows by how far the sensor robot still was from its last goal when the next plan is made (the robots lag their goals); false: not.")
     v_max_mps: PositiveFloat = Field(0.12, le=5, description="Speed limit of the sensor robot [m/s] (paper 0.12): the planner's step is v_max * tracking.period_s and the waypoint controller drives at most this fast.")
 
 

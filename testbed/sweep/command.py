@@ -23,6 +23,7 @@ import time
 from pathlib import Path
 
 from .. import exit_codes
+from ..scenario import ScenarioError, dump_scenario, load_scenario
 from ..batch import cores
 from .backends import run_local, run_ray, scenario_path
 from .plan import PlannedRun, plan, points
@@ -41,13 +42,18 @@ def status_of(returncode: int | None) -> str:
 
 
 def finished(out: Path, run: PlannedRun) -> dict | None:
-    """The metrics of a run whose folder is complete for this very scenario (same content hash
-    of the resolved scenario, metrics written, not interrupted, measured), else None."""
+    """The metrics of a run whose folder is complete for this very scenario (metrics written,
+    not interrupted, measured, and the same content hash of the resolved scenario), else None.
+
+    The run's scenario is resolved again under today's schema before it is hashed: a key added
+    since, with its default, is what that run ran too, so it does not make hours of finished
+    runs stale; a value that differs (a default that changed: the old one is written in the
+    run's file) does."""
     folder = out / "runs" / run.run_id
     try:
-        resolved = (folder / "scenario.resolved.yaml").read_text()
         metrics = json.loads((folder / "metrics.json").read_text())
-    except (OSError, ValueError):
+        resolved = dump_scenario(load_scenario(folder / "scenario.resolved.yaml"))
+    except (OSError, ValueError, ScenarioError):
         return None
     if hashlib.sha256(resolved.encode()).hexdigest() != run.scenario_hash:
         return None

@@ -87,6 +87,25 @@ class Endpoint:
                  rcvbuf_bytes: int = DEFAULT_RCVBUF_BYTES, me: Peer | None = None,
                  peers: Mapping[Address, Peer] | None = None, fusion_index: int | None = None,
                  signing: Signing | None = None) -> None:
+        self._init_rules(allow=allow, accept_mocap=accept_mocap, n_robots=n_robots, n_trackables=n_trackables, me=me,
+                         peers=peers, fusion_index=fusion_index, signing=signing)
+        self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf_bytes)
+            self._sock.bind((host, port))
+            self._sock.setblocking(False)
+            self._sel = selectors.DefaultSelector()
+            self._sel.register(self._sock, selectors.EVENT_READ)
+        except BaseException:
+            self._sock.close()
+            raise
+        self.rcvbuf_bytes_actual = self._sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF)
+        self._address: Address = self._sock.getsockname()[:2]
+        self._closed = False
+
+    def _init_rules(self, *, allow, accept_mocap, n_robots, n_trackables, me, peers, fusion_index, signing) -> None:
+        """The receiver rules and the counters, whatever carries the bytes (a socket here,
+        ``testbed.transport.inprocess`` for a run inside one process)."""
         self._accept_mocap = accept_mocap
         self._n_robots = n_robots
         self._n_trackables = n_trackables
@@ -112,19 +131,6 @@ class Endpoint:
         self._verifier = None if signing is None else Verifier(signing.key, signing.run_id, signing.window_s)
         self._counters: dict[str, int] = dict.fromkeys(COUNTER_KINDS, 0)
         self._seq = 0
-        self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        try:
-            self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf_bytes)
-            self._sock.bind((host, port))
-            self._sock.setblocking(False)
-            self._sel = selectors.DefaultSelector()
-            self._sel.register(self._sock, selectors.EVENT_READ)
-        except BaseException:
-            self._sock.close()
-            raise
-        self.rcvbuf_bytes_actual = self._sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF)
-        self._address: Address = self._sock.getsockname()[:2]
-        self._closed = False
 
     # ------------------------------------------------------------------ properties
 
@@ -193,12 +199,15 @@ class Endpoint:
         if self._signer is not None and sign:
             data = self._signer.sign(data, project=data[:4] == MAGIC)
         try:
-            self._sock.sendto(data, addr)
+            self._transmit(data, addr)
         except OSError:
             self._counters["send_errors"] += 1
             return False
         self._counters["sent"] += 1
         return True
+
+    def _transmit(self, data: bytes, addr: Address) -> None:
+        self._sock.sendto(data, addr)
 
     # ------------------------------------------------------------------ receiving
 

@@ -113,3 +113,28 @@ def test_a_failing_run_is_recorded_and_the_sweep_goes_on(tmp_path):
     assert "not a folder" in rows["s1"]["error"]
     assert rows["s2"]["status"] == "ok" and float(rows["s2"]["robots.r0.peak_speed_mps"]) > 0
     assert "run s1 bad_input" in err
+
+
+def test_resume_reads_a_finished_run_under_todays_schema(tmp_path):
+    # A key added to the schema since a run finished (its default is what that run ran) keeps the
+    # run; a value that differs from what the sweep now asks makes it stale.
+    from testbed.runner import run_scenario
+    from testbed.scenario import load_scenario
+    from testbed.sweep.command import finished
+    from testbed.sweep.plan import plan
+    from testbed.sweep.spec import load_sweep
+
+    f = tmp_path / "s.yaml"
+    f.write_text(yaml.safe_dump({"scenario": str(CALIBRATION), "set": {"duration_s": 0.3}, "seeds": [1],
+                                 "recording": False, "metrics": METRICS}))
+    (run,) = plan(load_sweep(f), f)
+    folder = tmp_path / "runs" / run.run_id
+    run_scenario(load_scenario(CALIBRATION, list(run.overrides)), folder, progress=False)
+    assert finished(tmp_path, run) is not None
+    resolved = folder / "scenario.resolved.yaml"
+    text = resolved.read_text()
+    assert "  transport: udp\n" in text
+    resolved.write_text(text.replace("  transport: udp\n", ""))  # as written before the key existed
+    assert finished(tmp_path, run) is not None, "a key added since, at its default, made a finished run stale"
+    resolved.write_text(text.replace("duration_s: 0.3", "duration_s: 0.4"))
+    assert finished(tmp_path, run) is None, "a run of another scenario was taken as finished"

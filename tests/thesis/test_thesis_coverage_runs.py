@@ -1,6 +1,9 @@
 """The thesis's coverage experiments on the full stack, short versions (25-30 s of sim time,
 marked long: `pytest -m long`, which CI runs after `pytest`); the full-length ones are
-tools/run_thesis.py and the slow-marked test."""
+tools/run_thesis.py and the slow-marked test. The short versions run in-process
+(runtime.transport inprocess: the same nodes and datagrams, bit-identical to the UDP run for
+every shipped scenario, tests/runtime/test_runtime_inprocess.py): these test the coverage,
+not the sockets, and two of them at once fit 2 cores."""
 
 from pathlib import Path
 
@@ -12,11 +15,12 @@ from testbed.runner import run_scenario
 from testbed.scenario import load_scenario
 
 THESIS = Path(__file__).resolve().parents[2] / "scenarios" / "thesis"
+INPROCESS = "runtime.transport=inprocess"
 
 
 @pytest.mark.long
 def test_exp1_short_run_is_safe_and_covers(tmp_path):
-    scn = load_scenario(THESIS / "exp1.yaml", ["duration_s=25"])
+    scn = load_scenario(THESIS / "exp1.yaml", ["duration_s=25", INPROCESS])
     m = run_scenario(scn, tmp_path, progress=False)
     assert m["error"] is None
     assert m["contact_events"] == [], "a robot touched another robot or an obstacle"
@@ -37,7 +41,7 @@ def test_exp1_short_run_is_safe_and_covers(tmp_path):
         assert ent in rows, ent
     assert rows["/coverage/global"] >= 25 / scn.coverage.record_every_s  # one heat map per period
     assert (tmp_path / "summary.png").stat().st_size > 20_000
-    # Each robot's own map, as its agent knew it: it came over UDP at the same period, and after
+    # Each robot's own map, as its agent knew it: it came as COVERAGE_MAP at the same period, and after
     # merging with peers in proximity it holds what the team covered, not only its own track.
     glob = heatmaps(tmp_path / "recording.rrd", "/coverage/global")[1][-1]
     covered = glob > 0
@@ -54,7 +58,7 @@ def test_exp1_short_run_is_safe_and_covers(tmp_path):
 def test_proximity_recovers_after_a_violation(tmp_path):
     # r3 starts 5.4 m from r1, beyond the proximity radius R-hat = 3 m: the proximity objective
     # must bring the pair back within R-hat, and keep it there.
-    scn = load_scenario(THESIS / "exp1.yaml", ["duration_s=30", "robots.r3.pose=[4.4, 4.4, -2.3]",
+    scn = load_scenario(THESIS / "exp1.yaml", ["duration_s=30", INPROCESS, "robots.r3.pose=[4.4, 4.4, -2.3]",
                                                 "robots.r2.pose=[1.8, 0.6, 1.2]"])
     m = run_scenario(scn, tmp_path, progress=False)
     t, d13 = scalar_series(tmp_path / "recording.rrd", "/plots/robot_distances/r1-r3")

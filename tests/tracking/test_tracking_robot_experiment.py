@@ -19,8 +19,10 @@ SCN = Path(__file__).resolve().parents[2] / "scenarios" / "tracking" / "two_sens
 
 @pytest.fixture(scope="module")
 def run30(tmp_path_factory):
+    # In-process (the same nodes and datagrams, bit-identical to UDP: test_runtime_inprocess.py);
+    # the repeatability test below runs the UDP stack against it.
     out = tmp_path_factory.mktemp("two_sensors")
-    return out, run_scenario(load_scenario(SCN), out, progress=False)
+    return out, run_scenario(load_scenario(SCN, ["runtime.transport=inprocess"]), out, progress=False)
 
 
 @pytest.mark.long
@@ -67,6 +69,7 @@ def test_sensors_follow_the_plan_and_keep_their_distance(run30):
 
 @pytest.mark.long
 def test_lockstep_run_is_repeatable(run30, tmp_path):
+    # ... over UDP processes too: the first 8 s of the in-process 30 s run, to the bit.
     out, m = run30
     short = run_scenario(load_scenario(SCN, ["duration_s=8"]), tmp_path, progress=False)
     t_long, e_long = scalar_series(out / "recording.rrd", "/plots/tracking/error")
