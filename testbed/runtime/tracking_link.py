@@ -57,8 +57,10 @@ class MeasurementSource:
 
 def fusion_centre(scn, rng: np.random.Generator) -> FusionCentre:
     tr = scn.tracking
-    sensors = {i: SensorSpec(sensor_model(scn.robots[i].tracking), scn.robots[i].tracking.rho_m,
-                             scn.robots[i].tracking.v_max_mps) for i in scn.sensor_indices}
+    sensors = {}
+    for i in scn.sensor_indices:
+        t = scn.robots[i].tracking
+        sensors[i] = SensorSpec(sensor_model(t), t.rho_m, t.v_max_mps, t.rho_margin_sigmas, t.rho_margin_lag)
     return FusionCentre(sensors, tr.x0, np.diag(tr.p0_diag), tr.period_s, tr.q, method=tr.method, rng=rng)
 
 

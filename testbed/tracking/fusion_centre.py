@@ -29,11 +29,20 @@ __all__ = ["SensorSpec", "FusionStep", "FusionCentre"]
 @dataclass(frozen=True)
 class SensorSpec:
     """One sensor robot as the fusion centre sees it: its measurement model, its minimum
-    distance to the target rho_m (m) and its speed limit v_max_mps (m/s)."""
+    distance to the target rho_m (m) and its speed limit v_max_mps (m/s).
+
+    The planner keeps ``rho_m`` about the *predicted* target, which the true target is not, and
+    the robot is not at its planned point when the target gets there: the paper's footnote asks
+    for a larger safety distance for both. ``margin_sigmas`` enlarges the keep-out by that many
+    standard deviations of the prediction's position (its largest axis), ``margin_lag`` by how
+    far the robot was from the last goal it was sent when the next plan is made (its lag). Both
+    0 / False: the paper's planner, rho alone."""
 
     model: SensorModel
     rho_m: float
     v_max_mps: float
+    margin_sigmas: float = 0.0
+    margin_lag: bool = False
 
 
 @dataclass(frozen=True)
@@ -42,7 +51,8 @@ class FusionStep:
 
     t_s: measurement time t_k (s). x: (4,) x̂(k|k). P: (4, 4) its covariance. goals: sensor
     index -> (2,) next sensing location (arena frame, m). objective: the plan's predicted
-    tr(P_pp(k+1|k+1)) (m²). n_observations: measurements fused.
+    tr(P_pp(k+1|k+1)) (m²). n_observations: measurements fused. keepout_m: each planned
+    sensor's keep-out radius, rho plus its margins (m).
     """
 
     t_s: float
@@ -51,6 +61,7 @@ class FusionStep:
     goals: dict[int, np.ndarray]
     objective: float
     n_observations: int
+    keepout_m: dict[int, float] | None = None  # sensor index -> the keep-out radius planned with
 
 
 class FusionCentre:
@@ -63,6 +74,7 @@ class FusionCentre:
         self.method = method
         self.rng = rng
         self.ekf = TargetEKF(np.asarray(x0, dtype=float), np.asarray(P0, dtype=float), self.period_s, q)
+        self.last_goals: dict[int, np.ndarray] = {}
 
     def step(self, t_s: float, measurements: Mapping[int, np.ndarray | None],
              sensor_poses: Mapping[int, np.ndarray]) -> FusionStep:
@@ -82,8 +94,23 @@ class FusionCentre:
             specs = [self.sensors[i] for i in planned]
             xy = np.array([np.asarray(sensor_poses[i], dtype=float)[:2] for i in planned])
             visible = np.array([measurements.get(i) is not None for i in planned])
-            plan = plan_from_ekf(self.ekf, xy, [s.v_max_mps * self.period_s for s in specs], [s.rho_m for s in specs],
+            keepout = self.keepout(planned, xy)
+            plan = plan_from_ekf(self.ekf, xy, [s.v_max_mps * self.period_s for s in specs], [keepout[i] for i in planned],
                                  [s.model for s in specs], visible=visible, method=self.method, rng=self.rng)
             goals = {i: plan.positions[k] for k, i in enumerate(planned)}
             objective = plan.objective
-        return FusionStep(float(t_s), x, P, goals, objective, len(obs))
+        else:
+            keepout = {}
+        self.last_goals = {**self.last_goals, **goals}
+        return FusionStep(float(t_s), x, P, goals, objective, len(obs), keepout)
+
+    def keepout(self, planned: list[int], xy: np.ndarray) -> dict[int, float]:
+        """Each planned sensor's keep-out radius about the prediction: rho plus its margins
+        (``SensorSpec``), from the predicted covariance and the sensors' positions ``xy`` now."""
+        sigma = float(np.sqrt(max(np.linalg.eigvalsh(self.ekf.position_cov)[-1], 0.0)))
+        out = {}
+        for k, i in enumerate(planned):
+            s = self.sensors[i]
+            lag = float(np.hypot(*(self.last_goals[i] - xy[k]))) if s.margin_lag and i in self.last_goals else 0.0
+            out[i] = s.rho_m + s.margin_sigmas * sigma + lag
+        return out

@@ -69,3 +69,27 @@ def test_sensor_without_a_pose_is_skipped():
     fc = FusionCentre({0: SensorSpec(model, 0.5, 0.2), 1: SensorSpec(model, 0.5, 0.2)}, [0, 0, 0, 0], np.eye(4), DT, 1e-3)
     step = fc.step(0.0, {0: np.array([np.pi]), 1: np.array([0.0])}, {0: np.array([3.0, 0.0, 0.0])})
     assert step.n_observations == 1 and set(step.goals) == {0}
+
+
+def test_the_keepout_grows_by_the_predictions_sigma_and_the_robots_lag():
+    model = SensorModel.distance_bearing(0.05, 0.05)
+    P0 = np.diag([0.09, 0.04, 0.01, 0.01])
+    plain = FusionCentre({0: SensorSpec(model, 1.0, 0.12)}, [0, 0, 0, 0], P0, DT, 1e-3)
+    wide = FusionCentre({0: SensorSpec(model, 1.0, 0.12, margin_sigmas=3.0, margin_lag=True)}, [0, 0, 0, 0], P0, DT, 1e-3)
+    pose = np.array([2.0, 0.0, 0.0])
+    a = plain.step(0.0, {0: None}, {0: pose})
+    b = wide.step(0.0, {0: None}, {0: pose})
+    assert a.keepout_m == {0: 1.0}
+    # No goal yet, so no lag: rho + 3 sigma of the prediction's wider axis (x: 0.09 m^2 + q's growth).
+    sigma = np.sqrt(np.linalg.eigvalsh(wide.ekf.position_cov)[-1])
+    assert sigma > 0.3
+    assert b.keepout_m[0] == pytest.approx(1.0 + 3 * sigma)
+    # The robot got only half way to its goal: the next keep-out adds what it lags by.
+    g = b.goals[0]
+    halfway = (pose[:2] + g) / 2
+    c = wide.step(DT, {0: None}, {0: np.array([*halfway, 0.0])})
+    sigma = np.sqrt(np.linalg.eigvalsh(wide.ekf.position_cov)[-1])
+    assert c.keepout_m[0] == pytest.approx(1.0 + 3 * sigma + np.hypot(*(g - halfway)))
+    # The goal honours it: at the enlarged radius from the prediction, or as far out as one step goes.
+    d = np.hypot(*(c.goals[0] - wide.ekf.position))
+    assert d >= c.keepout_m[0] - 1e-9 or np.hypot(*(c.goals[0] - halfway)) == pytest.approx(0.12 * DT)

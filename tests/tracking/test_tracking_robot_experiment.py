@@ -38,7 +38,7 @@ def test_error_falls_below_a_decimetre_and_stays(run30):
     assert np.all(e[below[0]:] < 0.1), "the error came back above 0.1 m"
     assert tr["final_error_m"] < 0.1
     # Paper: steady-state standard deviation about 0.02 m per axis.
-    assert all(0.005 < s < 0.05 for s in tr["steady_state_sigma_m"])
+    assert all(0.018 < s < 0.025 for s in tr["steady_state_sigma_m"])  # q = 1e-4 (1e-3: 0.027)
 
 
 @pytest.mark.long
@@ -56,15 +56,16 @@ def test_sensors_follow_the_plan_and_keep_their_distance(run30):
     for rid in ("s1", "s2"):
         assert rows[f"/world/tracking/goals/{rid}"] >= 55
         assert m["robots"][rid]["distance_travelled_m"] > 1.0, f"{rid} did not move"
-        # rho holds for the planned points about the predicted target; the true robots lag
-        # their goals and the estimate errs by a few cm, so allow a tenth of rho.
-        assert m["tracking"]["min_distance_to_target_m"][rid] > 0.9 * m["tracking"]["rho_m"][rid]
+        # rho holds about the true target: the keep-out about the prediction has margins for
+        # the prediction's error (3 sigma) and for the robots' lag behind their goals.
+        assert m["tracking"]["min_distance_to_target_m"][rid] >= m["tracking"]["rho_m"][rid]
     for ent in ("/world/tracking/estimate", "/world/tracking/estimate/ellipse", "/plots/tracking/trace",
                 "/plots/tracking/nees", "/plots/tracking/distance/s2"):
         assert ent in rows, ent
     assert (out / "summary.png").stat().st_size > 20_000  # the paper's figures in one picture
     _, d2 = scalar_series(out / "recording.rrd", "/plots/tracking/distance/s2")
-    assert abs(np.median(d2[30:]) - 1.0) < 0.1  # the optimum is on the rho circle
+    # The optimum is on the keep-out circle: rho plus its margins (3 sigma, about 0.1 m, and the lag).
+    assert 1.0 < np.median(d2[30:]) < 1.25
 
 
 @pytest.mark.long
