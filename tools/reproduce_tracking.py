@@ -6,7 +6,11 @@ Two parts:
    sensors, ``--runs`` seeded runs per method (GSR, GBES, GDC, RM). Writes
    ``tracking_mc.json`` (mean trace of the position covariance and RMS position error per time
    step, per setup and method) and ``tracking_mc.png`` into ``--out``.
-2. Timing (Table I): seconds per planning step for M = 2, 3, 10, 20, …, 100 identical sensors,
+2. Closing in (Z §VI-C: "the bearing-only sensor closes in"): in setup (b), each sensor's mean
+   distance to the true target over time next to the pursuit bound (the closest a sensor can
+   get by driving straight at the true target at v_max from the same start). Writes
+   ``tracking_closing.json`` and ``tracking_closing.png``.
+3. Timing (Table I): seconds per planning step for M = 2, 3, 10, 20, …, 100 identical sensors,
    GBES only for M ≤ 3; printed next to the paper's MATLAB numbers and written to
    ``tracking_timing.json``, with a linear fit of GSR's time against M.
 
@@ -33,6 +37,7 @@ from testbed.tracking.simulation import (
     PAPER_THREE_SENSORS,
     PAPER_TWO_SENSORS,
     TrackingSetup,
+    closing_in,
     monte_carlo,
     run_episode,
 )
@@ -124,6 +129,33 @@ def plot_mc(mc: dict, path: Path) -> None:
     plt.close(fig)
 
 
+def print_closing(c: dict) -> None:
+    print(f"\nclosing in, setup (b), {c['method']}, mean of {c['runs']} runs: distance to the true target "
+          f"(pursuit bound) at steps 0, 25, 50")
+    for s in c["sensors"]:
+        d, b = s["distance_m"], s["pursuit_m"]
+        print(f"  {s['model']:>17}: " + ", ".join(f"{d[k]:.1f} m ({b[k]:.1f})" for k in (0, 25, len(d) - 1)))
+
+
+def plot_closing(c: dict, path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(7, 4))
+    t = np.array(c["steps"]) * PAPER_THREE_SENSORS.dt_s
+    for s, colour in zip(c["sensors"], ("C0", "C1", "C2")):
+        ax.plot(t, s["distance_m"], color=colour, label=f"{s['model']} ({c['method']})")
+        ax.plot(t, s["pursuit_m"], color=colour, ls="--", lw=1, label=f"{s['model']}: pursuit bound")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("distance to the true target [m]")
+    ax.set_title(f"Setup (b), mean of {c['runs']} runs: who closes in\n(the target moves at 10 m/s, the sensors at most 12 m/s)",
+                 fontsize=10)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def run_timing(sizes: list[int], steps: int, seed: int) -> dict:
     sensor = SensorModel.distance_bearing(2.0, 0.5**0.5)
     rows = {}
@@ -194,7 +226,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--timing-steps", type=int, default=20, help="steps per timing episode (20)")
     parser.add_argument("--quick", action="store_true", help="5 runs, fewer timing sizes")
     parser.add_argument("--skip-mc", action="store_true", help="only the timing study")
-    parser.add_argument("--skip-timing", action="store_true", help="only the Monte-Carlo study")
+    parser.add_argument("--skip-timing", action="store_true", help="no timing study")
+    parser.add_argument("--skip-closing", action="store_true", help="no closing-in study")
     args = parser.parse_args(argv)
     if args.runs < 1 or args.timing_steps < 1:
         parser.error("--runs and --timing-steps must be >= 1")
@@ -209,6 +242,12 @@ def main(argv: list[str] | None = None) -> int:
         (args.out / "tracking_mc.json").write_text(json.dumps(mc, indent=1))
         plot_mc(mc, args.out / "tracking_mc.png")
         print(f"\nwrote {args.out / 'tracking_mc.json'} and {args.out / 'tracking_mc.png'}")
+    if not args.skip_closing:
+        closing = closing_in(PAPER_THREE_SENSORS, runs, args.seed)
+        print_closing(closing)
+        (args.out / "tracking_closing.json").write_text(json.dumps(closing, indent=1))
+        plot_closing(closing, args.out / "tracking_closing.png")
+        print(f"\nwrote {args.out / 'tracking_closing.json'} and {args.out / 'tracking_closing.png'}")
     if not args.skip_timing:
         timing = run_timing(sizes, timing_steps, args.seed)
         print_timing(timing)

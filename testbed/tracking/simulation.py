@@ -35,6 +35,8 @@ __all__ = [
     "initial_sensor_positions",
     "run_episode",
     "monte_carlo",
+    "pursuit_distances",
+    "closing_in",
 ]
 
 
@@ -210,3 +212,40 @@ def monte_carlo(
             "final_trace": traces[:, -1],
         }
     return out
+
+
+def pursuit_distances(start_xy, target_xy: np.ndarray, max_step_m: float, rho_m: float) -> np.ndarray:
+    """The closest any sensor starting at ``start_xy`` can stay to a target on the path
+    ``target_xy`` ((steps+1, 2), m): it drives straight at the target's true position, a full
+    step ``max_step_m`` each time step but never inside ``rho_m``. Returns (steps+1,) distances, m.
+    A planner that closes in cannot do better than this, whatever it knows."""
+    target_xy = np.asarray(target_xy, dtype=float)
+    p = np.asarray(start_xy, dtype=float).copy()
+    out = np.empty(len(target_xy))
+    out[0] = np.hypot(*(p - target_xy[0]))
+    for k in range(1, len(target_xy)):
+        v = target_xy[k] - p
+        n = float(np.hypot(*v))
+        if n > 0.0:
+            p = p + v / n * min(max_step_m, max(n - rho_m, 0.0))
+        out[k] = np.hypot(*(p - target_xy[k]))
+    return out
+
+
+def closing_in(setup: TrackingSetup, runs: int, seed: int = 0, method: str = "gsr") -> dict:
+    """How far each sensor of ``setup`` stays from the true target, mean over ``runs`` episodes,
+    per time step, next to the pursuit bound from the same start (:func:`pursuit_distances`).
+    Returns {"steps": [...], "sensors": [{"model": str, "distance_m": [...], "pursuit_m": [...]}]}."""
+    d = np.zeros((len(setup.sensors), setup.steps + 1))
+    bound = np.zeros_like(d)
+    for run in range(runs):
+        r = run_episode(setup, method, seed=seed, run=run)
+        tgt = r.target_true[:, :2]
+        for i in range(len(setup.sensors)):
+            d[i] += np.hypot(*(r.sensor_paths[:, i] - tgt).T) / runs
+            bound[i] += pursuit_distances(r.sensor_paths[0, i], tgt, setup.v_max * setup.dt_s, setup.rho) / runs
+    names = [("distance+bearing" if s.has_distance and s.has_bearing else "distance only" if s.has_distance
+              else "bearing only") for s in setup.sensors]
+    return {"steps": list(range(setup.steps + 1)), "method": method, "runs": runs,
+            "sensors": [{"model": n, "distance_m": d[i].tolist(), "pursuit_m": bound[i].tolist()}
+                        for i, n in enumerate(names)]}
