@@ -2,9 +2,10 @@
 # for its first 60 s with the camera's frames published 0, 3, 10 and 30 frames late (0 to
 # 300 ms at 100 Hz), 3 seeds each: the agents' estimation error, the coverage error and the
 # closest approach between robots against the latency (the README has the table).
+# In-process (bit-identical to the UDP lockstep run, tests/runtime/test_runtime_inprocess.py): one core a run.
 #   testbed sweep sweeps/mocap_latency.yaml --out runs/sweeps/mocap_latency
 scenario: ../scenarios/thesis/exp1.yaml
-set: {duration_s: 60}
+set: {duration_s: 60, runtime.transport: inprocess}
 seeds: [1, 2, 3]
 grid:
   mocap.latency_frames: [0, 3, 10, 30]

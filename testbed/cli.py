@@ -51,6 +51,9 @@ def main(argv: list[str] | None = None) -> int:
                      help="cores the runs may use together (default: all of this machine's)")
     tst.add_argument("--junit", type=Path, default=None, metavar="FILE", help="write JUnit XML here")
     tst.add_argument("--keep-passing", action="store_true", help="keep the run folders of passing scenarios too")
+    tst.add_argument("--inprocess", action="store_true",
+                     help="run every scenario that can in-process (runtime.transport inprocess: bit-identical to the "
+                          "UDP lockstep run, one core each); those that need processes of their own keep UDP")
 
     br = sub.add_parser("mocap-bridge", help="read a NatNet (OptiTrack Motive) stream and publish the thesis mocap packets")
     src = br.add_mutually_exclusive_group(required=True)
@@ -104,7 +107,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.cmd == "test":
         from .scenario_tests import run_tests
         overrides = list(args.overrides) + ([f"duration_s={args.duration}"] if args.duration is not None else [])
-        return run_tests(args.paths, args.out, args.keywords, overrides, args.workers, args.junit, args.keep_passing)
+        return run_tests(args.paths, args.out, args.keywords, overrides, args.workers, args.junit, args.keep_passing,
+                         inprocess=args.inprocess)
     if args.cmd == "validate":
         bad = 0
         for f in args.files:

@@ -22,6 +22,7 @@ from .runtime.run_signing import key_problem
 from .scenario import ScenarioError, load_scenario
 
 PASSED, FAILED, ERROR = "passed", "failed", "error"
+INPROCESS = "runtime.transport=inprocess"
 
 
 @dataclass
@@ -55,12 +56,20 @@ def select(cases: list[tuple[str, Path]], keywords: list[str]) -> list[tuple[str
 
 
 def run_tests(paths: list[Path], out: Path, keywords: list[str], overrides: list[str], workers: float | None,
-              junit: Path | None, keep_passing: bool, stream=sys.stderr) -> int:
-    """The `testbed test` command; returns its exit code."""
+              junit: Path | None, keep_passing: bool, stream=sys.stderr, inprocess: bool = False) -> int:
+    """The `testbed test` command; returns its exit code. inprocess: each scenario that can runs
+    with runtime.transport inprocess (a scenario that needs processes is refused it and keeps UDP)."""
     cases, bad = [], []
     for name, f in select(find_scenarios(paths), keywords):
         try:
             scn = load_scenario(f, overrides)
+            case_overrides = overrides
+            if inprocess and scn.distributed:
+                try:
+                    scn = load_scenario(f, [*overrides, INPROCESS])
+                    case_overrides = [*overrides, INPROCESS]
+                except ScenarioError:
+                    pass  # it needs a wire or a process of its own: it runs as it is
         except ScenarioError as exc:
             # A file without expectations is not a test; a broken one is only worth failing
             # when it was meant to be one (it says `expect:`) or was named on its own.
@@ -73,7 +82,7 @@ def run_tests(paths: list[Path], out: Path, keywords: list[str], overrides: list
             continue
         if scn.expect:
             case = Case(name, f, out / name)
-            case.job = Job(name, testbed_run_argv(f, case.out, _run_args(overrides)), run_cost(scn), out / f"{name}.log")
+            case.job = Job(name, testbed_run_argv(f, case.out, _run_args(case_overrides)), run_cost(scn), out / f"{name}.log")
             cases.append(case)
     if bad:
         print("\n".join(bad), file=stream)

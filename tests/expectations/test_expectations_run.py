@@ -115,6 +115,25 @@ def test_a_run_that_does_not_finish_is_an_error_not_a_failure(tmp_path):
     assert tc.find("error") is not None and f"exited {exit_codes.RUN_FAILED}" in tc.find("error").text
 
 
+def test_testbed_test_inprocess_runs_in_process_what_can(tmp_path):
+    # An agent scenario runs in-process; one with an outside robot cannot, and keeps UDP (where
+    # it waits for a HELLO that never comes and ends as an error, as without --inprocess).
+    from testbed.runtime.ports import free_udp_port
+    import shutil
+    shutil.copy(ROOT / "scenarios" / "runtime" / "waypoints3.yaml", tmp_path / "agents.yaml")
+    write(tmp_path, "outside", {**STRAIGHT, "robots": [{"id": "r0", "pose": [1.0, 2.5, 0.0], "drive": "external",
+                                                        "agent": {"port": free_udp_port("127.0.0.1")}}],
+                                "runtime": {"external_wait_s": 0.5}})
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "testbed", "test", str(tmp_path / "agents.yaml"), str(tmp_path / "outside.yaml"),
+                           "--out", str(out), "--duration", "2.5", "--inprocess", "--keep-passing"],
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == exit_codes.RUN_FAILED, proc.stderr
+    m = json.loads((out / "agents" / "metrics.json").read_text())
+    assert m["transport"] == "inprocess" and m["error"] is None
+    assert "external agent(s) ['r0'] did not say HELLO" in (out / "outside.log").read_text()
+
+
 def test_the_python_api(tmp_path):
     result = run(STRAIGHT, tmp_path / "a", set={"duration_s": 1.2})
     assert result.passed and result.exit_code == exit_codes.OK, result.report()

@@ -1,0 +1,41 @@
+"""The README's results tables are what their commands print: each table's short version, run
+now, prints what it printed when the table was made (tools/readme_tables.py)."""
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+spec = importlib.util.spec_from_file_location("readme_tables", ROOT / "tools" / "readme_tables.py")
+readme_tables = sys.modules["readme_tables"] = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(readme_tables)
+
+
+def test_every_results_table_has_its_block_and_prints_its_command():
+    text = readme_tables.README.read_text()
+    blocks = readme_tables.readme_blocks(text)
+    assert set(blocks) == set(readme_tables.TABLES)
+    for name, t in readme_tables.TABLES.items():
+        assert t.command in text, name
+        assert blocks[name].startswith("| "), f"{name}: the block holds no table"
+
+
+@pytest.mark.long
+@pytest.mark.parametrize("name", sorted(readme_tables.TABLES))
+def test_a_table_is_what_its_command_prints_on_a_short_run(name):
+    assert readme_tables.check([name]) == []
+
+
+def test_a_stale_table_is_caught(tmp_path, monkeypatch):
+    # The check compares against the kept short version: one that differs is a problem, named.
+    t = readme_tables.TABLES["tracking_closing"]
+    monkeypatch.setattr(readme_tables, "SNAPSHOTS", tmp_path)
+    (tmp_path / "tracking_closing.md").write_text("| sensor | 0 s |\n| --- | --- |\n| bearing only | 99 m |\n")
+    monkeypatch.setitem(readme_tables.TABLES, "tracking_closing",
+                        readme_tables.Table(t.name, t.command, lambda d: "| sensor | 0 s |\n| --- | --- |\n| bearing only | 20 m |\n",
+                                            t.render))
+    problems = readme_tables.check(["tracking_closing"])
+    assert any("the README table is stale" in p and "99 m" in p and "20 m" in p for p in problems), problems
+    assert any("columns are not the command's" in p for p in problems), problems
