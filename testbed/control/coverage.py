@@ -21,6 +21,10 @@ Per pair (the thesis sets every parameter per pair): `pairs: {peer_id: {...}}` o
   inner_value towards that obstacle.
 Preference map phi (T 13): `preference: {default: 1.0, regions: [{rect: [x_min, x_max, y_min,
   y_max], weight: w}, ...]}` (m; later regions win), weighting where coverage is wanted.
+Boundary (opt-in): `boundary: true` avoids the arena's edges like obstacles (`boundary_r_m`,
+  `boundary_R_m`), each edge's nearest point an obstacle of the avoidance objective.
+Escape (past the thesis, opt-in): `escape: {stall_s, stall_gain, covered_level, speed_mps,
+  arrive_m, give_up_s, clearance_m}` (any subset; see testbed.coverage.escape).
 The agent adds `context`: obstacles, every robot's sensing, the grid and C* (from the scenario).
 """
 
@@ -41,6 +45,17 @@ from .base import Command, Controller, Pose
 DEFAULTS = COVERAGE_DEFAULTS  # the scenario schema is the one source of the defaults
 _PAIR_KEYS = {"R_m", "r_m", "inner_factor", "gamma_a", "R_hat_m", "gamma_p", "avoid", "proximity", "inner_value"}
 _OBSTACLE_KEYS = {"R_m", "r_m", "inner_factor", "gamma_a", "avoid", "inner_value"}
+
+
+EDGES = ("edge_x0", "edge_x1", "edge_y0", "edge_y1")
+
+
+def edge_points(x_m: float, y_m: float, arena_m: tuple[float, float]) -> dict[str, np.ndarray]:
+    """The nearest point of each arena edge to (x, y): as an obstacle there, the avoidance
+    gradient is the edge's normal and its distance the robot's distance to the edge."""
+    w, h = arena_m
+    return {"edge_x0": np.array([0.0, y_m]), "edge_x1": np.array([w, y_m]),
+            "edge_y0": np.array([x_m, 0.0]), "edge_y1": np.array([x_m, h])}
 
 
 def _avoidance(p: Mapping, enabled: bool) -> AvoidanceParams:
@@ -111,6 +126,11 @@ class CoverageAgentController(Controller):
             if context is not None and str(oid) not in self.obstacles:
                 raise ValueError(f"coverage controller: obstacle_pairs[{oid!r}]: no obstacle {oid!r}")
             obstacle_pairs[str(oid)] = _avoidance({**p, **over}, bool(over.get("avoid", p["avoid_obstacles"])))
+        # The arena's edges as obstacles: each edge's nearest point, with the boundary's radii.
+        self.arena = tuple(float(v) for v in ctx.get("arena_m", (5.0, 5.0))) if p["boundary"] else None
+        if self.arena is not None:
+            edge = _avoidance({**p, "r_m": p["boundary_r_m"], "R_m": p["boundary_R_m"]}, True)
+            obstacle_pairs.update({e: edge for e in EDGES})
         try:
             heading = HeadingMode(p["heading"])
         except ValueError:
@@ -121,7 +141,14 @@ class CoverageAgentController(Controller):
             delta=float(p["delta"]), robot_pair=pair, obstacle=obstacle,
             robot_pairs={j: v for j, v in robot_pairs.items() if j is not None}, obstacles=obstacle_pairs,
         )
-        self.core = CoverageController(self.index, params, grid, preference=preference_map(p["preference"], grid))
+        escape = None
+        if p["escape"] is not None:
+            from ..coverage.escape import EscapeLaw, EscapeParams
+            from ..scenario.controller_params import Escape
+            escape = EscapeLaw(EscapeParams(**Escape.model_validate(dict(p["escape"])).model_dump()), self.obstacles,
+                               sensing[self.index].radius_m)
+        self.core = CoverageController(self.index, params, grid, preference=preference_map(p["preference"], grid),
+                                       escape=escape)
         self.peer_maps = {j: CoverageMap(grid, c_star) for j in sensing if j != self.index}
         self.peer_traces = {j: SensingTrace(grid, sensing[j]) for j in self.peer_maps}
         self.t_prev: float | None = None
@@ -134,7 +161,8 @@ class CoverageAgentController(Controller):
             if j in self.peer_maps:
                 self.peer_maps[j].add(self.peer_traces[j].advance(pos, dt))
         maps = {j: m for j, m in self.peer_maps.items() if j in known}
-        cmd = self.core.step(np.array([own.x_m, own.y_m, own.yaw_rad]), dt, known, self.obstacles, maps)
+        obstacles = self.obstacles if self.arena is None else {**self.obstacles, **edge_points(own.x_m, own.y_m, self.arena)}
+        cmd = self.core.step(np.array([own.x_m, own.y_m, own.yaw_rad]), dt, known, obstacles, maps)
         return Command(float(cmd.speed_mps), float(cmd.yaw_rate_radps))
 
     def reset(self) -> None:

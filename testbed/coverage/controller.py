@@ -68,6 +68,7 @@ class CoverageController:
         params: ControllerParams = ControllerParams(),
         grid: Grid = THESIS_GRID,
         preference: ArrayLike | None = None,
+        escape=None,
     ):
         if not isinstance(params, ControllerParams):
             raise ValueError(f"CoverageController: params must be ControllerParams, got {type(params).__name__}")
@@ -83,6 +84,7 @@ class CoverageController:
                     f"CoverageController: preference must be a {grid.shape} array >= 0, got shape {phi.shape}")
             preference = phi
         self.preference = preference
+        self.escape = escape  # a testbed.coverage.escape.EscapeLaw, or None (the thesis's law)
         self.last: ControllerDiagnostics | None = None
 
     def step(
@@ -129,6 +131,8 @@ class CoverageController:
                 merged.append(peer_id)
         objective, b_ap = avoidance_proximity(position, robots_m, obstacles_m, self.params)
         b_c = self.map.gradient(increment.current, self.preference)
+        if self.escape is not None:
+            b_c = self.escape.step(dt_s, position, b_c, self.map, self.params.gains.k_c, robots_m)
         command = unicycle_command(float(arr[2]), b_ap, b_c, self.params.gains)
         self.last = ControllerDiagnostics(objective, b_ap, b_c, tuple(merged), command)
         return command

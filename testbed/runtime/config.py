@@ -127,7 +127,7 @@ def controller_params(scn, index: int) -> dict:
             "self_index": index, "robot_ids": [r.id for r in scn.robots],
             "sensing": {i: (r.sensing.peak, r.sensing.radius_m) for i, r in enumerate(scn.robots)},
             "obstacles": {o.id: o.position_m for o in scn.obstacles},
-            "grid": coverage_grid(scn), "c_star": scn.coverage.c_star,
+            "grid": coverage_grid(scn), "c_star": scn.coverage.c_star, "arena_m": tuple(scn.arena.size_m),
         }
     return params
 

@@ -77,6 +77,18 @@ class Preference(_Strict):
         return self
 
 
+class Escape(_Strict):
+    """Past the thesis (testbed.coverage.escape): when the robot's own map stops growing, drive to the nearest uncovered node of its Voronoi cell; the safety terms stay on."""
+
+    stall_s: Positive = Field(5.0, description="Window over which a stall is judged [s].")
+    stall_gain: NonNeg = Field(0.002, le=1, description="A stall: the robot's own map (merged with its peers') covered less than this fraction of the domain more over the window [-].")
+    covered_level: NonNeg = Field(0.95, le=1, description="A node counts as covered at this fraction of C* [-].")
+    speed_mps: Positive = Field(0.1, description="Pull towards the goal, in place of the coverage part [m/s].")
+    arrive_m: Positive = Field(0.1, description="The goal is reached within this distance [m].")
+    give_up_s: Positive = Field(60.0, description="A goal not reached in this long is given up and the stall judged again [s].")
+    clearance_m: NonNeg = Field(0.5, description="Goals are at least this far from every obstacle's centre [m].")
+
+
 class CoverageParams(_Strict):
     """`agent.params` of `controller: coverage` (thesis section 5 and its DSP code)."""
 
@@ -98,10 +110,15 @@ class CoverageParams(_Strict):
     pairs: dict[str, PairOverride] = Field(default_factory=dict, description="Per other robot, by its id: any of R_m, r_m, inner_factor, gamma_a, R_hat_m, gamma_p, avoid, proximity, inner_value, overriding the values above towards that robot.")
     obstacle_pairs: dict[str, ObstacleOverride] = Field(default_factory=dict, description="Per obstacle, by its id: any of R_m, r_m, inner_factor, gamma_a, avoid, inner_value, overriding the values above towards that obstacle.")
     preference: Preference | None = Field(None, description="The preference map phi (T 13); default none (phi = 1 everywhere).")
+    boundary: bool = Field(False, description="Avoid the arena's edges as the obstacles are avoided: the nearest point of each edge is an obstacle of the avoidance objective (radii boundary_r_m, boundary_R_m; gamma_a and inner_factor as above). Off by default: the thesis's law has no boundary term.")
+    boundary_r_m: Positive = Field(0.25, description="Safety distance r from an arena edge, robot centre to edge [m].")
+    boundary_R_m: Positive = Field(0.75, description="Detection distance R from an arena edge [m], larger than boundary_r_m.")
+    escape: Escape | None = Field(None, description="Past the thesis, opt-in: leave the stuck equilibrium for the nearest uncovered node when the robot's map stops growing (see testbed.coverage.escape); default none (the thesis's law alone).")
 
     @model_validator(mode="after")
     def _radii_ordered(self):
         _radii("", self.r_m, self.R_m)
+        _radii("boundary: ", self.boundary_r_m, self.boundary_R_m)
         for kind, table in (("pairs", self.pairs), ("obstacle_pairs", self.obstacle_pairs)):
             for key, over in table.items():
                 _radii(f"{kind}.{key}: ", over.r_m if over.r_m is not None else self.r_m,

@@ -93,6 +93,7 @@ class Arena(_Frozen):
     """The covered area: a rectangle with one corner at the arena-frame origin."""
 
     size_m: tuple[float, float] = Field((5.0, 5.0), description="Arena extent [m] along x and y, as [width, height]. The thesis arena is 5 m x 5 m.")
+    walls: bool = Field(False, description="Walls on the arena's four edges (static boxes in PyBullet, 0.3 m high, their inner faces on the edges): a robot that drives out meets one, a contact of kind robot-wall. The thesis's arena had none drawn and its runs report robots leaving it; off by default, as the thesis.")
 
     @field_validator("size_m", mode="before")
     @classmethod

@@ -14,7 +14,7 @@ class ContactEvent:
     t_s: float
     a: str
     b: str
-    kind: str  # "robot-robot" or "robot-obstacle"
+    kind: str  # "robot-robot", "robot-obstacle" or "robot-wall"
 
 
 class ContactTracker:
@@ -23,6 +23,7 @@ class ContactTracker:
     def __init__(self, world: World):
         self.world = world
         self.robots = set(world.robots)
+        self.walls = set(world.walls)
         self.active: set[tuple[int, int]] = set()
         self.events: list[ContactEvent] = []
 
@@ -38,9 +39,12 @@ class ContactTracker:
         new = []
         names = self.world.body_names
         for a, b in sorted(now - self.active):
-            kind = "robot-robot" if a in self.robots and b in self.robots else "robot-obstacle"
-            if kind == "robot-obstacle" and a not in self.robots:
-                a, b = b, a
+            if a in self.robots and b in self.robots:
+                kind = "robot-robot"
+            else:
+                if a not in self.robots:
+                    a, b = b, a
+                kind = "robot-wall" if b in self.walls else "robot-obstacle"
             new.append(ContactEvent(t_s, names[a], names[b], kind))
         self.active = now
         self.events.extend(new)

@@ -70,6 +70,7 @@ class World:
     geometry: RobotGeometry
     body_names: dict[int, str]   # body id -> robot or obstacle id
     beacons: list[int] = field(default_factory=list)  # SLAM beacon posts (visual only)
+    walls: list[int] = field(default_factory=list)    # arena walls (arena.walls), in WALL_IDS order
 
     def close(self) -> None:
         if p.isConnected(self.client):
@@ -96,6 +97,10 @@ def build_world(scn: Scenario) -> World:
                          globalScaling=scale, physicsClientId=cid)
         obstacles.append(bid)
         names[bid] = ob.id
+
+    walls = _walls(scn, cid) if scn.arena.walls else []
+    for k, w in enumerate(walls):
+        names[w] = WALL_IDS[k]
 
     robots, wheel_joints = [], []
     for r in scn.robots:
@@ -125,7 +130,26 @@ def build_world(scn: Scenario) -> World:
 
     # Both URDFs share one drive train and chassis; the geometry is read from the first robot.
     geometry = read_geometry(robots[0], wheel_joints[0], cid)
-    return World(cid, ground, robots, obstacles, wheel_joints, geometry, names, _beacon_posts(scn, cid))
+    return World(cid, ground, robots, obstacles, wheel_joints, geometry, names, _beacon_posts(scn, cid), walls)
+
+
+WALL_IDS = ("wall_x0", "wall_x1", "wall_y0", "wall_y1")
+WALL_HEIGHT_M, WALL_THICKNESS_M = 0.3, 0.1
+
+
+def _walls(scn: Scenario, cid: int) -> list[int]:
+    """Four static boxes whose inner faces are the arena's edges (x = 0, x = W, y = 0, y = H),
+    long enough to close the corners."""
+    w, h = scn.arena.size_m
+    t, z = WALL_THICKNESS_M, WALL_HEIGHT_M
+    boxes = [((t / 2, h / 2 + t, z / 2), (-t / 2, h / 2)), ((t / 2, h / 2 + t, z / 2), (w + t / 2, h / 2)),
+             ((w / 2 + t, t / 2, z / 2), (w / 2, -t / 2)), ((w / 2 + t, t / 2, z / 2), (w / 2, h + t / 2))]
+    out = []
+    for half, (x, y) in boxes:
+        shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=cid)
+        visual = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=[0.6, 0.6, 0.6, 1.0], physicsClientId=cid)
+        out.append(p.createMultiBody(0, shape, visual, [x, y, z / 2], physicsClientId=cid))
+    return out
 
 
 def _beacon_posts(scn: Scenario, cid: int) -> list[int]:
