@@ -10,8 +10,9 @@ version that no longer matches: the table is stale, and is measured and written 
     python tools/readme_tables.py write NAME --from DIR   # DIR: the full command's output folder
     python tools/readme_tables.py check [NAME ...]        # exit 1 if a short version or a README block differs
 
-Runs are lockstep, so a short version prints the same figures on every run of the same code
-(the sweeps' short versions run in-process: bit-identical to UDP, and immune to a busy machine).
+Runs are lockstep, so a short version prints the same figures on every run of the same code on
+one machine (the sweeps' short versions run in-process: bit-identical to UDP, and immune to a
+busy machine); figures are compared within REL_TOL, for another machine's last bits.
 """
 
 from __future__ import annotations
@@ -85,7 +86,7 @@ def _closing_short(work: Path) -> str:
 
 TABLES = {t.name: t for t in (
     Table("mocap_latency", "testbed sweep sweeps/mocap_latency.yaml --out runs/sweeps/mocap_latency",
-          _sweep_short("sweeps/mocap_latency.yaml", [1], 2.0), _sweep_md),
+          _sweep_short("sweeps/mocap_latency.yaml", [1], 3.0), _sweep_md),  # 3 s: past the gyro calibration
     Table("tracking_seeds", "testbed sweep sweeps/tracking_seeds.yaml --out runs/sweeps/tracking_seeds",
           _sweep_short("sweeps/tracking_seeds.yaml", [0], 3.0), _sweep_md),
     Table("tracking_closing", "python tools/reproduce_tracking.py --out runs/tracking_paper --skip-mc --skip-timing",
@@ -98,6 +99,24 @@ _BLOCK = re.compile(r"<!-- table: (?P<name>[\w-]+) -->\n(?P<body>.*?)<!-- /table
 def readme_blocks(text: str) -> dict[str, str]:
     """NAME -> the Markdown between its markers in the README."""
     return {m["name"]: m["body"] for m in _BLOCK.finditer(text)}
+
+
+_NUMBER = re.compile(r"-?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
+#: How far a short version's figure may move before its table counts as stale. Lockstep runs
+#: repeat to the bit on one machine, but another CPU may take other vector paths in numpy and
+#: differ in the last bits, which a few seconds of robots can grow; a change of the code that
+#: matters moves the figures by more.
+REL_TOL = 0.02
+
+
+def same_table(a: str, b: str, rel: float = REL_TOL) -> bool:
+    """The same text once the numbers are taken out, and every number within ``rel`` of its peer."""
+    if _NUMBER.sub("#", a) != _NUMBER.sub("#", b):
+        return False
+    for x, y in zip(map(float, _NUMBER.findall(a)), map(float, _NUMBER.findall(b))):
+        if abs(x - y) > rel * max(abs(x), abs(y)) + 1e-12:
+            return False
+    return True
 
 
 def write(name: str, src: Path) -> None:
@@ -131,7 +150,7 @@ def check(names: list[str]) -> list[str]:
             continue
         with tempfile.TemporaryDirectory() as d:
             now = t.short(Path(d))
-        if now != snap.read_text():
+        if not same_table(now, snap.read_text()):
             problems.append(f"{name}: the short version now prints\n{now}instead of\n{snap.read_text()}"
                             f"the README table is stale: run `{t.command}`, then "
                             f"`python tools/readme_tables.py write {name} --from DIR`")

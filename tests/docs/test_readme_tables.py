@@ -39,3 +39,13 @@ def test_a_stale_table_is_caught(tmp_path, monkeypatch):
     problems = readme_tables.check(["tracking_closing"])
     assert any("the README table is stale" in p and "99 m" in p and "20 m" in p for p in problems), problems
     assert any("columns are not the command's" in p for p in problems), problems
+
+
+def test_tables_compare_their_text_exactly_and_their_figures_within_the_tolerance():
+    same = readme_tables.same_table
+    a = "| gsr | 20/20 | 0.0299 ± 0.0053 (0.0223–0.0413) |\n"
+    assert same(a, a)
+    assert same(a, a.replace("0.0299", "0.0300"))           # 0.3 %: another CPU's last bits
+    assert not same(a, a.replace("0.0299", "0.0320"))       # 7 %: the code changed what it measures
+    assert not same(a, a.replace("gsr", "rm"))
+    assert not same(a, a.replace("20/20", "19/20"))
