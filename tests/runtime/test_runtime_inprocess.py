@@ -41,6 +41,9 @@ def _kind(path):
 
 CASES = [(p, _kind(p)) for p in SHIPPED]
 COMPARED = [p for p, k in CASES if k == "compare"]
+# One of each kind runs in CI (`pytest -m long`); every shipped scenario with `pytest -m slow`.
+IN_CI = {"thesis/exp1.yaml", "thesis/exp5.yaml", "tracking/two_sensors.yaml", "slam/multistep3.yaml",
+         "slam/circle7.yaml", "runtime/waypoints3.yaml", "runtime/mocap_link_fault.yaml"}
 REFUSED = [p for p, k in CASES if k == "needs processes"]
 IDS = lambda paths: [str(p.relative_to(ROOT / "scenarios")) for p in paths]  # noqa: E731
 
@@ -50,8 +53,8 @@ def _run(path, out, *overrides):
     return run_scenario(scn, out, progress=False)
 
 
-@pytest.mark.long
-@pytest.mark.parametrize("path", COMPARED, ids=IDS(COMPARED))
+@pytest.mark.parametrize("path", [pytest.param(p, marks=pytest.mark.long if n in IN_CI else pytest.mark.slow)
+                                  for p, n in zip(COMPARED, IDS(COMPARED))], ids=IDS(COMPARED))
 def test_an_inprocess_run_is_bit_identical_to_the_udp_lockstep_run(tmp_path, path):
     udp = _run(path, tmp_path / "udp")
     local = _run(path, tmp_path / "local", "runtime.transport=inprocess")
