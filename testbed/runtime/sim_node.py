@@ -167,7 +167,7 @@ class _Run:
     def _spawn(self, module: str, *args) -> subprocess.Popen:
         name = f"{module}{'-' + str(args[0]) if args else ''}"
         if self.network is not None:
-            return self._start_node(module, *args)
+            return self._start_node(module, name, *args)
         cmd = [sys.executable, "-m", "testbed.runtime.process", module, str(self.out), *map(str, args), str(os.getpid())]
         if os.environ.get("TESTBED_PROFILE_CHILDREN"):
             # Developer aid: each child runs under cProfile and leaves DIR/<name>.prof.
@@ -176,7 +176,7 @@ class _Run:
         env = None if self.key is None else {**os.environ, CHILD_ENV: self.key.hex()}
         return subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT, env=env)
 
-    def _start_node(self, module: str, *args) -> Node:
+    def _start_node(self, module: str, name: str, *args) -> Node:
         """runtime.transport inprocess: the node inside this process, where its process would be
         (the same service, from the same files, on a LocalEndpoint with the same rules)."""
         from ..transport.endpoints import read_run_info
@@ -187,12 +187,12 @@ class _Run:
             from .mocap_service import MocapService, mocap_endpoint
             host, port, rules = mocap_endpoint(scn, info)
             ep = LocalEndpoint(self.network, host, port, **rules)
-            service, name = MocapService(scn, info, ep), "mocap"
+            service, counters = MocapService(scn, info, ep), "mocap"
         else:
             from .agent_service import AgentService, agent_endpoint
             host, port, rules = agent_endpoint(scn, info, args[0])
             ep = LocalEndpoint(self.network, host, port, **rules)
-            service, name = AgentService(scn, args[0], info, ep), f"agent-{scn.robots[args[0]].id}"
+            service, counters = AgentService(scn, args[0], info, ep), f"agent-{scn.robots[args[0]].id}"
 
         def handle(datagrams) -> int | None:
             for d in datagrams:
@@ -202,8 +202,8 @@ class _Run:
                     return rc
             return None
 
-        log = self.out / f"{module}{'-' + str(args[0]) if args else ''}.log"
-        node = Node(self.network, ep, handle, counters_file=self.out / f"{name}.counters.json", log_file=log)
+        node = Node(self.network, ep, handle, counters_file=self.out / f"{counters}.counters.json",
+                    log_file=self.out / f"{name}.log")
         ep.send(service.hello(), service.sim)
         return node
 

@@ -13,6 +13,8 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from ..coverage.escape import EscapeParams
+
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNeg = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 InnerFactor = Annotated[float, Field(gt=0, lt=1, allow_inf_nan=False)]
@@ -77,16 +79,19 @@ class Preference(_Strict):
         return self
 
 
+_ESCAPE = EscapeParams()  # the defaults live with the law (testbed.coverage.escape)
+
+
 class Escape(_Strict):
     """Past the thesis (testbed.coverage.escape): when the robot's own map stops growing, drive to the nearest uncovered node of its Voronoi cell; the safety terms stay on."""
 
-    stall_s: Positive = Field(5.0, description="Window over which a stall is judged [s].")
-    stall_gain: NonNeg = Field(0.002, le=1, description="A stall: the robot's own map (merged with its peers') covered less than this fraction of the domain more over the window [-].")
-    covered_level: NonNeg = Field(0.95, le=1, description="A node counts as covered at this fraction of C* [-].")
-    speed_mps: Positive = Field(0.1, description="Pull towards the goal, in place of the coverage part [m/s].")
-    arrive_m: Positive = Field(0.1, description="The goal is reached within this distance [m].")
-    give_up_s: Positive = Field(60.0, description="A goal not reached in this long is given up and the stall judged again [s].")
-    clearance_m: NonNeg = Field(0.5, description="Goals are at least this far from every obstacle's centre [m].")
+    stall_s: Positive = Field(_ESCAPE.stall_s, description="Window over which a stall is judged [s].")
+    stall_gain: NonNeg = Field(_ESCAPE.stall_gain, le=1, description="A stall: the robot's own map (merged with its peers') covered less than this fraction of the domain more over the window [-].")
+    covered_level: NonNeg = Field(_ESCAPE.covered_level, le=1, description="A node counts as covered at this fraction of C* [-].")
+    speed_mps: Positive = Field(_ESCAPE.speed_mps, description="Pull towards the goal, in place of the coverage part [m/s].")
+    arrive_m: Positive = Field(_ESCAPE.arrive_m, description="The goal is reached within this distance [m].")
+    give_up_s: Positive = Field(_ESCAPE.give_up_s, description="A goal not reached in this long is given up and the stall judged again [s].")
+    clearance_m: NonNeg = Field(_ESCAPE.clearance_m, description="Goals are at least this far from every obstacle's centre [m].")
 
 
 class CoverageParams(_Strict):

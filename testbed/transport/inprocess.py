@@ -66,13 +66,7 @@ class LocalEndpoint(Endpoint):
     """An ``Endpoint`` on a ``LocalNetwork``: the same send, receive rules and counters, no socket."""
 
     def __init__(self, network: LocalNetwork, host: str, port: int, **rules) -> None:
-        rules.pop("rcvbuf_bytes", None)
-        self._init_rules(allow=rules.pop("allow", None), accept_mocap=rules.pop("accept_mocap", False),
-                         n_robots=rules.pop("n_robots", None), n_trackables=rules.pop("n_trackables", None),
-                         me=rules.pop("me", None), peers=rules.pop("peers", None),
-                         fusion_index=rules.pop("fusion_index", None), signing=rules.pop("signing", None))
-        if rules:
-            raise TypeError(f"LocalEndpoint: unknown arguments {sorted(rules)}")
+        self._init_rules(**rules)  # Endpoint's keywords; an unknown one is a TypeError, as there
         if self._signer is not None:
             raise ValueError("LocalEndpoint: an in-process run has no datagrams on a wire to sign")
         self.network = network
@@ -139,7 +133,7 @@ class Node:
             rc = self.handler(self.endpoint.recv_all())
         except Exception as exc:  # noqa: BLE001 - a failing node ends like a crashed process: exit code 1
             self.error = exc
-            self._log(f"{type(exc).__name__}: {exc}")
+            self.log(f"{type(exc).__name__}: {exc}")
             rc = 1
         if rc is not None:
             self.end(rc)
@@ -153,9 +147,6 @@ class Node:
         self.endpoint.close()
 
     def log(self, line: str) -> None:
-        self._log(line)
-
-    def _log(self, line: str) -> None:
         if self.log_file is not None:
             with open(self.log_file, "a") as f:
                 f.write(line + "\n")

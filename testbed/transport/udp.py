@@ -103,7 +103,8 @@ class Endpoint:
         self._address: Address = self._sock.getsockname()[:2]
         self._closed = False
 
-    def _init_rules(self, *, allow, accept_mocap, n_robots, n_trackables, me, peers, fusion_index, signing) -> None:
+    def _init_rules(self, *, allow=None, accept_mocap=False, n_robots=None, n_trackables=None, me=None, peers=None,
+                    fusion_index=None, signing=None) -> None:
         """The receiver rules and the counters, whatever carries the bytes (a socket here,
         ``testbed.transport.inprocess`` for a run inside one process)."""
         self._accept_mocap = accept_mocap
