@@ -11,8 +11,9 @@ Parameters (scenario `agent.params`, thesis values by default):
   R_m [m] avoidance detection radius (1.0), r_m [m] safety radius (0.5), inner_factor [-] (0.2),
   gamma_a [-] (0.025), R_hat_m [m] proximity radius (3.0; the thesis text says 1.5),
   gamma_p [-] (0.075), delta [-] (2), avoid_robots, avoid_obstacles, proximity [bool] (true),
-  heading: "resultant" (default) or "thesis_angle_sum" (thesis-faithful option, see
-  testbed.coverage.unicycle), inner_value: "thesis" (default: the avoidance value is 0 inside r,
+  heading: "resultant" (default), "thesis_angle_sum" or "thesis_dsp" (thesis-faithful options, see
+  testbed.coverage.unicycle), map_sharing: "before_gradient" (default) or "dsp_chain" (see
+  testbed.coverage.controller), inner_value: "thesis" (default: the avoidance value is 0 inside r,
   as the thesis; a pair already inside r then pushes nothing) or "modified" (k r in the value
   too, so it keeps pushing; see testbed.coverage.objectives).
 Per pair (the thesis sets every parameter per pair): `pairs: {peer_id: {...}}` overrides any of
@@ -134,12 +135,13 @@ class CoverageAgentController(Controller):
         try:
             heading = HeadingMode(p["heading"])
         except ValueError:
-            raise ValueError(f"coverage controller: heading must be 'resultant' or 'thesis_angle_sum', got {p['heading']!r}") from None
+            raise ValueError(f"coverage controller: heading must be one of {[m.value for m in HeadingMode]}, got {p['heading']!r}") from None
         params = ControllerParams(
             sensing=sensing.get(self.index, SensingParams()), c_star=c_star,
             gains=UnicycleGains(float(p["k_hat"]), float(p["k_c"]), float(p["k_omega"]), heading),
             delta=float(p["delta"]), robot_pair=pair, obstacle=obstacle,
             robot_pairs={j: v for j, v in robot_pairs.items() if j is not None}, obstacles=obstacle_pairs,
+            map_sharing=p["map_sharing"],
         )
         escape = None
         if p["escape"] is not None:

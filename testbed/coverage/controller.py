@@ -6,8 +6,15 @@ Each :meth:`CoverageController.step`:
 2. merges, cell-wise by maximum, the maps of the peers given in ``peer_maps`` whose position is
    within the pair's proximity radius ``R̂_ij`` (thesis §5.2; the DSP code's ``D_temp <= D_PROX``);
 3. computes ``∇v_i`` (avoidance/proximity, δ-norm) and the coverage gradient ``a_i`` on the merged
-   map (the DSP code used the map before that step's merge; the difference is one step);
+   map;
 4. returns the unicycle command (T 17), (T 20).
+
+With ``map_sharing`` :attr:`~testbed.coverage.params.MapSharing.DSP_CHAIN` step 2 follows the DSP
+code instead: after the gradient (on the map before this step's merge), every pair of robots
+among this one and its peers, in sorted-id order, whose distance is within proximity (``R̂_ij``
+towards this robot, the default ``R̂`` between two peers: the code's one ``D_PROX``) merges both
+ways, in place: the robot's copies of its peers' maps are updated too, so coverage travels along
+a chain of robots in range, as in the code, where each robot's DSP held every robot's map.
 
 The state is the map and the previous footprint; given the same inputs a step is deterministic.
 """
@@ -24,7 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 from .grid import THESIS_GRID, Grid
 from .maps import CoverageMap, SensingTrace
 from .objectives import avoidance_proximity
-from .params import ControllerParams
+from .params import ControllerParams, MapSharing
 from .unicycle import UnicycleCommand, unicycle_command
 
 __all__ = ["ControllerDiagnostics", "CoverageController"]
@@ -102,8 +109,9 @@ class CoverageController:
             dt_s: seconds since the previous step (>= 0).
             robots_m: other robot id → ``(2,)`` position, metres.
             obstacles_m: obstacle id → ``(2,)`` position, metres.
-            peer_maps: peer id → its :class:`CoverageMap` (read, never modified); merged when the
-                peer (whose position must be in ``robots_m``) is within proximity.
+            peer_maps: peer id → its :class:`CoverageMap`; merged when the peer (whose position
+                must be in ``robots_m``) is within proximity. Read only, except with the DSP's chain
+                sharing, which merges into them too.
 
         Returns:
             The :class:`UnicycleCommand` ``(speed_mps, yaw_rate_radps)``.
@@ -120,19 +128,51 @@ class CoverageController:
         position = arr[:2]
         increment = self.trace.advance(position, dt_s)
         self.map.add(increment)
-        merged = []
-        for peer_id, peer_map in peer_maps.items():
+        for peer_id in peer_maps:
             if peer_id not in robots_m:
                 raise ValueError(
                     f"CoverageController.step: peer_maps[{peer_id!r}] given without its position in robots_m")
-            offset = position - np.asarray(robots_m[peer_id], dtype=float)
-            if math.hypot(offset[0], offset[1]) <= self.params.pair(peer_id).proximity.radius_m:
-                self.map.merge_max(peer_map)
-                merged.append(peer_id)
+        chain = self.params.map_sharing is MapSharing.DSP_CHAIN
+        merged = [] if chain else self._merge_own(position, robots_m, peer_maps)
         objective, b_ap = avoidance_proximity(position, robots_m, obstacles_m, self.params)
         b_c = self.map.gradient(increment.current, self.preference)
+        if chain:
+            merged = self._merge_chain(position, robots_m, peer_maps)
         if self.escape is not None:
             b_c = self.escape.step(dt_s, position, b_c, self.map, self.params.gains.k_c, robots_m)
         command = unicycle_command(float(arr[2]), b_ap, b_c, self.params.gains)
         self.last = ControllerDiagnostics(objective, b_ap, b_c, tuple(merged), command)
         return command
+
+    def _merge_own(self, position, robots_m, peer_maps) -> list:
+        merged = []
+        for peer_id, peer_map in peer_maps.items():
+            offset = position - np.asarray(robots_m[peer_id], dtype=float)
+            if math.hypot(offset[0], offset[1]) <= self.params.pair(peer_id).proximity.radius_m:
+                self.map.merge_max(peer_map)
+                merged.append(peer_id)
+        return merged
+
+    def _merge_chain(self, position, robots_m, peer_maps) -> list:
+        """The DSP's pairwise merge (``for i < j: if D <= D_PROX: both = max``), in place."""
+        maps = {self.robot_id: self.map, **peer_maps}
+        where = {self.robot_id: position, **{j: np.asarray(robots_m[j], dtype=float) for j in peer_maps}}
+        try:
+            order = sorted(maps)
+        except TypeError:
+            order = sorted(maps, key=str)
+        merged = []
+        for a, i in enumerate(order):
+            for j in order[a + 1:]:
+                if i == self.robot_id or j == self.robot_id:
+                    other = j if i == self.robot_id else i
+                    radius = self.params.pair(other).proximity.radius_m
+                else:
+                    radius = self.params.robot_pair.proximity.radius_m
+                offset = where[i] - where[j]
+                if math.hypot(offset[0], offset[1]) <= radius:
+                    maps[i].merge_max(maps[j])
+                    maps[j].values[...] = maps[i].values
+                    if self.robot_id in (i, j):
+                        merged.append(j if i == self.robot_id else i)
+        return merged

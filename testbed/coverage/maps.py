@@ -230,9 +230,9 @@ class CoverageMap:
         map is 25.6 kB, and 1/255 of C* is far below what a heat map shows."""
         return np.clip(np.rint(self.values * (255.0 / self.c_star)), 0, 255).astype(np.uint8)
 
-    def error(self, preference: ArrayLike | None = None) -> float:
+    def error(self, preference: ArrayLike | None = None, area_m2: float | None = None) -> float:
         """The normalised coverage error of this map, see :func:`coverage_error`."""
-        return coverage_error(self.values, self.grid, self.c_star, preference)
+        return coverage_error(self.values, self.grid, self.c_star, preference, area_m2)
 
     def gradient(self, fp: Footprint, preference: ArrayLike | None = None) -> NDArray[np.float64]:
         """The coverage gradient ``a_i`` (T 13) of the robot at ``fp`` on this map, ``(2,)``."""
@@ -264,9 +264,9 @@ class GlobalCoverage:
         for rid, trace in self.traces.items():
             self.map.add(trace.advance(positions_m[rid], dt_s))
 
-    def error(self, preference: ArrayLike | None = None) -> float:
+    def error(self, preference: ArrayLike | None = None, area_m2: float | None = None) -> float:
         """The normalised coverage error of the global map."""
-        return self.map.error(preference)
+        return self.map.error(preference, area_m2)
 
 
 def _preference(grid: Grid, preference: ArrayLike | None) -> NDArray[np.float64] | None:
@@ -295,7 +295,8 @@ def update_full(
 
 
 def coverage_error(
-    values: ArrayLike, grid: Grid, c_star: float, preference: ArrayLike | None = None
+    values: ArrayLike, grid: Grid, c_star: float, preference: ArrayLike | None = None,
+    area_m2: float | None = None,
 ) -> float:
     """``e = ∬ max(0, C* − Q)³ φ / (C*³ ∬ φ)``, 2-D trapezoid; 1 when empty, 0 when full.
 
@@ -304,6 +305,9 @@ def coverage_error(
         grid: its grid.
         c_star: ``C* > 0``.
         preference: optional ``(n_rows, n_cols)`` ``φ >= 0``, not all zero.
+        area_m2: optional: divide by ``C*³ · area_m2`` instead of ``C*³ ∬ φ``. The thesis DSP code
+            divides by ``C³ · size²`` (25 m²) while its trapezoid spans the nodes (4.96875 m a
+            side): its empty map is at ``e = 0.9875``.
     """
     q = np.asarray(values, dtype=float)
     if q.shape != grid.shape:
@@ -315,6 +319,10 @@ def coverage_error(
     norm = float(w.sum())
     if norm == 0.0:
         raise ValueError("coverage_error: preference is zero everywhere")
+    if area_m2 is not None:
+        if not (math.isfinite(area_m2) and area_m2 > 0):
+            raise ValueError(f"coverage_error: area_m2 must be finite and > 0, got {area_m2!r}")
+        norm = float(area_m2)
     gap = np.maximum(0.0, c_star - q)
     return float(np.sum(w * gap ** 3) / (c_star ** 3 * norm))
 

@@ -23,7 +23,7 @@ from .params import SensingParams
 class CoverageMonitor:
     def __init__(self, grid: Grid, c_star: float, robot_ids: Sequence[str], sensing: Sequence[SensingParams],
                  obstacles: dict[str, tuple[float, float]], r_m: float, R_m: float, R_hat_m: float,
-                 satisfactory_error: float, series_every: int = 10):
+                 satisfactory_error: float, series_every: int = 10, error_area_m2: float | None = None):
         self.grid = grid
         self.ids = list(robot_ids)
         self.global_map = GlobalCoverage(grid, c_star, dict(zip(self.ids, sensing)))
@@ -31,6 +31,7 @@ class CoverageMonitor:
         self.obstacle_xy = np.array([obstacles[k] for k in self.obstacle_ids], dtype=float).reshape(-1, 2)
         self.r, self.R, self.R_hat = r_m, R_m, R_hat_m
         self.satisfactory = satisfactory_error
+        self.error_area_m2 = error_area_m2  # None: the grid's own area (e(0) = 1); see coverage_error
         self.pairs = list(combinations(range(len(self.ids)), 2))
         self.t_satisfactory: float | None = None
         self.error = 1.0
@@ -49,7 +50,7 @@ class CoverageMonitor:
     def add(self, t_s: float, xy: np.ndarray, dt_s: float) -> tuple[float, np.ndarray, np.ndarray]:
         """Advance to time t_s with robot positions xy (N, 2); returns (error, pair distances, obstacle distances)."""
         self.global_map.advance({rid: xy[i] for i, rid in enumerate(self.ids)}, dt_s)
-        self.error = self.global_map.error()
+        self.error = self.global_map.error(area_m2=self.error_area_m2)
         if self.t_satisfactory is None and self.error < self.satisfactory:
             self.t_satisfactory = t_s
         d_pairs = np.array([np.hypot(*(xy[i] - xy[j])) for i, j in self.pairs])

@@ -136,13 +136,30 @@ class HeadingMode(str, Enum):
     """How the unicycle's reference heading φ is chosen (see :mod:`testbed.coverage.unicycle`).
 
     ``RESULTANT`` (default): the heading of the commanded planar vector ``−k̂ b^ap + k^c b^c``.
-    ``THESIS_ANGLE_SUM``: the thesis's "sum of the desired angles" (§5.2): the (T 19) angle of
-    ``b^ap`` plus the (T 19) angle of ``b^c``. Kept only to reproduce the thesis; the sum of two
-    angles is not the direction of anything.
+    ``THESIS_ANGLE_SUM``: the thesis's text, "sum of the desired angles" (§5.2): the (T 19) angle
+    of ``b^ap`` plus the (T 19) angle of ``b^c``.
+    ``THESIS_DSP``: the heading lines of the thesis's DSP code, ported line by line
+    (:func:`testbed.coverage.unicycle.dsp_heading_control`): what its robots ran.
+    The two thesis modes exist to replay the thesis; the sum of two angles is not the direction of
+    anything.
     """
 
     RESULTANT = "resultant"
     THESIS_ANGLE_SUM = "thesis_angle_sum"
+    THESIS_DSP = "thesis_dsp"
+
+
+class MapSharing(str, Enum):
+    """How a robot's map takes in its peers' (see :class:`testbed.coverage.controller.CoverageController`).
+
+    ``BEFORE_GRADIENT`` (default): the peers within proximity are merged into the robot's own map
+    before its gradient (one hop). ``DSP_CHAIN``: the thesis DSP code's order: the gradient on the
+    map as it is, then every pair of robots within proximity merges both ways, so what one robot
+    covered reaches another through a chain of robots in range.
+    """
+
+    BEFORE_GRADIENT = "before_gradient"
+    DSP_CHAIN = "dsp_chain"
 
 
 @dataclass(frozen=True)
@@ -201,6 +218,7 @@ class ControllerParams:
         robot_pairs: per-peer overrides, peer id → :class:`PairParams`.
         obstacle: avoidance towards any obstacle without an override.
         obstacles: per-obstacle overrides, obstacle id → :class:`AvoidanceParams`.
+        map_sharing: how the peers' maps are merged; see :class:`MapSharing`.
     """
 
     sensing: SensingParams = field(default_factory=SensingParams)
@@ -211,9 +229,16 @@ class ControllerParams:
     robot_pairs: Mapping[Hashable, PairParams] = field(default_factory=dict)
     obstacle: AvoidanceParams = field(default_factory=AvoidanceParams)
     obstacles: Mapping[Hashable, AvoidanceParams] = field(default_factory=dict)
+    map_sharing: MapSharing = MapSharing.BEFORE_GRADIENT
 
     def __post_init__(self) -> None:
         _positive("ControllerParams", "c_star", self.c_star)
+        try:
+            object.__setattr__(self, "map_sharing", MapSharing(self.map_sharing))
+        except ValueError:
+            raise ValueError(
+                f"ControllerParams: map_sharing must be one of {[m.value for m in MapSharing]}, "
+                f"got {self.map_sharing!r}") from None
         if not (isinstance(self.delta, (int, float)) and math.isfinite(self.delta)
                 and self.delta >= 1.0):
             raise ValueError(f"ControllerParams: delta must be a finite number >= 1, got {self.delta!r}")

@@ -12,15 +12,26 @@ The reference heading ``φ``:
 * :attr:`HeadingMode.RESULTANT` (default): the heading of the planar velocity the two parts ask
   for, ``w = −k̂ b^ap + k^c b^c``: ``φ = atan2(w_2, w_1)``; ``φ = θ`` (no turn) when ``w = 0``.
   Along ``φ``, ``u_1 = ‖w‖``, the largest speed the law can give.
-* :attr:`HeadingMode.THESIS_ANGLE_SUM`: the thesis (§5.2): "the reference angle … was the sum of the
-  desired angles for coverage and for avoidance and proximity calculated by (19)":
+* :attr:`HeadingMode.THESIS_ANGLE_SUM`: the thesis's text (§5.2): "the reference angle … was the
+  sum of the desired angles for coverage and for avoidance and proximity calculated by (19)":
   ``φ = wrap(φ^ap + φ^c)`` with (T 19) ``φ^x = π/2 − arctan(b^x_1 / b^x_2)``, the principal
   arctan (so each ``φ^x ∈ [0, π)`` is the direction of the line through ``b^x``, either way along
   it, which is what makes ``|b^x · h|`` largest). A zero part contributes 0; ``b^x_2 = 0`` gives
-  ``φ^x = 0``. The thesis DSP code computed instead ``π/2 − atan2(b_2, b_1)`` (an angle measured
-  from +y, clockwise) and used a heading gain of −1; that does not agree with (T 15), so it is not
-  reproduced. The sum of two angles is not a direction: this mode exists only to replay the
-  thesis.
+  ``φ^x = 0``.
+* :attr:`HeadingMode.THESIS_DSP`: what the thesis's robots ran, its DSP listing's heading lines
+  ported line by line in :func:`dsp_heading_control`: ``θ_des = (π/2 − atan2(∇v_y, ∇v_x)) +
+  (π/2 − atan2(a_y, a_x))`` (a zero part gives ``atan2(0, 0) = 0``, so it adds π/2), both angles
+  brought to [−π, π] with ``fmodf`` and one turn, ``utheta = theta_gain · angle_diff`` with
+  ``theta_gain = −1``. ``utheta`` is the firmware's ``turn``, which is positive clockwise
+  ((T 21)–(T 22): the inner loop drives ``v_1 − v_2`` to ``turn``), so the yaw rate here is
+  ``u_2 = −k^ω · utheta = k^ω wrap(θ_des − θ)``: the heading converges to ``θ_des``.
+  The DSP's frame is the arena's: its ``(x + 2.5, −y + 2.5)`` flip of the OptiTrack ground plane
+  (Y-up, so the plane's (x, z) is left-handed seen from above) makes a right-handed frame, in
+  which the OptiTrack yaw about +Y is counter-clockwise, as its Kalman filter's
+  ``[cos θ, sin θ]`` needs. ``θ_des`` measures each part clockwise from +y and adds them: with
+  one part zero it is ``π − α``, the other part's direction ``α`` mirrored about the y axis, so
+  the robot drives along that part only when it points near an axis and not at all at 45°
+  (the speed is still ``w · h``: slower, never against ``w``).
 """
 
 from __future__ import annotations
@@ -33,7 +44,7 @@ from numpy.typing import ArrayLike
 
 from .params import HeadingMode, UnicycleGains
 
-__all__ = ["UnicycleCommand", "wrap_angle", "thesis_desired_angle", "unicycle_command"]
+__all__ = ["UnicycleCommand", "wrap_angle", "thesis_desired_angle", "dsp_heading_control", "unicycle_command"]
 
 
 class UnicycleCommand(NamedTuple):
@@ -54,6 +65,36 @@ def thesis_desired_angle(b: ArrayLike) -> float:
     if b2 == 0.0:
         return 0.0
     return math.pi / 2.0 - math.atan(b1 / b2)
+
+
+def dsp_heading_control(theta_control: float, dvi_dx: float, dvi_dy: float, ax: float, ay: float,
+                        theta_gain: float = -1.0) -> float:
+    """The thesis DSP's ``utheta_control`` (its listing, coverage task), line for line.
+
+    ``theta_control`` is the robot's Kalman heading (rad), ``(dvi_dx, dvi_dy)`` its ``∇v_i``,
+    ``(ax, ay)`` its ``a_i``; the result is the firmware's ``turn`` (positive clockwise).
+    """
+    # + 0.0 makes a -0.0 (numpy's -k * 0) the +0.0 a C sum of zeros gives: atan2(0, -0) would be pi.
+    dvi_dx, dvi_dy, ax, ay = dvi_dx + 0.0, dvi_dy + 0.0, ax + 0.0, ay + 0.0
+    theta_des_ap = math.pi / 2.0 - math.atan2(dvi_dy, dvi_dx)
+    theta_des_cov = math.pi / 2.0 - math.atan2(ay, ax)
+    theta_des = theta_des_ap + theta_des_cov
+    theta_control_temp = math.fmod(theta_control, 2 * math.pi)
+    theta_des_temp = math.fmod(theta_des, 2 * math.pi)
+    if theta_control_temp < -math.pi:
+        theta_control_temp += 2 * math.pi
+    if theta_control_temp > math.pi:
+        theta_control_temp -= 2 * math.pi
+    if theta_des_temp < -math.pi:
+        theta_des_temp += 2 * math.pi
+    if theta_des_temp > math.pi:
+        theta_des_temp -= 2 * math.pi
+    angle_diff1 = theta_des_temp - theta_control_temp
+    if angle_diff1 > math.pi:
+        angle_diff1 -= 2 * math.pi
+    if angle_diff1 < -math.pi:
+        angle_diff1 += 2 * math.pi
+    return theta_gain * angle_diff1
 
 
 def _vector(name: str, b: ArrayLike) -> tuple[float, float]:
@@ -82,6 +123,9 @@ def unicycle_command(
     w1 = -gains.k_hat * ap1 + gains.k_c * c1
     w2 = -gains.k_hat * ap2 + gains.k_c * c2
     speed = w1 * cos_t + w2 * sin_t
+    if gains.heading_mode is HeadingMode.THESIS_DSP:
+        # The DSP's turn is positive clockwise; the project's yaw rate counter-clockwise.
+        return UnicycleCommand(speed, -gains.k_omega * dsp_heading_control(theta_rad, ap1, ap2, c1, c2))
     if gains.heading_mode is HeadingMode.RESULTANT:
         phi = math.atan2(w2, w1) if (w1 != 0.0 or w2 != 0.0) else theta_rad
     else:

@@ -825,7 +825,9 @@ def _coverage_monitor(scn):
     return CoverageMonitor(coverage_grid(scn), scn.coverage.c_star, [r.id for r in scn.robots],
                            [SensingParams(r.sensing.peak, r.sensing.radius_m) for r in scn.robots],
                            {o.id: o.position_m for o in scn.obstacles}, float(p["r_m"]), float(p["R_m"]),
-                           float(p["R_hat_m"]), scn.coverage.satisfactory_error)
+                           float(p["R_hat_m"]), scn.coverage.satisfactory_error,
+                           error_area_m2=(scn.arena.size_m[0] * scn.arena.size_m[1]
+                                          if scn.coverage.error_normaliser == "arena" else None))
 
 
 def _progress(total_s, enabled):

@@ -264,6 +264,7 @@ class Coverage(_Frozen):
     cells: int = Field(160, ge=2, le=2000, description="Grid nodes per side over the arena (thesis 160; node spacing = arena width / cells).")
     c_star: PositiveFloat = Field(40.0, le=1e9, description="C*, the desired coverage level [coverage units] (thesis 40).")
     satisfactory_error: float = Field(0.001, gt=0, lt=1, description="Coverage error counted as 'satisfactory coverage' (thesis 0.001); metrics report when it was first reached.")
+    error_normaliser: Literal["grid", "arena"] = Field("grid", description="What the coverage error divides by, times C*^3: grid, the trapezoid area of the grid's nodes (an empty map is at e = 1); arena, the arena's area, as the thesis DSP code (C^3 size^2; its empty map is at e = 0.9875 on the thesis grid).")
     record_every_s: PositiveFloat = Field(2.0, le=3600, description="Sim time between heat-map images in the recording [s]; maps are quantised to 8 bits (grey PNG, 0 = empty, 255 = C*), so a 500 s run stays small.")
 
 
