@@ -6,6 +6,11 @@ satisfactory level, robot-robot and robot-obstacle distances, time spent inside 
 radius r and the detection radius R, and time with a pair beyond the proximity radius R-hat.
 These are the thesis's figures: the error has no preference map (phi = 1) and one set of levels
 is used for every pair, whatever per-pair overrides or phi the controllers were given.
+
+Beside them, what the obstacles allow: the nodes no robot can sense without going inside r of
+an obstacle (testbed.coverage.reachable), the error floor they make, and the error over the
+reachable nodes alone (phi = 1 on them, 0 elsewhere) with when it first fell below the
+satisfactory level.
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ import numpy as np
 from .grid import Grid
 from .maps import GlobalCoverage
 from .params import SensingParams
+from .reachable import error_floor, reachable_nodes
 
 
 class CoverageMonitor:
@@ -32,6 +38,13 @@ class CoverageMonitor:
         self.r, self.R, self.R_hat = r_m, R_m, R_hat_m
         self.satisfactory = satisfactory_error
         self.error_area_m2 = error_area_m2  # None: the grid's own area (e(0) = 1); see coverage_error
+        sensing_radius = max((p.radius_m for p in sensing), default=0.0)
+        self.reachable = (reachable_nodes(grid, self.obstacle_xy, r_m, sensing_radius) if sensing_radius > 0
+                          else np.ones(grid.shape, dtype=bool))
+        self.reachable_phi = self.reachable.astype(float)
+        self.error_floor = error_floor(grid, self.reachable, error_area_m2)
+        self.reachable_error = 1.0
+        self.t_satisfactory_reachable: float | None = None
         self.pairs = list(combinations(range(len(self.ids)), 2))
         self.t_satisfactory: float | None = None
         self.error = 1.0
@@ -53,6 +66,12 @@ class CoverageMonitor:
         self.error = self.global_map.error(area_m2=self.error_area_m2)
         if self.t_satisfactory is None and self.error < self.satisfactory:
             self.t_satisfactory = t_s
+        if self.error_floor == 0.0:
+            self.reachable_error = self.error if self.error_area_m2 is None else self.global_map.error()
+        elif self.reachable.any():
+            self.reachable_error = self.global_map.error(self.reachable_phi)
+        if self.t_satisfactory_reachable is None and self.reachable_error < self.satisfactory:
+            self.t_satisfactory_reachable = t_s
         d_pairs = np.array([np.hypot(*(xy[i] - xy[j])) for i, j in self.pairs])
         d_obst = (np.linalg.norm(xy[:, None, :] - self.obstacle_xy[None, :, :], axis=2)
                   if len(self.obstacle_ids) else np.zeros((len(self.ids), 0)))
@@ -90,5 +109,9 @@ class CoverageMonitor:
             "time_inside_r_s": self.time_inside_r,
             "time_inside_R_s": self.time_inside_R,
             "time_pair_beyond_R_hat_s": self.time_beyond_R_hat,
+            "reachable_fraction": float(np.sum(self.grid.weights_m2 * self.reachable) / np.sum(self.grid.weights_m2)),
+            "error_floor": self.error_floor,
+            "final_reachable_error": float(self.reachable_error),
+            "time_to_satisfactory_reachable_s": self.t_satisfactory_reachable,
             "levels_m": {"r": self.r, "R": self.R, "R_hat": self.R_hat},
         }

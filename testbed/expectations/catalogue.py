@@ -19,7 +19,8 @@ _AGENT = ("estimation_rms_position_m", "estimation_rms_yaw_rad", "mocap_packets_
           "yaw_rejections", "mocap_gate_rejections", "relocks", "mocap_unusable", "deadline_misses",
           "commands_received", "halts", "halted_at_end", "halt_reason_at_end", "process_events")
 _COVERAGE = ("final_coverage_error", "time_to_satisfactory_s", "satisfactory_error", "time_inside_r_s",
-             "time_inside_R_s", "time_pair_beyond_R_hat_s", "levels_m.r", "levels_m.R", "levels_m.R_hat")
+             "time_inside_R_s", "time_pair_beyond_R_hat_s", "reachable_fraction", "error_floor",
+             "final_reachable_error", "time_to_satisfactory_reachable_s", "levels_m.r", "levels_m.R", "levels_m.R_hat")
 _TRACKING = ("estimates", "tracks_rejected", "initial_error_m", "final_error_m", "rms_error_m",
              "rms_error_second_half_m", "max_error_second_half_m", "steady_state_sigma_m", "steady_state_sigma_m.0",
              "steady_state_sigma_m.1", "final_trace_m2", "mean_nees", "nees_below_chi2_95_fraction",
