@@ -327,6 +327,15 @@ def coverage_error(
     return float(np.sum(w * gap ** 3) / (c_star ** 3 * norm))
 
 
+def coverage_errors(values: NDArray[np.float64], c_star: float,
+                    weightings: list[tuple[NDArray[np.float64], float]]) -> list[float]:
+    """:func:`coverage_error` of one map under several weightings ``(w, norm)`` (``w`` the
+    trapezoid weights times φ, ``norm`` what the sum is divided by before ``C*³``), the cube shared
+    and nothing validated: for a monitor that checked its weightings once and calls this every tick."""
+    g3 = np.maximum(0.0, c_star - values) ** 3
+    return [float(np.sum(w * g3) / (c_star ** 3 * norm)) for w, norm in weightings]
+
+
 def coverage_gradient(
     values: NDArray[np.float64],
     fp: Footprint,

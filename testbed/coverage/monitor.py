@@ -21,7 +21,7 @@ from itertools import combinations
 import numpy as np
 
 from .grid import Grid
-from .maps import GlobalCoverage
+from .maps import GlobalCoverage, coverage_errors
 from .params import SensingParams
 from .reachable import error_floor, reachable_nodes
 
@@ -41,8 +41,12 @@ class CoverageMonitor:
         sensing_radius = max((p.radius_m for p in sensing), default=0.0)
         self.reachable = (reachable_nodes(grid, self.obstacle_xy, r_m, sensing_radius) if sensing_radius > 0
                           else np.ones(grid.shape, dtype=bool))
-        self.reachable_phi = self.reachable.astype(float)
         self.error_floor = error_floor(grid, self.reachable, error_area_m2)
+        w = grid.weights_m2
+        self._weightings = [(w, float(w.sum()) if error_area_m2 is None else float(error_area_m2))]
+        if self.error_floor > 0.0 and self.reachable.any():  # else the reachable error is the error (phi = 1)
+            w_reach = w * self.reachable
+            self._weightings.append((w_reach, float(w_reach.sum())))
         self.reachable_error = 1.0
         self.t_satisfactory_reachable: float | None = None
         self.pairs = list(combinations(range(len(self.ids)), 2))
@@ -63,13 +67,16 @@ class CoverageMonitor:
     def add(self, t_s: float, xy: np.ndarray, dt_s: float) -> tuple[float, np.ndarray, np.ndarray]:
         """Advance to time t_s with robot positions xy (N, 2); returns (error, pair distances, obstacle distances)."""
         self.global_map.advance({rid: xy[i] for i, rid in enumerate(self.ids)}, dt_s)
-        self.error = self.global_map.error(area_m2=self.error_area_m2)
+        errors = coverage_errors(self.global_map.map.values, self.global_map.map.c_star, self._weightings)
+        self.error = errors[0]
         if self.t_satisfactory is None and self.error < self.satisfactory:
             self.t_satisfactory = t_s
-        if self.error_floor == 0.0:
-            self.reachable_error = self.error if self.error_area_m2 is None else self.global_map.error()
-        elif self.reachable.any():
-            self.reachable_error = self.global_map.error(self.reachable_phi)
+        if len(errors) > 1:
+            self.reachable_error = errors[1]
+        elif self.error_area_m2 is None or not self.reachable.any():
+            self.reachable_error = self.error
+        else:  # no floor but another normaliser: the reachable error is the grid-normalised one
+            self.reachable_error = self.error * self.error_area_m2 / self._weightings[0][0].sum()
         if self.t_satisfactory_reachable is None and self.reachable_error < self.satisfactory:
             self.t_satisfactory_reachable = t_s
         d_pairs = np.array([np.hypot(*(xy[i] - xy[j])) for i, j in self.pairs])
