@@ -81,3 +81,18 @@ def test_preference_map_from_regions():
     assert cmd.v_mps > 0  # facing -x, towards the preferred half
     with pytest.raises(ValueError, match="not all 0"):
         make_ids(preference={"default": 0.0})
+
+
+def test_thesis_dsp_options_reach_the_controller():
+    from testbed.coverage.params import HeadingMode, MapSharing
+    c = make(heading="thesis_dsp", map_sharing="dsp_chain")
+    assert c.core.params.gains.heading_mode is HeadingMode.THESIS_DSP
+    assert c.core.params.map_sharing is MapSharing.DSP_CHAIN
+    assert make().core.params.map_sharing is MapSharing.BEFORE_GRADIENT
+    # Chain sharing also merges this robot's map into its copy of the peer's (both ways).
+    for k in range(20):
+        c.compute(k * 0.01, Pose(1.0, 1.0, 0.0), {1: Pose(2.0, 1.0, 0.0)})
+    own_cell = (int(round(1.0 / Grid().spacing_m)), int(round(1.0 / Grid().spacing_m)))
+    assert c.peer_maps[1].values[own_cell] > 0
+    with pytest.raises(ValueError, match="map_sharing"):
+        make(map_sharing="gossip")
