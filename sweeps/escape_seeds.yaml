@@ -16,7 +16,9 @@ set:
 seeds: {start: 1, count: 10}
 metrics:
   - coverage.final_coverage_error
-  - coverage.time_to_satisfactory_s
+  - coverage.final_reachable_error          # over the nodes a robot can sense (testbed.coverage.reachable)
+  - coverage.time_to_satisfactory_reachable_s
+  - coverage.error_floor
   - coverage.time_inside_r_s
   - coverage.time_pair_beyond_R_hat_s
   - robots.*.min_distance_to_robot_m
