@@ -31,7 +31,10 @@ The reference heading ``φ``:
   ``[cos θ, sin θ]`` needs. ``θ_des`` measures each part clockwise from +y and adds them: with
   one part zero it is ``π − α``, the other part's direction ``α`` mirrored about the y axis, so
   the robot drives along that part only when it points near an axis and not at all at 45°
-  (the speed is still ``w · h``: slower, never against ``w``).
+  (the speed is still ``w · h``: slower, never against ``w``). No reading of the listing's frame
+  or turn sign changes that: the angle enters with coefficient −1, so the line steered along is
+  a mirror image of the gradient's. Run on the thesis's Experiment 4 it keeps the wide-sensing
+  robot in its corner (README, "The heading law"), which the thesis's result rules out.
 """
 
 from __future__ import annotations
