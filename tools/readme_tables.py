@@ -89,6 +89,8 @@ TABLES = {t.name: t for t in (
           _sweep_short("sweeps/mocap_latency.yaml", [1], 3.0), _sweep_md),  # 3 s: past the gyro calibration
     Table("tracking_seeds", "testbed sweep sweeps/tracking_seeds.yaml --out runs/sweeps/tracking_seeds",
           _sweep_short("sweeps/tracking_seeds.yaml", [0], 3.0), _sweep_md),
+    Table("heading_laws", "testbed sweep sweeps/heading_laws.yaml --out runs/sweeps/heading_laws",
+          _sweep_short("sweeps/heading_laws.yaml", [1], 3.0), _sweep_md),
     Table("tracking_closing", "python tools/reproduce_tracking.py --out runs/tracking_paper --skip-mc --skip-timing",
           _closing_short, _closing_md),
 )}

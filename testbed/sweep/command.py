@@ -192,7 +192,10 @@ def _write_outputs(out: Path, spec: SweepSpec, sweep_file: Path, table: list[Run
     summary = summarise(table, pts)
     names = list(dict.fromkeys(k for p in summary for k in p["metrics"]))
     shown = plot_summary(out / "summary.png", table, pts, names, Path(sweep_file).stem)
-    (out / "summary.md").write_text(markdown_table(summary, varied, names if spec.metrics else shown))
+    # Chosen metrics are columns in the sweep file's order even where no run has a number yet
+    # (time_to_satisfactory_s before any run got there): a table keeps its columns.
+    chosen = list(dict.fromkeys(k for r in table if r.status in MEASURED for k in r.metrics))
+    (out / "summary.md").write_text(markdown_table(summary, varied, chosen if spec.metrics else shown))
     (out / "summary.json").write_text(json.dumps({"sweep": str(sweep_file), "varied": varied,
                                                   "seeds": spec.seed_list(), "plotted": shown,
                                                   "points": summary}, indent=1, default=str))

@@ -15,7 +15,8 @@ from progress_helpers import wait_for
 
 ROOT = Path(__file__).resolve().parents[2]
 CALIBRATION = ROOT / "scenarios" / "calibration" / "drive_calibration.yaml"
-METRICS = ["robots.r0.distance_travelled_m", "robots.r0.peak_speed_mps"]
+# The second is never measured here (one robot: null): its column stays, empty, in the sweep's order.
+METRICS = ["robots.r0.distance_travelled_m", "robots.r0.min_distance_to_robot_m", "robots.r0.peak_speed_mps"]
 
 
 def _sweep_file(tmp_path, speeds):
@@ -84,6 +85,9 @@ def test_interrupt_resume_change_resume_loses_no_finished_run(tmp_path):
     assert (out / "summary.png").stat().st_size > 10_000
     table = (out / "summary.md").read_text().splitlines()
     assert len(table) == 2 + 2 and table[2].startswith("| [[10.0, 0.2, 0.0]] | 2/2 | ")
+    assert table[0].split(" | ")[2:] == ["`robots.r0.distance_travelled_m`", "`robots.r0.min_distance_to_robot_m`",
+                                          "`robots.r0.peak_speed_mps` |"]
+    assert all(row.split(" | ")[3] == "–" for row in table[2:])
 
     # Change one point: only its runs are redone (the hash of the resolved scenario, not the id).
     f = _sweep_file(tmp_path, [0.2, 0.25])
