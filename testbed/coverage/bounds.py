@@ -58,11 +58,12 @@ def best_lanes(grid: Grid, c_star: float, sensing: SensingParams, robots: int, e
     w[[0, -1]] = 0.5
     width, length = float(y[-1] - y[0]), float(grid.x_m[-1] - grid.x_m[0])
     best = None
+    fastest_first = sorted(speeds_mps, reverse=True)
     for s in spacings_m:
         n = int(math.ceil(width / s)) + 1
         lines = np.linspace(y[0], y[-1], n)
         per_speed = lane_dose(y[None, :] - lines[:, None], 1.0, sensing).sum(axis=0)  # the dose at v = 1
-        for v in sorted(speeds_mps, reverse=True):
+        for v in fastest_first:
             q = np.minimum(c_star, per_speed / v)
             e = float(np.sum(w * ((c_star - q) / c_star) ** 3) / np.sum(w))
             if e < error:

@@ -230,9 +230,9 @@ class CoverageMap:
         map is 25.6 kB, and 1/255 of C* is far below what a heat map shows."""
         return np.clip(np.rint(self.values * (255.0 / self.c_star)), 0, 255).astype(np.uint8)
 
-    def error(self, preference: ArrayLike | None = None, area_m2: float | None = None) -> float:
+    def error(self, preference: ArrayLike | None = None) -> float:
         """The normalised coverage error of this map, see :func:`coverage_error`."""
-        return coverage_error(self.values, self.grid, self.c_star, preference, area_m2)
+        return coverage_error(self.values, self.grid, self.c_star, preference)
 
     def gradient(self, fp: Footprint, preference: ArrayLike | None = None) -> NDArray[np.float64]:
         """The coverage gradient ``a_i`` (T 13) of the robot at ``fp`` on this map, ``(2,)``."""
@@ -264,9 +264,9 @@ class GlobalCoverage:
         for rid, trace in self.traces.items():
             self.map.add(trace.advance(positions_m[rid], dt_s))
 
-    def error(self, preference: ArrayLike | None = None, area_m2: float | None = None) -> float:
+    def error(self, preference: ArrayLike | None = None) -> float:
         """The normalised coverage error of the global map."""
-        return self.map.error(preference, area_m2)
+        return self.map.error(preference)
 
 
 def _preference(grid: Grid, preference: ArrayLike | None) -> NDArray[np.float64] | None:
@@ -323,8 +323,7 @@ def coverage_error(
         if not (math.isfinite(area_m2) and area_m2 > 0):
             raise ValueError(f"coverage_error: area_m2 must be finite and > 0, got {area_m2!r}")
         norm = float(area_m2)
-    gap = np.maximum(0.0, c_star - q)
-    return float(np.sum(w * gap ** 3) / (c_star ** 3 * norm))
+    return coverage_errors(q, c_star, [(w, norm)])[0]
 
 
 def coverage_errors(values: NDArray[np.float64], c_star: float,

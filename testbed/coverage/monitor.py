@@ -37,16 +37,20 @@ class CoverageMonitor:
         self.obstacle_xy = np.array([obstacles[k] for k in self.obstacle_ids], dtype=float).reshape(-1, 2)
         self.r, self.R, self.R_hat = r_m, R_m, R_hat_m
         self.satisfactory = satisfactory_error
-        self.error_area_m2 = error_area_m2  # None: the grid's own area (e(0) = 1); see coverage_error
         sensing_radius = max((p.radius_m for p in sensing), default=0.0)
         self.reachable = (reachable_nodes(grid, self.obstacle_xy, r_m, sensing_radius) if sensing_radius > 0
                           else np.ones(grid.shape, dtype=bool))
         self.error_floor = error_floor(grid, self.reachable, error_area_m2)
         w = grid.weights_m2
+        self.reachable_fraction = float(np.sum(w * self.reachable) / np.sum(w))
+        # Per tick: the error (phi = 1, the chosen normaliser) and the error over the reachable
+        # nodes (grid-normalised); the second is the first when every node is reachable.
         self._weightings = [(w, float(w.sum()) if error_area_m2 is None else float(error_area_m2))]
-        if self.error_floor > 0.0 and self.reachable.any():  # else the reachable error is the error (phi = 1)
+        self._reach_index = 0
+        if self.reachable.any() and (self.error_floor > 0.0 or error_area_m2 is not None):
             w_reach = w * self.reachable
             self._weightings.append((w_reach, float(w_reach.sum())))
+            self._reach_index = 1
         self.reachable_error = 1.0
         self.t_satisfactory_reachable: float | None = None
         self.pairs = list(combinations(range(len(self.ids)), 2))
@@ -71,12 +75,7 @@ class CoverageMonitor:
         self.error = errors[0]
         if self.t_satisfactory is None and self.error < self.satisfactory:
             self.t_satisfactory = t_s
-        if len(errors) > 1:
-            self.reachable_error = errors[1]
-        elif self.error_area_m2 is None or not self.reachable.any():
-            self.reachable_error = self.error
-        else:  # no floor but another normaliser: the reachable error is the grid-normalised one
-            self.reachable_error = self.error * self.error_area_m2 / self._weightings[0][0].sum()
+        self.reachable_error = errors[self._reach_index]
         if self.t_satisfactory_reachable is None and self.reachable_error < self.satisfactory:
             self.t_satisfactory_reachable = t_s
         d_pairs = np.array([np.hypot(*(xy[i] - xy[j])) for i, j in self.pairs])
@@ -116,7 +115,7 @@ class CoverageMonitor:
             "time_inside_r_s": self.time_inside_r,
             "time_inside_R_s": self.time_inside_R,
             "time_pair_beyond_R_hat_s": self.time_beyond_R_hat,
-            "reachable_fraction": float(np.sum(self.grid.weights_m2 * self.reachable) / np.sum(self.grid.weights_m2)),
+            "reachable_fraction": self.reachable_fraction,
             "error_floor": self.error_floor,
             "final_reachable_error": float(self.reachable_error),
             "time_to_satisfactory_reachable_s": self.t_satisfactory_reachable,

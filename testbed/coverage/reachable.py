@@ -19,7 +19,7 @@ from .grid import Grid
 __all__ = ["reachable_nodes", "error_floor"]
 
 _DIRECTIONS = 64
-_REACH = (0.0, 0.5, 0.9, 0.999)  # fractions of R_s at which candidate positions are tried
+_REACH = (0.5, 0.9, 0.999)  # fractions of R_s at which positions off the node are tried
 
 
 def reachable_nodes(grid: Grid, obstacles_m: ArrayLike, keep_out_m: float, sensing_radius_m: float) -> NDArray[np.bool_]:
@@ -50,7 +50,7 @@ def reachable_nodes(grid: Grid, obstacles_m: ArrayLike, keep_out_m: float, sensi
     ring = np.broadcast_to(np.stack([np.cos(angles), np.sin(angles)], 1), (len(pts), _DIRECTIONS, 2))
     dirs = np.concatenate([away[:, None, :], ring], axis=1)                   # (n, K, 2)
     hit = np.zeros(len(pts), dtype=bool)
-    for f in _REACH[1:]:
+    for f in _REACH:
         cand = pts[:, None, :] + f * sensing_radius_m * dirs
         d = np.hypot(cand[:, :, None, 0] - obs[None, None, :, 0], cand[:, :, None, 1] - obs[None, None, :, 1])
         hit |= np.all(d >= keep_out_m, axis=2).any(axis=1)

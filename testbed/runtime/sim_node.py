@@ -289,7 +289,7 @@ class _Run:
         try:
             sim = Simulator(scn, rng=np.random.default_rng(seeds(scn)["sim"]))
             from ..recording.recorder import Recorder
-            self.monitor = monitor = _coverage_monitor(scn)
+            self.monitor = monitor = coverage_monitor(scn)
             recorder = Recorder(self.out / "recording.rrd", scn, sim.world.geometry,
                                 recording_id=f"{scn.name}-seed{scn.seed}", coverage=monitor,
                                 viewer=self.viewer) if scn.outputs.recording else None
@@ -812,9 +812,10 @@ class _CoverageParticipant(Participant):
             write_summary(self.run.out / "summary.png", self.monitor, self.run.scn)
 
 
-def _coverage_monitor(scn):
+def coverage_monitor(scn):
     """The run's coverage monitor (None unless coverage is enabled). The r, R and R-hat levels
-    drawn and counted are those of the first coverage robot (thesis: the same for every pair)."""
+    drawn and counted are those of the first coverage robot (thesis: the same for every pair).
+    tools/coverage_bounds.py reads its error floor from here too."""
     if not scn.coverage.enabled:
         return None
     from ..control.coverage import DEFAULTS
