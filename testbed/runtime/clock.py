@@ -15,7 +15,8 @@ class DeadlineClock:
         self.period = float(period_s)
         self.t0 = time.monotonic()
         self.k = 0
-        self.late = 0  # deadlines already past when we got to them
+        self.late = 0  # deadlines reached more than a period late: the next one was already due
+        self.max_lag = 0.0  # the latest we got to a deadline [s]: how long the OS kept us off the CPU
 
     def wait_next(self) -> float:
         """Sleep until the next deadline; return how late we are past it [s] (0 if on time)."""
@@ -25,5 +26,14 @@ class DeadlineClock:
         if now < target:
             time.sleep(target - now)
             return 0.0
-        self.late += 1
+        if now - target > self.period:
+            self.late += 1
+        self.max_lag = max(self.max_lag, now - target)
         return now - target
+
+    def report(self) -> dict:
+        """The schedule kept so far: deadlines met or late, the worst lag, and how far behind it
+        we are now (a stream that lags here was starved of CPU, it did not drift)."""
+        now = time.monotonic()
+        return {"period_s": self.period, "deadlines": self.k, "late": self.late, "max_lag_s": self.max_lag,
+                "behind_now": max(0, int((now - self.t0) / self.period) - self.k)}

@@ -38,20 +38,30 @@ def main(argv: list[str]) -> int:
         try:
             if info.natnet:
                 natnet = mocap.natnet = natnet_server(scn, mocap.system, info.natnet)
-            return _loop(scn, mocap, ep, natnet)
+            return _loop(scn, mocap, ep, natnet, run_dir)
         finally:
             if natnet is not None:
                 natnet.close()
                 (run_dir / "natnet.counters.json").write_text(json.dumps(natnet.counters))
 
 
-def _loop(scn, mocap: MocapService, ep, natnet) -> int:
+def _loop(scn, mocap: MocapService, ep, natnet, run_dir: Path) -> int:
+    """Serve until SHUTDOWN or silence; realtime: the schedule kept (RUN_DIR/mocap.schedule.json,
+    in metrics.json as mocap_schedule) however the loop ends."""
+    gc.freeze()  # start-up objects live for the whole run: keep the cyclic GC off them
+    try:
+        return _serve(scn, mocap, ep, natnet)
+    finally:
+        if mocap.clock is not None:
+            (run_dir / "mocap.schedule.json").write_text(json.dumps(mocap.clock.report()))
+
+
+def _serve(scn, mocap: MocapService, ep, natnet) -> int:
     # Before START the simulator may be waiting for external agents: silence is expected that long.
     silent_s, handshake_s = scn.runtime.sim_silent_s, handshake_wait_s(scn)
-    gc.freeze()  # start-up objects live for the whole run: keep the cyclic GC off them
     last_heard, next_hello = time.monotonic(), 0.0
-    clock = None
     while True:
+        clock = mocap.clock
         now = time.monotonic()
         if not mocap.started and now >= next_hello:
             ep.send(mocap.hello(), mocap.sim)
@@ -68,8 +78,8 @@ def _loop(scn, mocap: MocapService, ep, natnet) -> int:
             if rc is not None:
                 print(mocap.summary, flush=True)
                 return rc
-            if mocap.realtime and mocap.started and clock is None:
-                clock = DeadlineClock(1.0 / scn.physics.control_hz)
+            if mocap.realtime and mocap.started and mocap.clock is None:
+                clock = mocap.clock = DeadlineClock(1.0 / scn.physics.control_hz)
         if clock is not None and time.monotonic() >= clock.t0 + (clock.k + 1) * clock.period:
             clock.wait_next()
             if mocap.latest is not None:

@@ -39,6 +39,7 @@ class MocapService:
         self.realtime = scn.runtime.clock == "realtime"
         self.started = False
         self.latest: np.ndarray | None = None  # the newest TRUTH's poses
+        self.clock = None  # realtime: the process's DeadlineClock, from START
         self.summary = ""
 
     def hello(self) -> HelloMsg:

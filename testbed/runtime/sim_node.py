@@ -27,6 +27,7 @@ and the recording and metrics.json are written.
 from __future__ import annotations
 
 import gc
+import json
 import os
 import secrets
 import subprocess
@@ -563,6 +564,8 @@ class _Run:
             # Every process's: the children wrote theirs when they ended (before this).
             "datagram_counters": {"sim": self.ep.counters, "recorder": self.rec_ep.counters, **read_counters(self.out)},
             "final_poses": {r.id: [float(v) for v in sim.poses()[i]] for i, r in enumerate(scn.robots)},
+            # realtime: the mocap's own deadline loop (testbed.runtime.clock); null in lockstep
+            "mocap_schedule": _read_json(self.out / "mocap.schedule.json"),
         }
 
     def agent_figures(self, summary: dict, sim_t: float) -> None:
@@ -595,6 +598,13 @@ class _Run:
                 "halt_reason_at_end": tel.halt_reason.name.lower() if tel else None,
                 "process_events": r.events,
             }
+
+
+def _read_json(path: Path) -> dict | None:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None  # not written (lockstep, or a child killed first)
 
 
 class _FullStackClock:

@@ -202,44 +202,76 @@ def test_a_signing_outside_agent_drives_its_robot_and_forgeries_from_its_own_add
     assert m["robots"]["r0"]["agent"]["commands_received"] == commands == 800
 
 
+_SO_TIMESTAMPNS = 35  # Linux: the kernel stamps each datagram as it arrives (struct timespec)
+
+
+def _stamped_receiver(sock: socket.socket):
+    """recv(): (datagram, arrival time [s]), the kernel's stamp where the OS gives one: a test
+    process kept off the CPU on a busy machine reads late, but its stamps stay true."""
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, _SO_TIMESTAMPNS, 1)
+    except OSError:
+        return lambda: (sock.recv(65536), time.time())
+
+    def recv():
+        data, anc, _, _ = sock.recvmsg(65536, socket.CMSG_SPACE(16))
+        for level, kind, raw in anc:
+            if level == socket.SOL_SOCKET and kind == _SO_TIMESTAMPNS:
+                sec, nsec = struct.unpack("qq", raw[:16])
+                return data, sec + nsec * 1e-9
+        return data, time.time()
+    return recv
+
+
 def test_realtime_mocap_stream_is_100hz_and_accurate(launch, tmp_path):
     listener = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     listener.bind(("127.0.0.1", 0))
     listener.settimeout(0.5)
+    recv = _stamped_receiver(listener)
     port = listener.getsockname()[1]
     idle = [f"--set=robots.{r}.agent.controller=idle" for r in ("r0", "r1", "r2")]
     idle += [f"--set=robots.{r}.agent.params={{}}" for r in ("r0", "r1", "r2")]
     proc, out = launch(SCENARIOS / "realtime.yaml", "--duration", "8", f"--set=mocap.extra_destinations=['127.0.0.1:{port}']", *idle)
     arrivals, frames, poses = [], [], []
+
+    def take(data, t):
+        entries, frame, receiver = decode_thesis_packet(data)
+        if receiver == 0:
+            arrivals.append(t)
+            frames.append(frame)
+            poses.append(entries)
     try:
         deadline = time.time() + 90
         while time.time() < deadline and proc.poll() is None:
             try:
-                data, _ = listener.recvfrom(65536)
+                take(*recv())
             except socket.timeout:
                 continue
-            entries, frame, receiver = decode_thesis_packet(data)
-            if receiver == 0:
-                arrivals.append(time.monotonic())
-                frames.append(frame)
-                poses.append(entries)
+        listener.setblocking(False)  # what the kernel still holds for us after the run ended
+        while True:
+            try:
+                take(*recv())
+            except BlockingIOError:
+                break
     finally:
         listener.close()
     proc.communicate(timeout=60)
     assert proc.returncode == 0
+    m = json.loads((out / "metrics.json").read_text())
+    schedule = m["mocap_schedule"]
     arrivals = np.array(arrivals)
     assert len(arrivals) > 500
-    # Skip the first second (processes warming up), then measure the rate on wall time: the
-    # median slope of arrival time against packet count (Theil-Sen), so a few packets held up by a
-    # busy machine at either end of the window do not pass for a faster or slower stream.
+    assert schedule["deadlines"] >= len(arrivals) and schedule["period_s"] == 0.01
+    # Skip the first second (processes warming up), then measure the rate on the arrival stamps:
+    # the median slope of arrival time against packet count (Theil-Sen), so a few packets held up
+    # by a busy machine at either end of the window do not pass for a faster or slower stream.
     keep = arrivals > arrivals[0] + 1.0
     a, f = arrivals[keep], np.array(frames)[keep]
     from scipy.stats import theilslopes
     rate = 1.0 / theilslopes(a, np.arange(len(a)))[0]
-    assert abs(rate - 100.0) / 100.0 < 0.01, f"mocap rate {rate:.2f} Hz"
+    assert abs(rate - 100.0) / 100.0 < 0.01, f"mocap rate {rate:.2f} Hz; the mocap's own schedule: {schedule}"
     assert np.all(np.diff(f) == 1), "frame counter must count up by one per frame"
     # Accuracy against the truth: the robots stand still, their true poses are in metrics.json.
-    m = json.loads((out / "metrics.json").read_text())
     assert m["clock"] == "realtime"
     for k, rid in enumerate(("r0", "r1", "r2")):
         tx, ty, tyaw = m["final_poses"][rid]

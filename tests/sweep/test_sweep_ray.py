@@ -5,6 +5,7 @@ driver (or written in place with --shared)."""
 import csv
 import importlib.util
 import os
+import secrets
 import signal
 import socket
 import subprocess
@@ -32,9 +33,12 @@ def _free_port():
 
 
 @pytest.fixture
-def ray_cluster():
+def ray_cluster(monkeypatch):
     """A one-node Ray cluster of 2 CPUs, its own temp dir and ports (two suites at once must not
-    meet), stopped by SIGTERM to `ray start --block`, which takes its processes down with it."""
+    meet), stopped by SIGTERM to `ray start --block`, which takes its processes down with it.
+    Its own token too: Ray from 2.5x refuses to start a head without one (token authentication
+    on by default), and an older Ray ignores it; the sweeps started by the test inherit it."""
+    monkeypatch.setenv("RAY_AUTH_TOKEN", secrets.token_hex(32))
     ray_bin = Path(sys.executable).with_name("ray")
     tmp = tempfile.mkdtemp(prefix="ray")  # short: Ray's socket paths have a length limit
     port = _free_port()
