@@ -42,7 +42,9 @@ class Table:
     render: Callable[[Path], str]             # Markdown from the full command's output folder
 
 
-def _sweep_short(sweep: str, seeds: list[int], duration_s: float) -> Callable[[Path], str]:
+def _sweep_short(sweep: str, seeds: list[int], duration_s: float, scenarios: list[str] | None = None) -> Callable[[Path], str]:
+    """The sweep on `seeds` for `duration_s` of sim time, in-process; `scenarios` (names) keeps
+    those of a multi-scenario sweep."""
     def run(work: Path) -> str:
         spec = yaml.safe_load((ROOT / sweep).read_text())
         base = (ROOT / sweep).parent
@@ -50,6 +52,8 @@ def _sweep_short(sweep: str, seeds: list[int], duration_s: float) -> Callable[[P
             if key in spec:
                 spec[key] = str((base / spec[key]).resolve()) if isinstance(spec[key], str) else \
                     [str((base / s).resolve()) for s in spec[key]]
+        if scenarios is not None:
+            spec["scenarios"] = [s for s in spec["scenarios"] if Path(s).stem in scenarios]
         spec["seeds"] = seeds
         spec["set"] = {**spec.get("set", {}), "duration_s": duration_s, "runtime.transport": "inprocess"}
         spec["recording"] = False
@@ -90,7 +94,8 @@ TABLES = {t.name: t for t in (
     Table("tracking_seeds", "testbed sweep sweeps/tracking_seeds.yaml --out runs/sweeps/tracking_seeds",
           _sweep_short("sweeps/tracking_seeds.yaml", [0], 3.0), _sweep_md),
     Table("heading_laws", "testbed sweep sweeps/heading_laws.yaml --out runs/sweeps/heading_laws",
-          _sweep_short("sweeps/heading_laws.yaml", [1], 3.0), _sweep_md),
+          # exp1-3 are alike for the first seconds (the gyro calibration): exp1 stands for them
+          _sweep_short("sweeps/heading_laws.yaml", [1], 3.0, ["exp1", "exp4"]), _sweep_md),
     Table("tracking_closing", "python tools/reproduce_tracking.py --out runs/tracking_paper --skip-mc --skip-timing",
           _closing_short, _closing_md),
 )}

@@ -68,6 +68,11 @@ def metric_paths(scn) -> set[str]:
             paths |= {f"{at}.other", f"{at}.t_s"} if there else {at}
     if scn.distributed:
         paths |= {"clock", "transport", "process_events", "stale_commands_dropped", "startup_s"}
+        if scn.runtime.clock == "realtime":
+            from ..runtime.clock import REPORT_KEYS
+            paths |= {f"mocap_schedule.{k}" for k in REPORT_KEYS}
+        else:
+            paths.add("mocap_schedule")  # null: lockstep frames follow the simulator's ticks
         processes = ["sim", "recorder", "mocap", *(f"agent-{r.id}" for r in scn.robots if r.drive == "agent")]
         paths |= {f"datagram_counters.{p}.{k}" for p in processes for k in COUNTER_KINDS}
         if scn.mocap.natnet.enabled:

@@ -10,18 +10,22 @@ import numpy as np
 
 
 def write_summary(path: Path, monitor, scn) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    # A Figure of its own rather than pyplot: no backend machinery to import, no global state.
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Circle, Rectangle
 
     t = np.array(monitor.series_t)
     xy = np.array(monitor.series_xy)
-    fig, ax = plt.subplots(1, 5, figsize=(25, 5), constrained_layout=True)
+    # Fixed margins, not constrained_layout: laying out 5 panels by their text extents cost more
+    # than the rest of a short run.
+    fig = Figure(figsize=(25, 5))
+    ax = fig.subplots(1, 5)
+    fig.subplots_adjust(left=0.035, right=0.985, bottom=0.12, top=0.86, wspace=0.22)
     w, h = scn.arena.size_m
     a = ax[0]
-    a.add_patch(plt.Rectangle((0, 0), w, h, fill=False, color="0.6"))
+    a.add_patch(Rectangle((0, 0), w, h, fill=False, color="0.6"))
     for o in scn.obstacles:
-        a.add_patch(plt.Circle(o.position_m, o.radius_m, color="0.4"))
+        a.add_patch(Circle(o.position_m, o.radius_m, color="0.4"))
     for i, rid in enumerate(monitor.ids):
         if len(xy):
             line, = a.plot(xy[:, i, 0], xy[:, i, 1], lw=1, label=rid)
@@ -61,4 +65,3 @@ def write_summary(path: Path, monitor, scn) -> None:
     fig.colorbar(im, ax=a, shrink=0.8); a.set_title(f"Coverage at t = {t[-1] if len(t) else 0:.0f} s")
     fig.suptitle(f"{scn.name}: final error {monitor.error:.4f}")
     fig.savefig(path, dpi=80)
-    plt.close(fig)

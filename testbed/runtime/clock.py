@@ -10,6 +10,10 @@ from __future__ import annotations
 import time
 
 
+# What report() holds: metrics.json's mocap_schedule in a realtime run.
+REPORT_KEYS = ("period_s", "deadlines", "late", "max_lag_s", "behind_now")
+
+
 class DeadlineClock:
     def __init__(self, period_s: float):
         self.period = float(period_s)
