@@ -252,8 +252,9 @@ class GlobalCoverage:
         self.map = CoverageMap(grid, c_star)
         self.traces = {rid: SensingTrace(grid, params) for rid, params in dict(sensing).items()}
 
-    def advance(self, positions_m: Mapping[Hashable, ArrayLike], dt_s: float) -> None:
-        """Every robot moves to its ``(x, y)`` in ``positions_m`` (all ids, metres) after ``dt_s``."""
+    def advance(self, positions_m: Mapping[Hashable, ArrayLike], dt_s: float) -> list[Window]:
+        """Every robot moves to its ``(x, y)`` in ``positions_m`` (all ids, metres) after ``dt_s``;
+        returns the windows of the map that changed."""
         missing = set(self.traces) - set(positions_m)
         extra = set(positions_m) - set(self.traces)
         if missing or extra:
@@ -261,8 +262,14 @@ class GlobalCoverage:
                 f"GlobalCoverage.advance: positions must name exactly the robots {sorted(map(str, self.traces))}; "
                 f"missing {sorted(map(str, missing))}, unknown {sorted(map(str, extra))}"
             )
+        changed = []
         for rid, trace in self.traces.items():
-            self.map.add(trace.advance(positions_m[rid], dt_s))
+            inc = trace.advance(positions_m[rid], dt_s)
+            self.map.add(inc)
+            changed.append(inc.current.window)
+            if inc.previous is not None:
+                changed.append(inc.previous.window)
+        return changed
 
     def error(self, preference: ArrayLike | None = None) -> float:
         """The normalised coverage error of the global map."""
@@ -333,6 +340,38 @@ def coverage_errors(values: NDArray[np.float64], c_star: float,
     and nothing validated: for a monitor that checked its weightings once and calls this every tick."""
     g3 = np.maximum(0.0, c_star - values) ** 3
     return [float(np.sum(w * g3) / (c_star ** 3 * norm)) for w, norm in weightings]
+
+
+class WindowedErrors:
+    """:func:`coverage_errors` of a map that changes in windows, kept up to date per window: the
+    weighted cubes are held per node and recomputed only where the map changed, so each error
+    costs one sum; the same element-wise operations and the same sum as ``coverage_errors``, so
+    the same bits.
+
+    Args:
+        values: the map ``Q`` as it is now (``(n_rows, n_cols)``).
+        c_star: ``C* > 0``.
+        weightings: as for :func:`coverage_errors`.
+    """
+
+    def __init__(self, values: NDArray[np.float64], c_star: float, weightings: list[tuple[NDArray[np.float64], float]]):
+        self.c_star = float(c_star)
+        self.weightings = weightings
+        g3 = np.maximum(0.0, self.c_star - values) ** 3
+        self.terms = [w * g3 for w, _ in weightings]
+
+    def update(self, values: NDArray[np.float64], windows: list[Window]) -> None:
+        """The map changed only inside ``windows``: recompute the terms there."""
+        for win in windows:
+            if win.empty:
+                continue
+            idx = win.index
+            g3 = np.maximum(0.0, self.c_star - values[idx]) ** 3
+            for t, (w, _) in zip(self.terms, self.weightings):
+                t[idx] = w[idx] * g3
+
+    def errors(self) -> list[float]:
+        return [float(np.sum(t) / (self.c_star ** 3 * norm)) for t, (_, norm) in zip(self.terms, self.weightings)]
 
 
 def coverage_gradient(

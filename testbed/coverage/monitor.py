@@ -21,7 +21,7 @@ from itertools import combinations
 import numpy as np
 
 from .grid import Grid
-from .maps import GlobalCoverage, coverage_errors
+from .maps import GlobalCoverage, WindowedErrors
 from .params import SensingParams
 from .reachable import error_floor, reachable_nodes
 
@@ -52,6 +52,7 @@ class CoverageMonitor:
             self._weightings.append((w_reach, float(w_reach.sum())))
             self._reach_index = 1
         self.reachable_error = 1.0
+        self._errors = WindowedErrors(self.global_map.map.values, c_star, self._weightings)
         self.t_satisfactory_reachable: float | None = None
         self.pairs = list(combinations(range(len(self.ids)), 2))
         self.t_satisfactory: float | None = None
@@ -70,8 +71,9 @@ class CoverageMonitor:
 
     def add(self, t_s: float, xy: np.ndarray, dt_s: float) -> tuple[float, np.ndarray, np.ndarray]:
         """Advance to time t_s with robot positions xy (N, 2); returns (error, pair distances, obstacle distances)."""
-        self.global_map.advance({rid: xy[i] for i, rid in enumerate(self.ids)}, dt_s)
-        errors = coverage_errors(self.global_map.map.values, self.global_map.map.c_star, self._weightings)
+        changed = self.global_map.advance({rid: xy[i] for i, rid in enumerate(self.ids)}, dt_s)
+        self._errors.update(self.global_map.map.values, changed)
+        errors = self._errors.errors()
         self.error = errors[0]
         if self.t_satisfactory is None and self.error < self.satisfactory:
             self.t_satisfactory = t_s

@@ -239,3 +239,21 @@ def test_coverage_gradient_points_to_the_uncovered_side():
 def test_bad_arguments(call, message):
     with pytest.raises(ValueError, match=message):
         call()
+
+
+def test_windowed_errors_are_the_full_sums_to_the_bit():
+    # The monitor's per-tick error, kept per window, against the whole-map formula: equal, not close.
+    from testbed.coverage.maps import WindowedErrors, coverage_errors
+    rng = np.random.default_rng(3)
+    w = THESIS_GRID.weights_m2
+    reach = rng.random(THESIS_GRID.shape) > 0.2
+    weightings = [(w, float(w.sum())), (w * reach, float((w * reach).sum())), (w, 25.0)]
+    sensing = {k: SensingParams(radius_m=0.25 + 0.25 * k) for k in range(3)}
+    glob = GlobalCoverage(THESIS_GRID, C_STAR, sensing)
+    kept = WindowedErrors(glob.map.values, C_STAR, weightings)
+    pos = {k: rng.uniform(-0.3, 5.3, 2) for k in sensing}  # some footprints partly or wholly off the grid
+    for _ in range(300):
+        pos = {k: p + rng.normal(0, 0.05, 2) for k, p in pos.items()}
+        kept.update(glob.map.values, glob.advance(pos, 0.5))
+        assert kept.errors() == coverage_errors(glob.map.values, C_STAR, weightings)
+    assert 0.0 < kept.errors()[0] < 1.0
