@@ -99,6 +99,12 @@ class CoverageMonitor:
         self._n += 1
         return self.error, d_pairs, d_obst
 
+    def load_map(self, values: np.ndarray) -> None:
+        """Start from coverage ``values`` (``(n_rows, n_cols)``): the map is written through
+        here, not in place, because the error is kept per changed window."""
+        self.global_map.map.values[...] = values
+        self._errors = WindowedErrors(self.global_map.map.values, self.global_map.map.c_star, self._weightings)
+
     def heat_u8(self) -> np.ndarray:
         """The global map quantised to 8 bits (0 = empty, 255 = C*), rows along y (row 0 at y = 0)."""
         return self.global_map.map.levels_u8()

@@ -67,7 +67,7 @@ def test_monitor_reports_floor_and_reachable_error():
     # the reachable error leaves out the hidden nodes, so it is below the whole domain's
     reach = mon.reachable
     q = np.where(reach, 20.0, 0.0)
-    mon.global_map.map.values[...] = q
+    mon.load_map(q)
     mon.add(0.1, np.array([[1.0, 1.0]]), 0.0)
     s = mon.summary()
     assert s["final_reachable_error"] == pytest.approx(0.125)           # (1/2)^3 on every reachable node
@@ -79,7 +79,7 @@ def test_with_the_arena_normaliser_the_reachable_error_stays_grid_normalised():
     grid = Grid(40, 40, 0.125)
     mon = CoverageMonitor(grid, 40.0, ["a"], [SensingParams(12.0, 0.25)], {}, 0.5, 1.0, 3.0, 0.001,
                           error_area_m2=25.0)
-    mon.global_map.map.values[...] = 20.0
+    mon.load_map(np.full(grid.shape, 20.0))
     e, _, _ = mon.add(0.0, np.array([[1.0, 1.0]]), 0.0)
     s = mon.summary()
     assert s["error_floor"] == 0.0 and s["final_reachable_error"] == pytest.approx(0.125)
