@@ -93,6 +93,8 @@ TABLES = {t.name: t for t in (
           _sweep_short("sweeps/mocap_latency.yaml", [1], 3.0), _sweep_md),  # 3 s: past the gyro calibration
     Table("tracking_seeds", "testbed sweep sweeps/tracking_seeds.yaml --out runs/sweeps/tracking_seeds",
           _sweep_short("sweeps/tracking_seeds.yaml", [0], 3.0), _sweep_md),
+    Table("thesis_seeds", "testbed sweep sweeps/thesis_seeds.yaml --out runs/sweeps/thesis_seeds",
+          _sweep_short("sweeps/thesis_seeds.yaml", [1], 3.0), _sweep_md),
     Table("heading_laws", "testbed sweep sweeps/heading_laws.yaml --out runs/sweeps/heading_laws",
           # exp1-3 are alike for the first seconds (the gyro calibration): exp1 stands for them
           _sweep_short("sweeps/heading_laws.yaml", [1], 3.0, ["exp1", "exp4"]), _sweep_md),
