@@ -338,8 +338,7 @@ def coverage_errors(values: NDArray[np.float64], c_star: float,
     """:func:`coverage_error` of one map under several weightings ``(w, norm)`` (``w`` the
     trapezoid weights times φ, ``norm`` what the sum is divided by before ``C*³``), the cube shared
     and nothing validated: for a monitor that checked its weightings once and calls this every tick."""
-    g3 = np.maximum(0.0, c_star - values) ** 3
-    return [float(np.sum(w * g3) / (c_star ** 3 * norm)) for w, norm in weightings]
+    return WindowedErrors(values, c_star, weightings).errors()
 
 
 class WindowedErrors:
@@ -357,8 +356,11 @@ class WindowedErrors:
     def __init__(self, values: NDArray[np.float64], c_star: float, weightings: list[tuple[NDArray[np.float64], float]]):
         self.c_star = float(c_star)
         self.weightings = weightings
-        g3 = np.maximum(0.0, self.c_star - values) ** 3
+        g3 = self._gap_cubed(values)
         self.terms = [w * g3 for w, _ in weightings]
+
+    def _gap_cubed(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.maximum(0.0, self.c_star - q) ** 3
 
     def update(self, values: NDArray[np.float64], windows: list[Window]) -> None:
         """The map changed only inside ``windows``: recompute the terms there."""
@@ -366,7 +368,7 @@ class WindowedErrors:
             if win.empty:
                 continue
             idx = win.index
-            g3 = np.maximum(0.0, self.c_star - values[idx]) ** 3
+            g3 = self._gap_cubed(values[idx])
             for t, (w, _) in zip(self.terms, self.weightings):
                 t[idx] = w[idx] * g3
 

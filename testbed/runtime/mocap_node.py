@@ -20,7 +20,7 @@ from ..transport.endpoints import read_run_info
 from ..transport.udp import Endpoint
 from .clock import DeadlineClock
 from .config import handshake_wait_s, natnet_server
-from .counters import reporting_counters
+from .counters import reporting_counters, write_schedule
 from .mocap_service import MocapService, mocap_endpoint
 from .run_signing import child_signing
 
@@ -38,27 +38,19 @@ def main(argv: list[str]) -> int:
         try:
             if info.natnet:
                 natnet = mocap.natnet = natnet_server(scn, mocap.system, info.natnet)
-            return _loop(scn, mocap, ep, natnet, run_dir)
+            return _loop(scn, mocap, ep, natnet)
         finally:
+            if mocap.clock is not None:  # realtime: however the loop ended
+                write_schedule(run_dir, mocap.clock.report())
             if natnet is not None:
                 natnet.close()
                 (run_dir / "natnet.counters.json").write_text(json.dumps(natnet.counters))
 
 
-def _loop(scn, mocap: MocapService, ep, natnet, run_dir: Path) -> int:
-    """Serve until SHUTDOWN or silence; realtime: the schedule kept (RUN_DIR/mocap.schedule.json,
-    in metrics.json as mocap_schedule) however the loop ends."""
-    gc.freeze()  # start-up objects live for the whole run: keep the cyclic GC off them
-    try:
-        return _serve(scn, mocap, ep, natnet)
-    finally:
-        if mocap.clock is not None:
-            (run_dir / "mocap.schedule.json").write_text(json.dumps(mocap.clock.report()))
-
-
-def _serve(scn, mocap: MocapService, ep, natnet) -> int:
+def _loop(scn, mocap: MocapService, ep, natnet) -> int:
     # Before START the simulator may be waiting for external agents: silence is expected that long.
     silent_s, handshake_s = scn.runtime.sim_silent_s, handshake_wait_s(scn)
+    gc.freeze()  # start-up objects live for the whole run: keep the cyclic GC off them
     last_heard, next_hello = time.monotonic(), 0.0
     while True:
         clock = mocap.clock

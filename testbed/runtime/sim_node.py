@@ -27,7 +27,6 @@ and the recording and metrics.json are written.
 from __future__ import annotations
 
 import gc
-import json
 import os
 import secrets
 import subprocess
@@ -58,7 +57,7 @@ from ..transport.udp import Endpoint
 from .clock import DeadlineClock
 from .config import mocap_transform, seeds, spawn_window, spawned_wait_s
 from .run_signing import CHILD_ENV, run_key, signing_doc
-from .counters import read_counters
+from .counters import read_counters, read_schedule
 from .ports import resolve
 
 
@@ -565,7 +564,7 @@ class _Run:
             "datagram_counters": {"sim": self.ep.counters, "recorder": self.rec_ep.counters, **read_counters(self.out)},
             "final_poses": {r.id: [float(v) for v in sim.poses()[i]] for i, r in enumerate(scn.robots)},
             # realtime: the mocap's own deadline loop (testbed.runtime.clock); null in lockstep
-            "mocap_schedule": _read_json(self.out / "mocap.schedule.json"),
+            "mocap_schedule": read_schedule(self.out),
         }
 
     def agent_figures(self, summary: dict, sim_t: float) -> None:
@@ -598,13 +597,6 @@ class _Run:
                 "halt_reason_at_end": tel.halt_reason.name.lower() if tel else None,
                 "process_events": r.events,
             }
-
-
-def _read_json(path: Path) -> dict | None:
-    try:
-        return json.loads(path.read_text())
-    except (OSError, ValueError):
-        return None  # not written (lockstep, or a child killed first)
 
 
 class _FullStackClock:

@@ -8,7 +8,6 @@ import hashlib
 import hmac
 import json
 import math
-import os
 import random
 import socket
 import struct
