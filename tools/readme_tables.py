@@ -7,7 +7,7 @@ command (seconds). The short version's Markdown, made by the same code as the ta
 tests/readme_tables/NAME.md, so a change that alters what the command prints shows as a short
 version that no longer matches: the table is stale, and is measured and written again.
 
-    python tools/readme_tables.py write NAME --from DIR   # DIR: the full command's output folder
+    python tools/readme_tables.py write NAME --from DIR [DIR ...]   # the full commands' output folders
     python tools/readme_tables.py check [NAME ...]        # exit 1 if a short version or a README block differs
 
 Runs are lockstep, so a short version prints the same figures on every run of the same code on
@@ -18,6 +18,7 @@ busy machine); figures are compared within REL_TOL, for another machine's last b
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import re
 import subprocess
@@ -29,6 +30,8 @@ from typing import Callable
 
 import yaml
 
+from testbed.sweep.tables import MEASURED, RunRow, choose, markdown_table, summarise
+
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 SNAPSHOTS = ROOT / "tests" / "readme_tables"
@@ -37,15 +40,21 @@ SNAPSHOTS = ROOT / "tests" / "readme_tables"
 @dataclass(frozen=True)
 class Table:
     name: str
-    command: str                              # the full measurement, as the README prints it
+    commands: tuple[str, ...]                 # the full measurement, as the README prints it (one output folder each)
     short: Callable[[Path], str]              # run the short version into a folder, return its Markdown
-    render: Callable[[Path], str]             # Markdown from the full command's output folder
+    render: Callable[..., str]                # Markdown from the full commands' output folders, in `commands`' order
 
 
 def _sweep_short(sweep: str, seeds: list[int], duration_s: float, scenarios: list[str] | None = None) -> Callable[[Path], str]:
     """The sweep on `seeds` for `duration_s` of sim time, in-process; `scenarios` (names) keeps
     those of a multi-scenario sweep."""
-    def run(work: Path) -> str:
+    run = _sweep_run(sweep, seeds, duration_s, scenarios)
+    return lambda work: _sweep_md(run(work))
+
+
+def _sweep_run(sweep: str, seeds: list[int], duration_s: float, scenarios: list[str] | None = None) -> Callable[[Path], Path]:
+    """:func:`_sweep_short`'s sweep, run into `work`; returns its output folder."""
+    def run(work: Path) -> Path:
         spec = yaml.safe_load((ROOT / sweep).read_text())
         base = (ROOT / sweep).parent
         for key in ("scenario", "scenarios"):
@@ -57,16 +66,81 @@ def _sweep_short(sweep: str, seeds: list[int], duration_s: float, scenarios: lis
         spec["seeds"] = seeds
         spec["set"] = {**spec.get("set", {}), "duration_s": duration_s, "runtime.transport": "inprocess"}
         spec["recording"] = False
+        work.mkdir(parents=True, exist_ok=True)
         f = work / "short.yaml"
         f.write_text(yaml.safe_dump(spec, sort_keys=False))
         subprocess.run([sys.executable, "-m", "testbed", "sweep", str(f), "--out", str(work / "out"), "--no-progress"],
                        check=True, cwd=ROOT, capture_output=True, text=True)
-        return _sweep_md(work / "out")
+        return work / "out"
     return run
 
 
 def _sweep_md(out: Path) -> str:
     return (out / "summary.md").read_text().strip() + "\n"
+
+
+def _laws_md(sweeps: list[tuple[str, Path]], metrics: list[str], scenarios: list[str], seeds: list[int] | None = None) -> str:
+    """One table of several sweeps' runs, a row per scenario and law, the spread over its
+    measured runs of `metrics`, taken from the runs' metrics.json (so that sweeps tabulating
+    other columns can stand side by side). A sweep's label is its law, or (`"column:NAME"`) the
+    results.csv column whose value is: a sweep over laws gives a row per law. `seeds`: only
+    those (the same seeds in every row)."""
+    points, rows = [], []
+    results = []
+    for label, out in sweeps:
+        with open(out / "results.csv", newline="") as f:
+            done = [r for r in csv.DictReader(f) if seeds is None or int(r["seed"]) in seeds]
+        results.append((label, out, done))
+    for name in scenarios:
+        for label, out, done in results:
+            here = [r for r in done if r["scenario"] == name]
+            for law in dict.fromkeys(_law(label, r) for r in here):
+                i = len(points)
+                points.append({"scenario": name, "law": law})
+                for r in (r for r in here if _law(label, r) == law):
+                    m = json.loads((out / "runs" / r["run_id"] / "metrics.json").read_text()) if r["status"] in MEASURED else {}
+                    rows.append(RunRow(r["run_id"], i, points[i], int(r["seed"]), r["status"], None, choose(m, metrics) if m else {}))
+    # A wildcard metric names its columns as the runs spell them, in the order they come.
+    columns = list(dict.fromkeys(k for r in rows for k in r.metrics))
+    return markdown_table(summarise(rows, points), ["scenario", "law"], columns)
+
+
+def _law(label: str, row: dict[str, str]) -> str:
+    return row[label.removeprefix("column:")] if label.startswith("column:") else label
+
+
+_LAWS_METRICS = ["coverage.final_coverage_error", "coverage.final_reachable_error",
+                 "coverage.time_to_satisfactory_reachable_s", "coverage.time_inside_r_s",
+                 "coverage.time_pair_beyond_R_hat_s", "contact_events", "robots.*.time_outside_arena_s"]
+_LAWS_SCENARIOS = ["exp1", "exp2", "exp3"]
+_LAWS_LABELS = ("thesis", "escape")
+
+
+def _escape_md(thesis: Path, escape: Path) -> str:
+    return _laws_md(list(zip(_LAWS_LABELS, (thesis, escape))), _LAWS_METRICS, _LAWS_SCENARIOS)
+
+
+_HEADING_METRICS = ["coverage.final_coverage_error", "coverage.time_to_satisfactory_s", "coverage.time_inside_r_s",
+                    "coverage.time_pair_beyond_R_hat_s", "robots.r1.distance_travelled_m", "contact_events"]
+_HEADING_SEEDS = [1, 2, 3]
+
+
+def _heading_md(thesis: Path, laws: Path, scenarios: tuple[str, ...] = ("exp1", "exp2", "exp3", "exp4")) -> str:
+    return _laws_md([("resultant", thesis), ("column:robots.r1.agent.params.heading", laws)], _HEADING_METRICS,
+                    list(scenarios), _HEADING_SEEDS)
+
+
+def _heading_short(work: Path) -> str:
+    # exp1-3 are alike for the first seconds (the gyro calibration): exp1 stands for them
+    thesis = _sweep_run("sweeps/thesis_seeds.yaml", [1], 3.0, ["exp1", "exp4"])(work / "thesis")
+    laws = _sweep_run("sweeps/heading_laws.yaml", [1], 3.0, ["exp1", "exp4"])(work / "laws")
+    return _heading_md(thesis, laws, ("exp1", "exp4"))
+
+
+def _escape_short(work: Path) -> str:
+    thesis = _sweep_run("sweeps/thesis_seeds.yaml", [1], 3.0, ["exp1"])(work / "thesis")
+    escape = _sweep_run("sweeps/escape_seeds.yaml", [1], 3.0, ["exp1"])(work / "escape")
+    return _escape_md(thesis, escape)
 
 
 def _closing_md(out: Path) -> str:
@@ -89,16 +163,21 @@ def _closing_short(work: Path) -> str:
 
 
 TABLES = {t.name: t for t in (
-    Table("mocap_latency", "testbed sweep sweeps/mocap_latency.yaml --out runs/sweeps/mocap_latency",
+    Table("mocap_latency", ("testbed sweep sweeps/mocap_latency.yaml --out runs/sweeps/mocap_latency",),
           _sweep_short("sweeps/mocap_latency.yaml", [1], 3.0), _sweep_md),  # 3 s: past the gyro calibration
-    Table("tracking_seeds", "testbed sweep sweeps/tracking_seeds.yaml --out runs/sweeps/tracking_seeds",
+    Table("tracking_seeds", ("testbed sweep sweeps/tracking_seeds.yaml --out runs/sweeps/tracking_seeds",),
           _sweep_short("sweeps/tracking_seeds.yaml", [0], 3.0), _sweep_md),
-    Table("thesis_seeds", "testbed sweep sweeps/thesis_seeds.yaml --out runs/sweeps/thesis_seeds",
+    Table("thesis_seeds", ("testbed sweep sweeps/thesis_seeds.yaml --out runs/sweeps/thesis_seeds",),
           _sweep_short("sweeps/thesis_seeds.yaml", [1], 3.0), _sweep_md),
-    Table("heading_laws", "testbed sweep sweeps/heading_laws.yaml --out runs/sweeps/heading_laws",
-          # exp1-3 are alike for the first seconds (the gyro calibration): exp1 stands for them
-          _sweep_short("sweeps/heading_laws.yaml", [1], 3.0, ["exp1", "exp4"]), _sweep_md),
-    Table("tracking_closing", "python tools/reproduce_tracking.py --out runs/tracking_paper --skip-mc --skip-timing",
+    # The escape's rows beside the thesis law's for the same experiments: two sweeps, one table.
+    Table("escape_seeds", ("testbed sweep sweeps/thesis_seeds.yaml --out runs/sweeps/thesis_seeds",
+                           "testbed sweep sweeps/escape_seeds.yaml --out runs/sweeps/escape_seeds"),
+          _escape_short, _escape_md),
+    # The resultant law's runs are the thesis sweep's (its default law), beside the two others'.
+    Table("heading_laws", ("testbed sweep sweeps/thesis_seeds.yaml --out runs/sweeps/thesis_seeds",
+                           "testbed sweep sweeps/heading_laws.yaml --out runs/sweeps/heading_laws"),
+          _heading_short, _heading_md),
+    Table("tracking_closing", ("python tools/reproduce_tracking.py --out runs/tracking_paper --skip-mc --skip-timing",),
           _closing_short, _closing_md),
 )}
 
@@ -128,18 +207,21 @@ def same_table(a: str, b: str, rel: float = REL_TOL) -> bool:
     return True
 
 
-def write(name: str, src: Path) -> None:
+def write(name: str, srcs: list[Path]) -> None:
     t = TABLES[name]
     text = README.read_text()
     if name not in readme_blocks(text):
         raise SystemExit(f"README.md has no block <!-- table: {name} --> ... <!-- /table -->")
-    body = t.render(src)
+    if len(srcs) != len(t.commands):
+        raise SystemExit(f"table {name}: --from takes {len(t.commands)} folder(s), the outputs of "
+                         + ", then ".join(f"`{c}`" for c in t.commands))
+    body = t.render(*srcs)
     text = _BLOCK.sub(lambda m: m.group(0) if m["name"] != name else f"<!-- table: {name} -->\n{body}<!-- /table -->", text)
     README.write_text(text)
     with tempfile.TemporaryDirectory() as d:
         SNAPSHOTS.mkdir(parents=True, exist_ok=True)
         (SNAPSHOTS / f"{name}.md").write_text(t.short(Path(d)))
-    print(f"README.md: table {name} from {src}; short version kept in {SNAPSHOTS / (name + '.md')}")
+    print(f"README.md: table {name} from {', '.join(map(str, srcs))}; short version kept in {SNAPSHOTS / (name + '.md')}")
 
 
 def check(names: list[str]) -> list[str]:
@@ -151,8 +233,9 @@ def check(names: list[str]) -> list[str]:
         if name not in blocks:
             problems.append(f"{name}: README.md has no <!-- table: {name} --> block")
             continue
-        if t.command not in README.read_text():
-            problems.append(f"{name}: README.md does not print its command `{t.command}`")
+        for c in t.commands:
+            if c not in README.read_text():
+                problems.append(f"{name}: README.md does not print its command `{c}`")
         snap = SNAPSHOTS / f"{name}.md"
         if not snap.exists():
             problems.append(f"{name}: no short version kept ({snap}): run `python tools/readme_tables.py write {name} --from DIR`")
@@ -161,8 +244,8 @@ def check(names: list[str]) -> list[str]:
             now = t.short(Path(d))
         if not same_table(now, snap.read_text()):
             problems.append(f"{name}: the short version now prints\n{now}instead of\n{snap.read_text()}"
-                            f"the README table is stale: run `{t.command}`, then "
-                            f"`python tools/readme_tables.py write {name} --from DIR`")
+                            f"the README table is stale: run " + ", ".join(f"`{c}`" for c in t.commands)
+                            + f", then `python tools/readme_tables.py write {name} --from DIR ...`")
         header = lambda md: md.splitlines()[0] if md.strip() else ""  # noqa: E731
         if header(blocks[name]) != header(now):
             problems.append(f"{name}: the README table's columns are not the command's:\n{header(blocks[name])}\n{header(now)}")
@@ -174,7 +257,8 @@ def main(argv=None) -> int:
     sub = ap.add_subparsers(dest="cmd", required=True)
     w = sub.add_parser("write", help="paste a table from its full command's output folder; refresh its short version")
     w.add_argument("name", choices=sorted(TABLES))
-    w.add_argument("--from", dest="src", type=Path, required=True, help="the full command's output folder")
+    w.add_argument("--from", dest="src", type=Path, nargs="+", required=True,
+                   help="the full commands' output folders, in the order the table names its commands")
     c = sub.add_parser("check", help="run every short version; fail if one differs from what the table was made with")
     c.add_argument("names", nargs="*", default=[], help=f"tables to check (default: all of {sorted(TABLES)})")
     args = ap.parse_args(argv)
