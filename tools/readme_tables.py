@@ -109,15 +109,13 @@ def _law(label: str, row: dict[str, str]) -> str:
     return row[label.removeprefix("column:")] if label.startswith("column:") else label
 
 
-_LAWS_METRICS = ["coverage.final_coverage_error", "coverage.final_reachable_error",
-                 "coverage.time_to_satisfactory_reachable_s", "coverage.time_inside_r_s",
-                 "coverage.time_pair_beyond_R_hat_s", "contact_events", "robots.*.time_outside_arena_s"]
-_LAWS_SCENARIOS = ["exp1", "exp2", "exp3"]
-_LAWS_LABELS = ("thesis", "escape")
+_ESCAPE_METRICS = ["coverage.final_coverage_error", "coverage.final_reachable_error",
+                   "coverage.time_to_satisfactory_reachable_s", "coverage.time_inside_r_s",
+                   "coverage.time_pair_beyond_R_hat_s", "contact_events", "robots.*.time_outside_arena_s"]
 
 
 def _escape_md(thesis: Path, escape: Path) -> str:
-    return _laws_md(list(zip(_LAWS_LABELS, (thesis, escape))), _LAWS_METRICS, _LAWS_SCENARIOS)
+    return _laws_md([("thesis", thesis), ("escape", escape)], _ESCAPE_METRICS, ["exp1", "exp2", "exp3"])
 
 
 _HEADING_METRICS = ["coverage.final_coverage_error", "coverage.time_to_satisfactory_s", "coverage.time_inside_r_s",
