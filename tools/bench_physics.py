@@ -12,6 +12,7 @@ median bare speed, by wall clock and by this process's CPU time (on a shared mac
 ratio is the steadier one).
 
     python tools/bench_physics.py [--sim-seconds 2] [--robots 3 10 30] [--hz 240 1000] [--repeats 3]
+    python tools/bench_physics.py --breakdown --hz 1000 --robots 3 10    # where a step's time goes
 """
 
 from __future__ import annotations
@@ -84,16 +85,86 @@ def bench(n_robots: int, hz: int, seconds: float, repeats: int) -> dict:
     return out
 
 
+def breakdown(n_robots: int, hz: int, seconds: float = 2.0) -> dict:
+    """Where a physics step of the simulator goes, in microseconds per step: `seconds` of the
+    bench world (robots driving) through Simulator.step_tick, with PyBullet's functions, the
+    firmware's control and the encoders timed where the loop calls them (a timing wrapper each,
+    about 0.1 us a call, counted in its part). `rest` is the loop itself and the tick's
+    bookkeeping (poses, contacts, gyro noise), spread over its steps."""
+    import testbed.sim.simulator as simulator_module
+
+    scn = scenario(n_robots, hz, seconds)
+    sim = Simulator(scn)
+    drives = [ScriptDrive(r.script) for r in scn.robots]
+    spent: dict[str, float] = {}
+
+    def timed(part, fn):
+        def call(*a, **k):
+            t0 = time.perf_counter()
+            try:
+                return fn(*a, **k)
+            finally:
+                spent[part] = spent.get(part, 0.0) + time.perf_counter() - t0
+        return call
+
+    parts = {"stepSimulation": "pybullet_step", "setJointMotorControlArray": "drive_calls",
+             "getJointStates": "read_calls", "getBaseVelocity": "read_calls"}
+
+    class TimedPyBullet:
+        def __getattr__(self, name):
+            fn = getattr(p, name)
+            return timed(parts[name], fn) if name in parts else fn
+
+    ticks = int(round(seconds * scn.physics.control_hz))
+    saved = simulator_module.p, simulator_module.encoder_counts_f, sim.fw.control
+    simulator_module.p = TimedPyBullet()
+    simulator_module.encoder_counts_f = timed("encoders", saved[1])
+    sim.fw.control = timed("firmware_control", saved[2])
+    try:
+        t0 = time.perf_counter()
+        for _ in range(ticks):
+            for i, d in enumerate(drives):
+                sim.set_command(i, *d.command(sim.t_s))
+            sim.step_tick()
+        total = time.perf_counter() - t0
+    finally:
+        simulator_module.p, simulator_module.encoder_counts_f = saved[:2]
+        del sim.fw.control
+    steps = ticks * sim.substeps
+    sim.close()
+    out = {"robots": n_robots, "physics_hz": hz, "step_us": round(total / steps * 1e6, 1)}
+    out.update({f"{k}_us": round(v / steps * 1e6, 1) for k, v in spent.items()})
+    out["rest_us"] = round((total - sum(spent.values())) / steps * 1e6, 1)
+    return out
+
+
+def machine() -> str:
+    """The CPU, as the kernel names it (the figures mean little without it)."""
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                return f"{platform.machine()}, {line.split(':', 1)[1].strip()}"
+    except OSError:
+        pass
+    return platform.machine() or platform.processor() or "unknown"
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--sim-seconds", type=float, default=2.0)
     ap.add_argument("--robots", type=int, nargs="+", default=[3, 10, 30])
     ap.add_argument("--hz", type=int, nargs="+", default=[240, 1000])
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--breakdown", action="store_true",
+                    help="instead: where a physics step's time goes (microseconds per step, by part)")
     args = ap.parse_args(argv)
-    results = [bench(n, hz, args.sim_seconds, args.repeats) for hz in args.hz for n in args.robots]
-    print(json.dumps({"python": platform.python_version(), "pybullet_api": p.getAPIVersion(), "cpus": os.cpu_count(),
-                      "load_average_1min": round(os.getloadavg()[0], 2), "results": results}, indent=2))
+    if args.breakdown:
+        key, results = "breakdown", [breakdown(n, hz) for hz in args.hz for n in args.robots]
+    else:
+        key, results = "results", [bench(n, hz, args.sim_seconds, args.repeats) for hz in args.hz for n in args.robots]
+    print(json.dumps({"date": time.strftime("%Y-%m-%d", time.gmtime()), "machine": machine(),
+                      "python": platform.python_version(), "pybullet_api": p.getAPIVersion(), "cpus": os.cpu_count(),
+                      "load_average_1min": round(os.getloadavg()[0], 2), key: results}, indent=2))
     return 0
 
 

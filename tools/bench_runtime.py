@@ -138,7 +138,8 @@ def main(argv=None) -> int:
                          "startup_s": round(r["startup_s"], 2) if r.get("startup_s") else None,
                          "cpu_s_per_sim_s": round(r["cpu_s_per_sim_s"], 2) if r.get("cpu_s_per_sim_s") else None,
                          "whole_run_s": r["whole_run_s"], "deadline_misses": r.get("deadline_misses"), "error": r["error"]})
-    print(json.dumps({"cpus": os.cpu_count(), "load_average_1min": round(os.getloadavg()[0], 2),
+    print(json.dumps({"date": time.strftime("%Y-%m-%d", time.gmtime()), "cpus": os.cpu_count(),
+                      "load_average_1min": round(os.getloadavg()[0], 2),
                       "results": results, "many_robots": many}, indent=2))
     return 0
 

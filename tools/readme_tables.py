@@ -3,11 +3,11 @@
 Each results table in README.md sits between ``<!-- table: NAME -->`` and ``<!-- /table -->``,
 and NAME is an entry of TABLES: the command that measures it at full length (minutes to hours),
 the file that command writes and how it becomes Markdown, and a short version of the same
-command (seconds). The short version's Markdown, made by the same code as the table, is kept in
+command (seconds); a table of timings has none (a busy machine moves them) and is only written. The short version's Markdown, made by the same code as the table, is kept in
 tests/readme_tables/NAME.md, so a change that alters what the command prints shows as a short
 version that no longer matches: the table is stale, and is measured and written again.
 
-    python tools/readme_tables.py write NAME --from DIR [DIR ...]   # the full commands' output folders
+    python tools/readme_tables.py write NAME --from DIR [DIR ...]   # the full commands' output folders (or files)
     python tools/readme_tables.py check [NAME ...]        # exit 1 if a short version or a README block differs
 
 Runs are lockstep, so a short version prints the same figures on every run of the same code on
@@ -41,7 +41,7 @@ SNAPSHOTS = ROOT / "tests" / "readme_tables"
 class Table:
     name: str
     commands: tuple[str, ...]                 # the full measurement, as the README prints it (one output folder each)
-    short: Callable[[Path], str]              # run the short version into a folder, return its Markdown
+    short: Callable[[Path], str] | None       # run the short version into a folder, return its Markdown (None: timings, no short version)
     render: Callable[..., str]                # Markdown from the full commands' output folders, in `commands`' order
 
 
@@ -105,6 +105,33 @@ def _laws_md(sweeps: list[tuple[str, Path]], metrics: list[str], scenarios: list
     return markdown_table(summarise(rows, points), ["scenario", "law"], columns)
 
 
+def _measured(out: Path, metric: str, scenario: str) -> dict[int, float]:
+    """seed -> `metric` of each measured run of `scenario` in a sweep's folder."""
+    with open(out / "results.csv", newline="") as f:
+        done = [r for r in csv.DictReader(f) if r["scenario"] == scenario and r["status"] in MEASURED]
+    got = {int(r["seed"]): choose(json.loads((out / "runs" / r["run_id"] / "metrics.json").read_text()), [metric])[metric]
+           for r in done}
+    return {k: float(v) for k, v in got.items() if v is not None}
+
+
+def _paired_md(base: tuple[str, Path], other: tuple[str, Path], metric: str, scenarios: list[str]) -> str:
+    """`other` against `base` seed by seed (the seeds both measured): on how many it ends lower,
+    the mean and the extremes of other - base. A paired difference, because the seed (the
+    sensors' noise) moves both laws alike and the spread over seeds hides what the law changes."""
+    lines = [f"| `scenario` | seeds in both | {other[0]} lower | mean {other[0]} - {base[0]} | "
+             f"largest drop (seed) | largest rise (seed) |", "| --- | --- | --- | --- | --- | --- |"]
+    for name in scenarios:
+        a, b = _measured(base[1], metric, name), _measured(other[1], metric, name)
+        seeds = sorted(set(a) & set(b))
+        if not seeds:
+            continue
+        d = {k: b[k] - a[k] for k in seeds}
+        lo, hi = min(seeds, key=d.get), max(seeds, key=d.get)
+        lines.append(f"| {name} | {len(seeds)} | {sum(v < 0 for v in d.values())} | {sum(d.values()) / len(d):.3g} | "
+                     f"{d[lo]:.3g} ({lo}) | {d[hi]:.3g} ({hi}) |")
+    return "\n".join(lines) + "\n"
+
+
 def _law(label: str, row: dict[str, str]) -> str:
     return row[label.removeprefix("column:")] if label.startswith("column:") else label
 
@@ -115,7 +142,45 @@ _ESCAPE_METRICS = ["coverage.final_coverage_error", "coverage.final_reachable_er
 
 
 def _escape_md(thesis: Path, escape: Path) -> str:
-    return _laws_md([("thesis", thesis), ("escape", escape)], _ESCAPE_METRICS, ["exp1", "exp2", "exp3"])
+    scenarios = ["exp1", "exp2", "exp3"]
+    return (_laws_md([("thesis", thesis), ("escape", escape)], _ESCAPE_METRICS, scenarios) + "\n"
+            + _paired_md(("thesis", thesis), ("escape", escape), "coverage.final_coverage_error", scenarios))
+
+
+_EXP5_METRICS = ["coverage.final_coverage_error", "coverage.time_inside_r_s", "contact_events",
+                 "robots.*.min_distance_to_robot_m", "robots.*.contacts"]
+
+
+def _exp5_md(thesis: Path, modified: Path) -> str:
+    return (_laws_md([("thesis", thesis), ("modified", modified)], _EXP5_METRICS, ["exp5"]) + "\n"
+            + _first_contacts_md([("thesis", thesis), ("modified", modified)], "exp5"))
+
+
+def _first_contacts_md(sweeps: list[tuple[str, Path]], scenario: str) -> str:
+    """Per law, the seeds whose first contact came before the run's first mocap link fault
+    (robot 2's cut in experiment 5: after it the halted robot is driven into, as in the thesis)."""
+    lines = ["| `law` | runs | a contact before the link is cut | first contact by seed, s (cut at) |", "| --- | --- | --- | --- |"]
+    for label, out in sweeps:
+        with open(out / "results.csv", newline="") as f:
+            done = sorted((r for r in csv.DictReader(f) if r["scenario"] == scenario and r["status"] in MEASURED),
+                          key=lambda r: int(r["seed"]))
+        firsts, cut = [], None
+        for r in done:
+            run = out / "runs" / r["run_id"]
+            events = json.loads((run / "metrics.json").read_text())["contact_events"]
+            faults = yaml.safe_load((run / "scenario.resolved.yaml").read_text())["mocap"]["link_faults"]
+            cut = min(f["start_s"] for f in faults) if faults else float("inf")
+            firsts.append((int(r["seed"]), min((e["t_s"] for e in events), default=None)))
+        before = sum(t is not None and t < cut for _, t in firsts)
+        cells = ", ".join(f"{seed}: {'–' if t is None else f'{t:.1f}'}" for seed, t in firsts)
+        lines.append(f"| {label} | {len(firsts)} | {before} | {cells} ({cut:g}) |")
+    return "\n".join(lines) + "\n"
+
+
+def _exp5_short(work: Path) -> str:
+    thesis = _sweep_run("sweeps/thesis_seeds.yaml", [1], 3.0, ["exp5"])(work / "thesis")
+    modified = _sweep_run("sweeps/exp5_inner_value.yaml", [1], 3.0)(work / "modified")
+    return _exp5_md(thesis, modified)
 
 
 _HEADING_METRICS = ["coverage.final_coverage_error", "coverage.time_to_satisfactory_s", "coverage.time_inside_r_s",
@@ -160,6 +225,67 @@ def _closing_short(work: Path) -> str:
     return _closing_md(work)
 
 
+def _x(v: float | None) -> str:
+    return "" if v is None else f"{v:.2f}x"
+
+
+def _performance_md(physics: Path, runtime: Path) -> str:
+    """The README's performance table from the two benchmarks' JSON (bench_physics.py at 1 kHz,
+    bench_runtime.py): every cell a ratio or a time one of them printed, the machine they ran on
+    under it."""
+    ph, rt = json.loads(physics.read_text()), json.loads(runtime.read_text())
+    sim = {r["robots"]: r for r in ph["results"] if r["physics_hz"] == 1000}
+    full = {r["robots"]: r for r in rt["results"]}
+    many = {(r["robots"], r["transport"]): r for r in rt["many_robots"]}
+    counts = sorted(set(sim) | set(full) | {n for n, _ in many})
+
+    def cells(fn):
+        return " | ".join(fn(n) for n in counts)
+
+    def ratio(n, transport):
+        if n in full:
+            r = full[n]
+            return (f"{r['ratio']:.2f} ({_x(r['full_stack_rtf'])} vs {_x(r['bare_physics_rtf'])})" if transport == "udp"
+                    else f"{r['inprocess_ratio']:.2f} ({_x(r['inprocess_rtf'])})")
+        r = many.get((n, transport))
+        if r is None:
+            return ""
+        if not r["started"]:
+            return f"did not start ({r['error'][:40]})"
+        return (f"{r['ratio']:.2f} ({_x(r['full_stack_rtf'])} vs {_x(r['bare_physics_rtf'])})" if transport == "udp"
+                else f"{r['ratio']:.2f} ({_x(r['full_stack_rtf'])})")
+
+    def pair(n, key_udp, key_local, unit=""):
+        if n in full:
+            a, b = full[n][key_udp], full[n][key_local]
+        elif (n, "udp") in many and (n, "inprocess") in many:
+            a = many[(n, "udp")].get(key_udp.removeprefix("inprocess_"))  # None where a run did not start
+            b = many[(n, "inprocess")].get(key_local.removeprefix("inprocess_"))
+        else:
+            return ""
+        return "" if a is None or b is None else f"{a:.3g}{unit} / {b:.3g}{unit}"
+
+    def misses(n):
+        rs = [full[n]] if n in full else [r for (m, _), r in many.items() if m == n]
+        return "" if not rs else str(sum(r["deadline_misses"] or 0 for r in rs))
+
+    head = "| measure | " + " | ".join(f"{n} robots" for n in counts) + " |"
+    lines = [head, "| --- |" + " --- |" * len(counts),
+             "| simulator / PyBullet stepping alone, 1 kHz (simulator speed) | "
+             + cells(lambda n: f"{sim[n]['ratio']['wall']:.2f} ({_x(sim[n]['simulator']['sim_s_per_wall_s'])} real time)" if n in sim else "") + " |",
+             "| full stack (UDP, lockstep, recording on) / simulator | " + cells(lambda n: ratio(n, "udp")) + " |",
+             "| in-process / simulator | " + cells(lambda n: ratio(n, "inprocess")) + " |",
+             "| CPU s per sim s, UDP / in-process (every process of the run) | "
+             + cells(lambda n: pair(n, "cpu_s_per_sim_s", "inprocess_cpu_s_per_sim_s")) + " |",
+             "| start-up to the first tick, UDP / in-process | " + cells(lambda n: pair(n, "startup_s", "inprocess_startup_s", " s")) + " |",
+             "| deadline misses | " + cells(misses) + " |"]
+    machine = (f"Measured {ph.get('date', '?')} on {ph.get('machine', '?')}, {ph['cpus']} CPUs, Python {ph['python']}, "
+               f"PyBullet API {ph['pybullet_api']}; "
+               f"load average over the last minute at the end: {ph['load_average_1min']} (physics), "
+               f"{rt['load_average_1min']} (runtime).")
+    return "\n".join(lines) + "\n\n" + machine + "\n"
+
+
 TABLES = {t.name: t for t in (
     Table("mocap_latency", ("testbed sweep sweeps/mocap_latency.yaml --out runs/sweeps/mocap_latency",),
           _sweep_short("sweeps/mocap_latency.yaml", [1], 3.0), _sweep_md),  # 3 s: past the gyro calibration
@@ -175,6 +301,14 @@ TABLES = {t.name: t for t in (
     Table("heading_laws", ("testbed sweep sweeps/thesis_seeds.yaml --out runs/sweeps/thesis_seeds",
                            "testbed sweep sweeps/heading_laws.yaml --out runs/sweeps/heading_laws"),
           _heading_short, _heading_md),
+    # Experiment 5's avoidance value inside r: the thesis's (the thesis sweep's runs) and the push kept.
+    Table("exp5_inner_value", ("testbed sweep sweeps/thesis_seeds.yaml --out runs/sweeps/thesis_seeds",
+                               "testbed sweep sweeps/exp5_inner_value.yaml --out runs/sweeps/exp5_inner_value"),
+          _exp5_short, _exp5_md),
+    # Timings: no short version (a busy machine moves them); the benchmarks print every cell.
+    Table("performance", ("python tools/bench_physics.py --hz 1000 > runs/bench_physics.json",
+                          "python tools/bench_runtime.py --repeats 2 > runs/bench_runtime.json"),
+          None, _performance_md),
     Table("tracking_closing", ("python tools/reproduce_tracking.py --out runs/tracking_paper --skip-mc --skip-timing",),
           _closing_short, _closing_md),
 )}
@@ -216,6 +350,9 @@ def write(name: str, srcs: list[Path]) -> None:
     body = t.render(*srcs)
     text = _BLOCK.sub(lambda m: m.group(0) if m["name"] != name else f"<!-- table: {name} -->\n{body}<!-- /table -->", text)
     README.write_text(text)
+    if t.short is None:
+        print(f"README.md: table {name} from {', '.join(map(str, srcs))} (timings: no short version)")
+        return
     with tempfile.TemporaryDirectory() as d:
         SNAPSHOTS.mkdir(parents=True, exist_ok=True)
         (SNAPSHOTS / f"{name}.md").write_text(t.short(Path(d)))
@@ -234,6 +371,8 @@ def check(names: list[str]) -> list[str]:
         for c in t.commands:
             if c not in README.read_text():
                 problems.append(f"{name}: README.md does not print its command `{c}`")
+        if t.short is None:
+            continue
         snap = SNAPSHOTS / f"{name}.md"
         if not snap.exists():
             problems.append(f"{name}: no short version kept ({snap}): run `python tools/readme_tables.py write {name} --from DIR`")

@@ -2,6 +2,7 @@
 now, prints what it printed when the table was made (tools/readme_tables.py)."""
 
 import importlib.util
+import json
 import sys
 from pathlib import Path
 
@@ -74,3 +75,68 @@ def test_two_sweeps_stand_in_one_table_a_row_per_scenario_and_law(tmp_path):
     assert lines[3].startswith("| exp1 | B | 1/2 | 0.01 ± 0 (0.01–0.01) |")  # the failed run counted out
     assert lines[4].startswith("| exp2 | A | 1/1 |")
     assert len(lines) == 5                                                    # no exp2 row for B: it has none
+
+
+def test_a_paired_table_compares_the_seeds_both_sweeps_measured(tmp_path):
+    # other - base per seed, over the seeds both have; a failed run is no pair.
+    def sweep(name, errs):
+        out = tmp_path / name
+        lines = ["run_id,point,scenario,seed,status,wall_s,node,error"]
+        for seed, err in errs.items():
+            rid = f"exp1-s{seed}"
+            lines.append(f"{rid},0,exp1,{seed},{'ok' if err is not None else 'run_failed'},1.0,local,")
+            if err is not None:
+                (out / "runs" / rid).mkdir(parents=True)
+                (out / "runs" / rid / "metrics.json").write_text('{"coverage": {"final_coverage_error": %r}}' % err)
+        (out / "results.csv").write_text("\n".join(lines) + "\n")
+        return out
+    base = sweep("base", {1: 0.30, 2: 0.20, 3: 0.40, 4: 0.25})
+    other = sweep("other", {1: 0.10, 2: 0.25, 3: 0.38, 4: None, 5: 0.01})
+    md = readme_tables._paired_md(("thesis", base), ("escape", other), "coverage.final_coverage_error", ["exp1", "exp2"])
+    lines = md.splitlines()
+    assert lines[0].startswith("| `scenario` | seeds in both | escape lower | mean escape - thesis |")
+    # seeds 1-3: -0.2, +0.05, -0.02 -> lower on 2, mean -0.0567, drop -0.2 (1), rise 0.05 (2)
+    assert lines[2] == "| exp1 | 3 | 2 | -0.0567 | -0.2 (1) | 0.05 (2) |"
+    assert len(lines) == 3  # no exp2 runs: no row
+
+
+def test_the_performance_table_is_the_benchmarks_figures(tmp_path):
+    # Every cell comes from the two benchmarks' JSON; a case a benchmark did not run is blank.
+    physics = {"date": "2026-01-02", "machine": "x86_64, CPU", "python": "3.11", "pybullet_api": 1, "cpus": 2,
+               "load_average_1min": 0.1,
+               "results": [{"robots": 3, "physics_hz": 1000, "simulator": {"sim_s_per_wall_s": 4.7}, "ratio": {"wall": 0.52}},
+                           {"robots": 3, "physics_hz": 240, "simulator": {"sim_s_per_wall_s": 9.0}, "ratio": {"wall": 0.9}}]}
+    runtime = {"cpus": 2, "load_average_1min": 0.2,
+               "results": [{"robots": 3, "ratio": 0.42, "full_stack_rtf": 1.5, "bare_physics_rtf": 3.58,
+                            "inprocess_ratio": 0.37, "inprocess_rtf": 1.32, "cpu_s_per_sim_s": 1.41,
+                            "inprocess_cpu_s_per_sim_s": 0.76, "startup_s": 2.1, "inprocess_startup_s": 0.15,
+                            "deadline_misses": 0}],
+               "many_robots": [{"robots": 40, "transport": "udp", "started": False, "error": "r7 did not say HELLO",
+                                "deadline_misses": None},
+                               {"robots": 40, "transport": "inprocess", "started": True, "ratio": 0.59,
+                                "full_stack_rtf": 0.24, "bare_physics_rtf": 0.4, "cpu_s_per_sim_s": 4.4,
+                                "startup_s": 0.38, "deadline_misses": 0, "error": None}]}
+    (tmp_path / "p.json").write_text(json.dumps(physics))
+    (tmp_path / "r.json").write_text(json.dumps(runtime))
+    lines = readme_tables._performance_md(tmp_path / "p.json", tmp_path / "r.json").splitlines()
+    assert lines[0] == "| measure | 3 robots | 40 robots |"
+    assert lines[2] == "| simulator / PyBullet stepping alone, 1 kHz (simulator speed) | 0.52 (4.70x real time) |  |"
+    assert lines[3] == "| full stack (UDP, lockstep, recording on) / simulator | 0.42 (1.50x vs 3.58x) | did not start (r7 did not say HELLO) |"
+    assert lines[4] == "| in-process / simulator | 0.37 (1.32x) | 0.59 (0.24x) |"
+    assert lines[5].endswith("| 1.41 / 0.76 |  |")  # no UDP figure for 40: no pair
+    assert lines[6] == "| start-up to the first tick, UDP / in-process | 2.1 s / 0.15 s |  |"
+    assert lines[-1].startswith("Measured 2026-01-02 on x86_64, CPU, 2 CPUs")
+
+
+def test_first_contacts_are_told_before_and_after_the_link_cut(tmp_path):
+    out = tmp_path / "s"
+    lines = ["run_id,point,scenario,seed,status,wall_s,node,error"]
+    for seed, events in ((1, []), (2, [{"t_s": 35.7}, {"t_s": 90.0}]), (3, [{"t_s": 413.8}])):
+        rid = f"exp5-s{seed}"
+        lines.append(f"{rid},0,exp5,{seed},ok,1.0,local,")
+        (out / "runs" / rid).mkdir(parents=True)
+        (out / "runs" / rid / "metrics.json").write_text(json.dumps({"contact_events": events}))
+        (out / "runs" / rid / "scenario.resolved.yaml").write_text("mocap: {link_faults: [{robot: r2, start_s: 400.0}]}\n")
+    (out / "results.csv").write_text("\n".join(lines) + "\n")
+    md = readme_tables._first_contacts_md([("thesis", out)], "exp5").splitlines()
+    assert md[2] == "| thesis | 3 | 1 | 1: –, 2: 35.7, 3: 413.8 (400) |"
