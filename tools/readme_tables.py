@@ -280,9 +280,8 @@ def _performance_md(physics: Path, runtime: Path) -> str:
              "| start-up to the first tick, UDP / in-process | " + cells(lambda n: pair(n, "startup_s", "inprocess_startup_s", " s")) + " |",
              "| deadline misses | " + cells(misses) + " |"]
     machine = (f"Measured {ph.get('date', '?')} on {ph.get('machine', '?')}, {ph['cpus']} CPUs, Python {ph['python']}, "
-               f"PyBullet API {ph['pybullet_api']}; "
-               f"load average over the last minute at the end: {ph['load_average_1min']} (physics), "
-               f"{rt['load_average_1min']} (runtime).")
+               f"PyBullet API {ph['pybullet_api']}; the load average over the last minute as each ended, its own "
+               f"processes counted: {ph['load_average_1min']} (physics), {rt['load_average_1min']} (runtime).")
     return "\n".join(lines) + "\n\n" + machine + "\n"
 
 
