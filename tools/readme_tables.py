@@ -3,9 +3,10 @@
 Each results table in README.md sits between ``<!-- table: NAME -->`` and ``<!-- /table -->``,
 and NAME is an entry of TABLES: the command that measures it at full length (minutes to hours),
 the file that command writes and how it becomes Markdown, and a short version of the same
-command (seconds); a table of timings has none (a busy machine moves them) and is only written. The short version's Markdown, made by the same code as the table, is kept in
+command (seconds). The short version's Markdown, made by the same code as the table, is kept in
 tests/readme_tables/NAME.md, so a change that alters what the command prints shows as a short
-version that no longer matches: the table is stale, and is measured and written again.
+version that no longer matches: the table is stale, and is measured and written again. A table
+of timings has no short version (a busy machine moves them): it is only written.
 
     python tools/readme_tables.py write NAME --from DIR [DIR ...]   # the full commands' output folders (or files)
     python tools/readme_tables.py check [NAME ...]        # exit 1 if a short version or a README block differs
@@ -88,9 +89,7 @@ def _laws_md(sweeps: list[tuple[str, Path]], metrics: list[str], scenarios: list
     points, rows = [], []
     results = []
     for label, out in sweeps:
-        with open(out / "results.csv", newline="") as f:
-            done = [r for r in csv.DictReader(f) if seeds is None or int(r["seed"]) in seeds]
-        results.append((label, out, done))
+        results.append((label, out, [r for r in _results(out) if seeds is None or int(r["seed"]) in seeds]))
     for name in scenarios:
         for label, out, done in results:
             here = [r for r in done if r["scenario"] == name]
@@ -105,12 +104,22 @@ def _laws_md(sweeps: list[tuple[str, Path]], metrics: list[str], scenarios: list
     return markdown_table(summarise(rows, points), ["scenario", "law"], columns)
 
 
+def _results(out: Path) -> list[dict[str, str]]:
+    """A sweep folder's results.csv, a dict per run."""
+    with open(out / "results.csv", newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def _measured_runs(out: Path, scenario: str) -> list[dict[str, str]]:
+    """The runs of `scenario` in a sweep folder that have metrics, by seed."""
+    return sorted((r for r in _results(out) if r["scenario"] == scenario and r["status"] in MEASURED),
+                  key=lambda r: int(r["seed"]))
+
+
 def _measured(out: Path, metric: str, scenario: str) -> dict[int, float]:
     """seed -> `metric` of each measured run of `scenario` in a sweep's folder."""
-    with open(out / "results.csv", newline="") as f:
-        done = [r for r in csv.DictReader(f) if r["scenario"] == scenario and r["status"] in MEASURED]
     got = {int(r["seed"]): choose(json.loads((out / "runs" / r["run_id"] / "metrics.json").read_text()), [metric])[metric]
-           for r in done}
+           for r in _measured_runs(out, scenario)}
     return {k: float(v) for k, v in got.items() if v is not None}
 
 
@@ -161,16 +170,15 @@ def _first_contacts_md(sweeps: list[tuple[str, Path]], scenario: str) -> str:
     (robot 2's cut in experiment 5: after it the halted robot is driven into, as in the thesis)."""
     lines = ["| `law` | runs | a contact before the link is cut | first contact by seed, s (cut at) |", "| --- | --- | --- | --- |"]
     for label, out in sweeps:
-        with open(out / "results.csv", newline="") as f:
-            done = sorted((r for r in csv.DictReader(f) if r["scenario"] == scenario and r["status"] in MEASURED),
-                          key=lambda r: int(r["seed"]))
-        firsts, cut = [], None
-        for r in done:
+        firsts, cut = [], float("inf")
+        for r in _measured_runs(out, scenario):
             run = out / "runs" / r["run_id"]
             events = json.loads((run / "metrics.json").read_text())["contact_events"]
             faults = yaml.safe_load((run / "scenario.resolved.yaml").read_text())["mocap"]["link_faults"]
-            cut = min(f["start_s"] for f in faults) if faults else float("inf")
+            cut = min((f["start_s"] for f in faults), default=float("inf"))
             firsts.append((int(r["seed"]), min((e["t_s"] for e in events), default=None)))
+        if not firsts:
+            continue
         before = sum(t is not None and t < cut for _, t in firsts)
         cells = ", ".join(f"{seed}: {'–' if t is None else f'{t:.1f}'}" for seed, t in firsts)
         lines.append(f"| {label} | {len(firsts)} | {before} | {cells} ({cut:g}) |")
@@ -259,7 +267,8 @@ def _performance_md(physics: Path, runtime: Path) -> str:
         if n in full:
             a, b = full[n][key_udp], full[n][key_local]
         elif (n, "udp") in many and (n, "inprocess") in many:
-            a = many[(n, "udp")].get(key_udp.removeprefix("inprocess_"))  # None where a run did not start
+            # A scaling case names both transports' figures alike; None where a run did not start.
+            a = many[(n, "udp")].get(key_udp)
             b = many[(n, "inprocess")].get(key_local.removeprefix("inprocess_"))
         else:
             return ""
