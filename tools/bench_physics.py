@@ -89,8 +89,9 @@ def breakdown(n_robots: int, hz: int, seconds: float = 2.0) -> dict:
     """Where a physics step of the simulator goes, in microseconds per step: `seconds` of the
     bench world (robots driving) through Simulator.step_tick, with PyBullet's functions, the
     firmware's control and the encoders timed where the loop calls them (a timing wrapper each,
-    about 0.1 us a call, counted in its part). `rest` is the loop itself and the tick's
-    bookkeeping (poses, contacts, gyro noise), spread over its steps."""
+    counted in its part; `wrapper_us_per_call` is what one costs, measured on a no-op).
+    `read_calls` also holds each tick's velocity read per robot for its pose. `rest` is the
+    loop itself and the tick's bookkeeping (poses, contacts, gyro noise), spread over its steps."""
     import testbed.sim.simulator as simulator_module
 
     scn = scenario(n_robots, hz, seconds)
@@ -132,10 +133,28 @@ def breakdown(n_robots: int, hz: int, seconds: float = 2.0) -> dict:
         del sim.fw.control
     steps = ticks * sim.substeps
     sim.close()
-    out = {"robots": n_robots, "physics_hz": hz, "step_us": round(total / steps * 1e6, 1)}
+    wrapper_s = _wrapper_cost_s(timed)
+    del spent["_noop"]
+    out = {"robots": n_robots, "physics_hz": hz, "step_us": round(total / steps * 1e6, 1),
+           "wrapper_us_per_call": round(wrapper_s * 1e6, 2)}
     out.update({f"{k}_us": round(v / steps * 1e6, 1) for k, v in spent.items()})
     out["rest_us"] = round((total - sum(spent.values())) / steps * 1e6, 1)
     return out
+
+
+def _wrapper_cost_s(timed, calls: int = 200_000) -> float:
+    """What `timed` adds to one call, on a function that does nothing."""
+    def noop():
+        return None
+    wrapped = timed("_noop", noop)
+    t0 = time.perf_counter()
+    for _ in range(calls):
+        noop()
+    bare = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    for _ in range(calls):
+        wrapped()
+    return max(0.0, (time.perf_counter() - t0 - bare) / calls)
 
 
 def machine() -> str:

@@ -97,7 +97,7 @@ def _laws_md(sweeps: list[tuple[str, Path]], metrics: list[str], scenarios: list
                 i = len(points)
                 points.append({"scenario": name, "law": law})
                 for r in (r for r in here if _law(label, r) == law):
-                    m = json.loads((out / "runs" / r["run_id"] / "metrics.json").read_text()) if r["status"] in MEASURED else {}
+                    m = _run_metrics(out, r["run_id"]) if r["status"] in MEASURED else {}
                     rows.append(RunRow(r["run_id"], i, points[i], int(r["seed"]), r["status"], None, choose(m, metrics) if m else {}))
     # A wildcard metric names its columns as the runs spell them, in the order they come.
     columns = list(dict.fromkeys(k for r in rows for k in r.metrics))
@@ -110,6 +110,11 @@ def _results(out: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(f))
 
 
+def _run_metrics(out: Path, run_id: str) -> dict:
+    """One run's metrics.json in a sweep folder."""
+    return json.loads((out / "runs" / run_id / "metrics.json").read_text())
+
+
 def _measured_runs(out: Path, scenario: str) -> list[dict[str, str]]:
     """The runs of `scenario` in a sweep folder that have metrics, by seed."""
     return sorted((r for r in _results(out) if r["scenario"] == scenario and r["status"] in MEASURED),
@@ -118,8 +123,7 @@ def _measured_runs(out: Path, scenario: str) -> list[dict[str, str]]:
 
 def _measured(out: Path, metric: str, scenario: str) -> dict[int, float]:
     """seed -> `metric` of each measured run of `scenario` in a sweep's folder."""
-    got = {int(r["seed"]): choose(json.loads((out / "runs" / r["run_id"] / "metrics.json").read_text()), [metric])[metric]
-           for r in _measured_runs(out, scenario)}
+    got = {int(r["seed"]): choose(_run_metrics(out, r["run_id"]), [metric])[metric] for r in _measured_runs(out, scenario)}
     return {k: float(v) for k, v in got.items() if v is not None}
 
 
@@ -170,18 +174,17 @@ def _first_contacts_md(sweeps: list[tuple[str, Path]], scenario: str) -> str:
     (robot 2's cut in experiment 5: after it the halted robot is driven into, as in the thesis)."""
     lines = ["| `law` | runs | a contact before the link is cut | first contact by seed, s (cut at) |", "| --- | --- | --- | --- |"]
     for label, out in sweeps:
-        firsts, cut = [], float("inf")
+        firsts = []  # (seed, first contact or None, the run's first link cut)
         for r in _measured_runs(out, scenario):
-            run = out / "runs" / r["run_id"]
-            events = json.loads((run / "metrics.json").read_text())["contact_events"]
-            faults = yaml.safe_load((run / "scenario.resolved.yaml").read_text())["mocap"]["link_faults"]
-            cut = min((f["start_s"] for f in faults), default=float("inf"))
-            firsts.append((int(r["seed"]), min((e["t_s"] for e in events), default=None)))
+            faults = yaml.safe_load((out / "runs" / r["run_id"] / "scenario.resolved.yaml").read_text())["mocap"]["link_faults"]
+            first = min((e["t_s"] for e in _run_metrics(out, r["run_id"])["contact_events"]), default=None)
+            firsts.append((int(r["seed"]), first, min((f["start_s"] for f in faults), default=float("inf"))))
         if not firsts:
             continue
-        before = sum(t is not None and t < cut for _, t in firsts)
-        cells = ", ".join(f"{seed}: {'–' if t is None else f'{t:.1f}'}" for seed, t in firsts)
-        lines.append(f"| {label} | {len(firsts)} | {before} | {cells} ({cut:g}) |")
+        before = sum(t is not None and t < cut for _, t, cut in firsts)
+        cells = ", ".join(f"{seed}: {'–' if t is None else f'{t:.1f}'}" for seed, t, _ in firsts)
+        cuts = ", ".join(f"{c:g}" for c in dict.fromkeys(cut for *_, cut in firsts))
+        lines.append(f"| {label} | {len(firsts)} | {before} | {cells} ({cuts}) |")
     return "\n".join(lines) + "\n"
 
 
@@ -243,39 +246,34 @@ def _performance_md(physics: Path, runtime: Path) -> str:
     under it."""
     ph, rt = json.loads(physics.read_text()), json.loads(runtime.read_text())
     sim = {r["robots"]: r for r in ph["results"] if r["physics_hz"] == 1000}
-    full = {r["robots"]: r for r in rt["results"]}
-    many = {(r["robots"], r["transport"]): r for r in rt["many_robots"]}
-    counts = sorted(set(sim) | set(full) | {n for n, _ in many})
+    # One row per robot count and transport: the repeated cases give both transports in one
+    # record (the in-process figures prefixed), the scaling cases a record each.
+    runs = {(r["robots"], r["transport"]): r for r in rt["many_robots"]}
+    for r in rt["results"]:
+        runs[(r["robots"], "udp")] = {**r, "started": True}
+        runs[(r["robots"], "inprocess")] = {"started": True, "ratio": r["inprocess_ratio"], "full_stack_rtf": r["inprocess_rtf"],
+                                            "cpu_s_per_sim_s": r["inprocess_cpu_s_per_sim_s"],
+                                            "startup_s": r["inprocess_startup_s"], "deadline_misses": None}  # counted over UDP only
+    counts = sorted(set(sim) | {n for n, _ in runs})
 
     def cells(fn):
         return " | ".join(fn(n) for n in counts)
 
     def ratio(n, transport):
-        if n in full:
-            r = full[n]
-            return (f"{r['ratio']:.2f} ({_x(r['full_stack_rtf'])} vs {_x(r['bare_physics_rtf'])})" if transport == "udp"
-                    else f"{r['inprocess_ratio']:.2f} ({_x(r['inprocess_rtf'])})")
-        r = many.get((n, transport))
+        r = runs.get((n, transport))
         if r is None:
             return ""
         if not r["started"]:
             return f"did not start ({r['error'][:40]})"
-        return (f"{r['ratio']:.2f} ({_x(r['full_stack_rtf'])} vs {_x(r['bare_physics_rtf'])})" if transport == "udp"
-                else f"{r['ratio']:.2f} ({_x(r['full_stack_rtf'])})")
+        vs = f" vs {_x(r['bare_physics_rtf'])}" if transport == "udp" else ""
+        return f"{r['ratio']:.2f} ({_x(r['full_stack_rtf'])}{vs})"
 
-    def pair(n, key_udp, key_local, unit=""):
-        if n in full:
-            a, b = full[n][key_udp], full[n][key_local]
-        elif (n, "udp") in many and (n, "inprocess") in many:
-            # A scaling case names both transports' figures alike; None where a run did not start.
-            a = many[(n, "udp")].get(key_udp)
-            b = many[(n, "inprocess")].get(key_local.removeprefix("inprocess_"))
-        else:
-            return ""
+    def pair(n, key, unit=""):
+        a, b = (runs.get((n, t), {}).get(key) for t in ("udp", "inprocess"))  # None where a run did not start
         return "" if a is None or b is None else f"{a:.3g}{unit} / {b:.3g}{unit}"
 
     def misses(n):
-        rs = [full[n]] if n in full else [r for (m, _), r in many.items() if m == n]
+        rs = [r for (m, _), r in runs.items() if m == n]
         return "" if not rs else str(sum(r["deadline_misses"] or 0 for r in rs))
 
     head = "| measure | " + " | ".join(f"{n} robots" for n in counts) + " |"
@@ -285,8 +283,8 @@ def _performance_md(physics: Path, runtime: Path) -> str:
              "| full stack (UDP, lockstep, recording on) / simulator | " + cells(lambda n: ratio(n, "udp")) + " |",
              "| in-process / simulator | " + cells(lambda n: ratio(n, "inprocess")) + " |",
              "| CPU s per sim s, UDP / in-process (every process of the run) | "
-             + cells(lambda n: pair(n, "cpu_s_per_sim_s", "inprocess_cpu_s_per_sim_s")) + " |",
-             "| start-up to the first tick, UDP / in-process | " + cells(lambda n: pair(n, "startup_s", "inprocess_startup_s", " s")) + " |",
+             + cells(lambda n: pair(n, "cpu_s_per_sim_s")) + " |",
+             "| start-up to the first tick, UDP / in-process | " + cells(lambda n: pair(n, "startup_s", " s")) + " |",
              "| deadline misses | " + cells(misses) + " |"]
     machine = (f"Measured {ph.get('date', '?')} on {ph.get('machine', '?')}, {ph['cpus']} CPUs, Python {ph['python']}, "
                f"PyBullet API {ph['pybullet_api']}; the load average over the last minute as each ended, its own "

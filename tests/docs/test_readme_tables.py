@@ -53,21 +53,31 @@ def test_tables_compare_their_text_exactly_and_their_figures_within_the_toleranc
     assert not same(a, a.replace("20/20", "19/20"))
 
 
+def _sweep_folder(out, runs):
+    """A sweep's output folder as the sweep writes it: results.csv, and metrics.json (plus
+    scenario.resolved.yaml where given) for each run that has metrics. `runs`: (scenario, seed,
+    metrics or None for a failed run, resolved scenario text or None)."""
+    lines = ["run_id,point,scenario,seed,status,wall_s,node,error"]
+    for scenario, seed, metrics, resolved in runs:
+        rid = f"{scenario}-s{seed}"
+        lines.append(f"{rid},0,{scenario},{seed},{'ok' if metrics is not None else 'run_failed'},1.0,local,")
+        if metrics is not None:
+            (out / "runs" / rid).mkdir(parents=True)
+            (out / "runs" / rid / "metrics.json").write_text(json.dumps(metrics))
+            if resolved is not None:
+                (out / "runs" / rid / "scenario.resolved.yaml").write_text(resolved)
+    (out / "results.csv").write_text("\n".join(lines) + "\n")
+    return out
+
+
+def _err(e):
+    return None if e is None else {"coverage": {"final_coverage_error": e}, "contact_events": [], "robots": {"r1": {"x": 1}}}
+
+
 def test_two_sweeps_stand_in_one_table_a_row_per_scenario_and_law(tmp_path):
     # The escape's table: each sweep's runs, read from their metrics.json, side by side per scenario.
-    def sweep(name, rows):
-        out = tmp_path / name
-        lines = ["run_id,point,scenario,seed,status,wall_s,node,error"]
-        for rid, scenario, seed, status, err in rows:
-            lines.append(f"{rid},0,{scenario},{seed},{status},1.0,local,")
-            if err is not None:
-                (out / "runs" / rid).mkdir(parents=True)
-                (out / "runs" / rid / "metrics.json").write_text(
-                    '{"coverage": {"final_coverage_error": %r}, "contact_events": [], "robots": {"r1": {"x": 1}}}' % err)
-        (out / "results.csv").write_text("\n".join(lines) + "\n")
-        return out
-    a = sweep("a", [("exp1-s1", "exp1", 1, "ok", 0.2), ("exp1-s2", "exp1", 2, "ok", 0.4), ("exp2-s1", "exp2", 1, "ok", 0.3)])
-    b = sweep("b", [("exp1-s1", "exp1", 1, "ok", 0.01), ("exp1-s2", "exp1", 2, "run_failed", None)])
+    a = _sweep_folder(tmp_path / "a", [("exp1", 1, _err(0.2), None), ("exp1", 2, _err(0.4), None), ("exp2", 1, _err(0.3), None)])
+    b = _sweep_folder(tmp_path / "b", [("exp1", 1, _err(0.01), None), ("exp1", 2, None, None)])
     md = readme_tables._laws_md([("A", a), ("B", b)], ["coverage.final_coverage_error", "contact_events"], ["exp1", "exp2"])
     lines = md.splitlines()
     assert lines[0] == "| `scenario` | `law` | runs | `coverage.final_coverage_error` | `contact_events` |"
@@ -80,16 +90,7 @@ def test_two_sweeps_stand_in_one_table_a_row_per_scenario_and_law(tmp_path):
 def test_a_paired_table_compares_the_seeds_both_sweeps_measured(tmp_path):
     # other - base per seed, over the seeds both have; a failed run is no pair.
     def sweep(name, errs):
-        out = tmp_path / name
-        lines = ["run_id,point,scenario,seed,status,wall_s,node,error"]
-        for seed, err in errs.items():
-            rid = f"exp1-s{seed}"
-            lines.append(f"{rid},0,exp1,{seed},{'ok' if err is not None else 'run_failed'},1.0,local,")
-            if err is not None:
-                (out / "runs" / rid).mkdir(parents=True)
-                (out / "runs" / rid / "metrics.json").write_text('{"coverage": {"final_coverage_error": %r}}' % err)
-        (out / "results.csv").write_text("\n".join(lines) + "\n")
-        return out
+        return _sweep_folder(tmp_path / name, [("exp1", seed, _err(e), None) for seed, e in errs.items()])
     base = sweep("base", {1: 0.30, 2: 0.20, 3: 0.40, 4: 0.25})
     other = sweep("other", {1: 0.10, 2: 0.25, 3: 0.38, 4: None, 5: 0.01})
     md = readme_tables._paired_md(("thesis", base), ("escape", other), "coverage.final_coverage_error", ["exp1", "exp2"])
@@ -129,14 +130,12 @@ def test_the_performance_table_is_the_benchmarks_figures(tmp_path):
 
 
 def test_first_contacts_are_told_before_and_after_the_link_cut(tmp_path):
-    out = tmp_path / "s"
-    lines = ["run_id,point,scenario,seed,status,wall_s,node,error"]
-    for seed, events in ((1, []), (2, [{"t_s": 35.7}, {"t_s": 90.0}]), (3, [{"t_s": 413.8}])):
-        rid = f"exp5-s{seed}"
-        lines.append(f"{rid},0,exp5,{seed},ok,1.0,local,")
-        (out / "runs" / rid).mkdir(parents=True)
-        (out / "runs" / rid / "metrics.json").write_text(json.dumps({"contact_events": events}))
-        (out / "runs" / rid / "scenario.resolved.yaml").write_text("mocap: {link_faults: [{robot: r2, start_s: 400.0}]}\n")
-    (out / "results.csv").write_text("\n".join(lines) + "\n")
+    cut = "mocap: {link_faults: [{robot: r2, start_s: %s}]}\n"
+    out = _sweep_folder(tmp_path / "s", [
+        ("exp5", 1, {"contact_events": []}, cut % 400.0),
+        ("exp5", 2, {"contact_events": [{"t_s": 35.7}, {"t_s": 90.0}]}, cut % 400.0),
+        ("exp5", 3, {"contact_events": [{"t_s": 413.8}]}, cut % 400.0),
+        ("exp5", 4, {"contact_events": [{"t_s": 420.0}]}, cut % 450.0),  # before its own, later cut
+        ("exp5", 5, None, None)])                                          # failed: not counted
     md = readme_tables._first_contacts_md([("thesis", out)], "exp5").splitlines()
-    assert md[2] == "| thesis | 3 | 1 | 1: –, 2: 35.7, 3: 413.8 (400) |"
+    assert md[2] == "| thesis | 4 | 2 | 1: –, 2: 35.7, 3: 413.8, 4: 420.0 (400, 450) |"

@@ -21,3 +21,4 @@ def test_the_breakdown_times_each_part_inside_the_step_and_restores_the_loop():
     assert all(out[k] > 0 for k in parts), out
     assert abs(sum(out[k] for k in parts) - out["step_us"]) <= 0.4, out  # the parts make the step, to rounding
     assert simulator_module.p is p and simulator_module.encoder_counts_f is encoders
+    assert 0 < out["wrapper_us_per_call"] < out["step_us"] and "_noop_us" not in out  # its own cost, kept out of the parts
