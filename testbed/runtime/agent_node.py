@@ -20,6 +20,7 @@ from ..transport.udp import Endpoint
 from .agent_service import AgentService, agent_endpoint
 from .config import handshake_wait_s
 from .counters import reporting_counters
+from .ports import inherited_socket
 from .run_signing import child_signing
 
 
@@ -33,7 +34,7 @@ def main(argv: list[str]) -> int:
     silent_s = scn.runtime.sim_silent_s
     handshake_s = handshake_wait_s(scn)
     host, port, rules = agent_endpoint(scn, info, index)
-    endpoint = Endpoint(host, port, signing=child_signing(info), **rules)
+    endpoint = Endpoint(host, port, signing=child_signing(info), sock=inherited_socket(), **rules)
     with reporting_counters(endpoint, run_dir, f"agent-{scn.robots[index].id}") as ep:
         agent = AgentService(scn, index, info, ep)
         gc.freeze()  # start-up objects live for the whole run: keep the cyclic GC off them

@@ -22,6 +22,7 @@ from .clock import DeadlineClock
 from .config import handshake_wait_s, natnet_server
 from .counters import reporting_counters, write_schedule
 from .mocap_service import MocapService, mocap_endpoint
+from .ports import inherited_socket
 from .run_signing import child_signing
 
 
@@ -31,7 +32,7 @@ def main(argv: list[str]) -> int:
     scn = load_scenario(run_dir / "scenario.resolved.yaml")
     info = read_run_info(run_dir / "endpoints.json")
     host, port, rules = mocap_endpoint(scn, info)
-    endpoint = Endpoint(host, port, signing=child_signing(info), **rules)
+    endpoint = Endpoint(host, port, signing=child_signing(info), sock=inherited_socket(), **rules)
     natnet = None
     with reporting_counters(endpoint, run_dir, "mocap") as ep:
         mocap = MocapService(scn, info, ep)

@@ -58,7 +58,7 @@ from .clock import DeadlineClock
 from .config import mocap_transform, seeds, spawn_window, spawned_wait_s
 from .run_signing import CHILD_ENV, run_key, signing_doc
 from .counters import read_counters, read_schedule
-from .ports import resolve
+from .ports import CHILD_SOCKET_ENV, reserve, resolve
 
 
 class RunError(RuntimeError):
@@ -102,16 +102,20 @@ def run_distributed(scn: Scenario, out_dir: str | Path, progress: bool = True, v
     (out / "scenario.resolved.yaml").write_text(dump_scenario(scn))
     rt = scn.runtime
     taken: set = set()
+    held: dict = {}  # the spawned children's sockets, bound here until each child takes its own
     sim_addr = (rt.host, resolve(rt.host, rt.sim_port, taken))
     rec_addr = (rt.host, resolve(rt.host, rt.recorder_port, taken))
-    mocap_addr = (rt.host, resolve(rt.host, scn.mocap.port, taken))
+    mocap_addr = (rt.host, reserve(rt.host, scn.mocap.port, taken, held))
     infos = [EndpointInfo(Role.SIM, None, *sim_addr), EndpointInfo(Role.MOCAP, None, *mocap_addr),
              EndpointInfo(Role.RECORDER, None, *rec_addr)]
     robots = [_Robot(i, r.id, r.drive) for i, r in enumerate(scn.robots)]
     agent_addr: dict[int, tuple[str, int]] = {}
     for r, spec in zip(robots, scn.robots):
         if r.drive in ("agent", "external"):
-            agent_addr[r.index] = (spec.agent.host, resolve(spec.agent.host, spec.agent.port, taken))
+            host = spec.agent.host
+            # An external agent's program binds its own port: that one can only be probed.
+            port = reserve(host, spec.agent.port, taken, held) if r.drive == "agent" else resolve(host, spec.agent.port, taken)
+            agent_addr[r.index] = (host, port)
             infos.append(EndpointInfo(Role.AGENT, r.index, *agent_addr[r.index]))
     # Random, not the seed: a run's datagrams must not pass for another run's (START, signatures).
     run_id = secrets.randbits(32)
@@ -129,14 +133,22 @@ def run_distributed(scn: Scenario, out_dir: str | Path, progress: bool = True, v
     fusion = scn.fusion_index if scn.tracking.enabled else None
     run = _Run(scn, out, robots, sim_addr, agent_addr, mocap_addr, progress, run_id, key)
     run.viewer = viewer
+    run.held = held
     endpoint = Endpoint
     if scn.runtime.transport == "inprocess":
+        for sock in held.values():  # the nodes run here, on in-memory endpoints: no socket to hand over
+            sock.close()
+        held.clear()
         run.network = LocalNetwork()
         endpoint = partial(LocalEndpoint, run.network)
-    with endpoint(*sim_addr, me=Peer(Role.SIM), peers=peers, n_robots=n, signing=signing) as ep, \
-            endpoint(*rec_addr, me=Peer(Role.RECORDER), peers=peers, n_robots=n, fusion_index=fusion, signing=signing) as rec_ep:
-        run.ep, run.rec_ep = ep, rec_ep
-        return run.execute()
+    try:
+        with endpoint(*sim_addr, me=Peer(Role.SIM), peers=peers, n_robots=n, signing=signing) as ep, \
+                endpoint(*rec_addr, me=Peer(Role.RECORDER), peers=peers, n_robots=n, fusion_index=fusion, signing=signing) as rec_ep:
+            run.ep, run.rec_ep = ep, rec_ep
+            return run.execute()
+    finally:
+        for sock in held.values():  # those never handed over (in-process, or a run that ended early)
+            sock.close()
 
 
 class _Run:
@@ -162,6 +174,7 @@ class _Run:
         self.viewer = None            # a live Rerun viewer the recording also streams to
         self.network = None           # runtime.transport inprocess: the LocalNetwork the nodes run on
         self._local_scn = None        # ... and the resolved scenario they read, as a process would
+        self.held = {}                # address -> the bound socket of a child not spawned yet (ports.reserve)
 
     # ------------------------------------------------------------------ start-up
     def _spawn(self, module: str, *args) -> subprocess.Popen:
@@ -173,8 +186,15 @@ class _Run:
             # Developer aid: each child runs under cProfile and leaves DIR/<name>.prof.
             cmd[1:3] = ["-m", "cProfile", "-o", str(self.out / f"{name}.prof"), "-m", "testbed.runtime.process"]
         log = open(self.out / f"{name}.log", "wb")
-        env = None if self.key is None else {**os.environ, CHILD_ENV: self.key.hex()}
-        return subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT, env=env)
+        env = dict(os.environ) if self.key is None else {**os.environ, CHILD_ENV: self.key.hex()}
+        # The socket bound for it at launch (ports.reserve): the child's from now on, not ours.
+        sock = self.held.pop(self.mocap_addr if module == "mocap_node" else self.agent_addr[args[0]])
+        env[CHILD_SOCKET_ENV] = str(sock.fileno())
+        try:
+            return subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT, env=env,
+                                    pass_fds=(sock.fileno(),))
+        finally:
+            sock.close()
 
     def _start_node(self, module: str, name: str, *args) -> Node:
         """runtime.transport inprocess: the node inside this process, where its process would be

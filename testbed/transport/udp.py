@@ -86,13 +86,17 @@ class Endpoint:
                  n_robots: int | None = None, n_trackables: int | None = None,
                  rcvbuf_bytes: int = DEFAULT_RCVBUF_BYTES, me: Peer | None = None,
                  peers: Mapping[Address, Peer] | None = None, fusion_index: int | None = None,
-                 signing: Signing | None = None) -> None:
+                 signing: Signing | None = None, sock: socket.socket | None = None) -> None:
         self._init_rules(allow=allow, accept_mocap=accept_mocap, n_robots=n_robots, n_trackables=n_trackables, me=me,
                          peers=peers, fusion_index=fusion_index, signing=signing)
-        self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        # `sock`: a UDP socket already bound to (host, port), e.g. by the process that spawned this one.
+        self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM) if sock is None else sock
         try:
             self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf_bytes)
-            self._sock.bind((host, port))
+            if sock is None:
+                self._sock.bind((host, port))
+            elif self._sock.getsockname() != (host, port):
+                raise ValueError(f"Endpoint: the socket given is bound to {self._sock.getsockname()}, not {(host, port)}")
             self._sock.setblocking(False)
             self._sel = selectors.DefaultSelector()
             self._sel.register(self._sock, selectors.EVENT_READ)
