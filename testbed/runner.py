@@ -20,7 +20,6 @@ from .expectations.catalogue import wanted_series
 from .expectations.series import RunSeries, SeriesMonitor
 from .metrics import RunMetrics
 from .scenario import Scenario, dump_scenario
-from .sim.simulator import Simulator
 from .tick_loop import InProcessClock, RecordingMonitor, SafetyMonitor, ScriptedDrives, run_ticks
 
 
@@ -38,6 +37,7 @@ def run_scenario(scn: Scenario, out_dir: str | Path, progress: bool = True, view
     out.mkdir(parents=True, exist_ok=True)
     (out / "scenario.resolved.yaml").write_text(dump_scenario(scn))
     seeds = np.random.SeedSequence(scn.seed)
+    from .sim.simulator import Simulator  # not at the top: the full stack's launcher imports this module before its spawn
     sim = Simulator(scn, rng=np.random.default_rng(seeds.spawn(1)[0]))
     recorder = None
     if scn.outputs.recording:

@@ -87,8 +87,9 @@ def bench(n_robots: int, hz: int, seconds: float, repeats: int) -> dict:
 
 def breakdown(n_robots: int, hz: int, seconds: float = 2.0) -> dict:
     """Where a physics step of the simulator goes, in microseconds per step: `seconds` of the
-    bench world (robots driving) through Simulator.step_tick, with PyBullet's functions, the
-    firmware's control and the encoders timed where the loop calls them (a timing wrapper each,
+    bench world (robots driving) through Simulator.step_tick, with PyBullet's functions and the
+    firmware's control (encoders, PI loop and motors of every robot: one compiled call) timed
+    where the loop calls them (a timing wrapper each,
     counted in its part; `wrapper_us_per_call` is what one costs, measured on a no-op).
     `read_calls` also holds each tick's velocity read per robot for its pose. `rest` is the
     loop itself and the tick's bookkeeping (poses, contacts, gyro noise), spread over its steps."""
@@ -117,10 +118,9 @@ def breakdown(n_robots: int, hz: int, seconds: float = 2.0) -> dict:
             return timed(parts[name], fn) if name in parts else fn
 
     ticks = int(round(seconds * scn.physics.control_hz))
-    saved = simulator_module.p, simulator_module.encoder_counts_f, sim.fw.control
+    saved = simulator_module.p, sim.fw.control
     simulator_module.p = TimedPyBullet()
-    simulator_module.encoder_counts_f = timed("encoders", saved[1])
-    sim.fw.control = timed("firmware_control", saved[2])
+    sim.fw.control = timed("firmware_control", saved[1])
     try:
         t0 = time.perf_counter()
         for _ in range(ticks):
@@ -129,7 +129,7 @@ def breakdown(n_robots: int, hz: int, seconds: float = 2.0) -> dict:
             sim.step_tick()
         total = time.perf_counter() - t0
     finally:
-        simulator_module.p, simulator_module.encoder_counts_f = saved[:2]
+        simulator_module.p = saved[0]
         del sim.fw.control
     steps = ticks * sim.substeps
     sim.close()

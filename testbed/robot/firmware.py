@@ -16,7 +16,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from numba import njit
+
 from .motor import motor_torque
+from .sensors import encoder_counts_f
 
 
 @dataclass(frozen=True)
@@ -67,8 +70,48 @@ class FirmwareOutput:
     watchdog_tripped: np.ndarray # bool (N,)
 
 
-# Left and right signs of the turn-coupling term: e_L = v - v_L - k e_s, e_R = v - v_R + k e_s.
-_TURN_SIGN = np.array([-1.0, 1.0])
+# The per-step loop is compiled (numba): per physics step it is a handful of floating-point
+# operations per robot, and as numpy array calls it cost 25 us a step whatever the robot count
+# (the call, not the arithmetic), a sixth of a 3-robot step; compiled it costs about 1 us. The
+# operations are the array code's, in the same order (no fast-math), so the numbers are too.
+# cache=True keeps the machine code beside this file: only the first run on a machine compiles.
+
+# The constants' and the state's last axis, per robot and side.
+_CPM, _SCALE, _ALPHA, _KP, _KI, _STALL, _LIMIT, _NO_LOAD, _K_TURN, _DT = range(10)
+_PREV, _EST, _INTEGRAL = range(3)
+_TAU, _DUTY, _DUTY_RAW = range(3)
+
+
+@njit(cache=True)
+def _control_step(k, angles, speeds, wheel_radius_m, c, s, turn, v_ref, out, at_limit, first):
+    """Physics step k for every robot: encoders, the speed filter, the PI loop with its
+    turn coupling and conditional integration, the motor. Writes out[..., _TAU/_DUTY/_DUTY_RAW],
+    at_limit[k] and the state s in place."""
+    for i in range(angles.shape[0]):
+        for j in range(2):
+            counts = encoder_counts_f(angles[i, j], wheel_radius_m, c[i, j, _CPM])
+            if first:
+                s[i, j, _PREV] = counts
+            raw = (counts - s[i, j, _PREV]) / c[i, j, _SCALE]
+            s[i, j, _PREV] = counts
+            s[i, j, _EST] += c[i, j, _ALPHA] * (raw - s[i, j, _EST])
+        coupling = c[i, 0, _K_TURN] * (turn[k, i] - (s[i, 1, _EST] - s[i, 0, _EST]))
+        for j in range(2):
+            # e_L = v - v_L - k e_s, e_R = v - v_R + k e_s
+            err = (v_ref[k, i] - s[i, j, _EST]) + coupling * (-1.0 if j == 0 else 1.0)
+            integral = s[i, j, _INTEGRAL] + err * c[i, j, _DT]
+            duty_raw = c[i, j, _KP] * err + c[i, j, _KI] * integral
+            over = abs(duty_raw) >= 1.0
+            # Conditional integration (anti-windup): stop integrating while the output is
+            # saturated in the direction the error pushes, so the loop recovers without
+            # overshoot. (Beyond +/-1, duty and error have the same sign exactly when their
+            # product is > 0.)
+            if not (over and duty_raw * err > 0.0):
+                s[i, j, _INTEGRAL] = integral
+            duty = min(max(duty_raw, -1.0), 1.0)
+            tau = motor_torque(duty, speeds[i, j], c[i, j, _STALL], c[i, j, _NO_LOAD])
+            out[i, j, _TAU], out[i, j, _DUTY], out[i, j, _DUTY_RAW] = tau, duty, duty_raw
+            at_limit[k, i, j] = over or abs(tau) >= c[i, j, _LIMIT]
 
 
 class Firmware:
@@ -76,10 +119,10 @@ class Firmware:
 
     A control tick is ``plan(t_s)`` with the times of its physics steps (commands only change
     between ticks, so the watchdog and the saturated references of every step are known at
-    its start), then ``control(k, counts, wheel_speed)`` once per physics step k. Every array
-    operation covers all N robots: the numpy call, not the arithmetic, is what a step costs,
-    so the loop runs as few of them as the maths allows (each constant pre-shaped (N, 2)).
-    ``step`` is one plan and one control, for callers that step the firmware alone.
+    its start), then ``control(k, wheel_angle, wheel_speed)`` once per physics step k: the
+    firmware reads its encoders from the true side wheel angles (quantised as a real encoder
+    is), and runs the loop for all N robots in one compiled call. ``step`` is one plan and one
+    control, for callers that step the firmware alone.
     """
 
     def __init__(self, params: FirmwareParams, wheel_radius_m: float, dt_s: float):
@@ -90,26 +133,58 @@ class Firmware:
         self.n = n
         self.cmd = np.zeros((n, 2))               # (v_mps, omega_radps) as received
         self.cmd_time_s = np.full(n, -np.inf)     # when the last fresh command arrived
-        self.integral = np.zeros((n, 2))
-        self.speed_est = np.zeros((n, 2))
-        self.prev_counts: np.ndarray | None = None
         self.trips = np.zeros(n, dtype=int)       # how often the watchdog stopped each robot
         self._was_tripped = np.ones(n, dtype=bool)
         # Filter coefficient of the discrete first-order low-pass.
-        self._alpha = self.dt / (params.speed_filter_tau_s + self.dt)
-
-        def side(a):
-            return np.repeat(np.asarray(a, dtype=float)[:, None], 2, axis=1)
-        self._alpha2 = side(self._alpha)
-        self._speed_scale = side(params.counts_per_m * self.dt)  # counts per step at 1 m/s
-        self._kp, self._ki = side(params.kp), side(params.ki)
-        self._stall = side(params.stall_torque_nm)
-        self._limit = self._stall * (1 - 1e-9)
-        self._no_load = side(params.no_load_speed_radps)
-        self._one, self._minus_one = np.ones((n, 2)), -np.ones((n, 2))
-        self._dt2 = np.full((n, 2), self.dt)
-        self._zero2 = np.zeros((n, 2))
+        alpha = self.dt / (params.speed_filter_tau_s + self.dt)
+        const = np.zeros((n, 2, 10))
+        for axis, value in ((_CPM, params.counts_per_m), (_SCALE, params.counts_per_m * self.dt),  # counts per step at 1 m/s
+                            (_ALPHA, alpha), (_KP, params.kp), (_KI, params.ki), (_STALL, params.stall_torque_nm),
+                            (_LIMIT, params.stall_torque_nm * (1 - 1e-9)), (_NO_LOAD, params.no_load_speed_radps),
+                            (_K_TURN, params.k_turn), (_DT, np.full(n, self.dt))):
+            const[:, :, axis] = np.asarray(value, dtype=float)[:, None]
+        self._const = const
+        self._state = np.zeros((n, 2, 3))         # encoder counts last step, speed estimate, integral
+        self._out = np.zeros((n, 2, 3))           # torque, duty, raw duty of the last step
+        self._primed = False                      # the first step has no previous counts
+        self._last = 0
         self.plan(np.zeros(0))
+        # The kernel's first call in a process loads its machine code (a third of a second):
+        # here, in the run's set-up (while the agents start), not in its first tick. On
+        # scratch arrays in the layout the simulator passes (views of one array per tick).
+        scratch = np.zeros((n, 4))
+        _control_step(0, scratch[:, :2], scratch[:, 2:], self.r, const, np.zeros((n, 2, 3)), np.zeros((1, n)),
+                      np.zeros((1, n)), np.zeros((n, 2, 3)), np.zeros((1, n, 2), dtype=bool), True)
+
+    @property
+    def speed_est(self) -> np.ndarray:
+        """(N, 2) the firmware's own (filtered encoder) wheel-speed estimate [m/s]."""
+        return self._state[:, :, _EST]
+
+    @property
+    def integral(self) -> np.ndarray:
+        """(N, 2) the PI loop's integral of the speed error [m]."""
+        return self._state[:, :, _INTEGRAL]
+
+    @property
+    def torque_nm(self) -> np.ndarray:
+        """(N, 2) the motor torque of the last step [N m]."""
+        return self._out[:, :, _TAU]
+
+    @property
+    def duty(self) -> np.ndarray:
+        """(N, 2) the duty of the last step, in [-1, 1]."""
+        return self._out[:, :, _DUTY]
+
+    @property
+    def duty_raw(self) -> np.ndarray:
+        """(N, 2) the PI output of the last step before saturation."""
+        return self._out[:, :, _DUTY_RAW]
+
+    @property
+    def at_limit(self) -> np.ndarray:
+        """(N, 2) bool: in the last step the duty saturated or the current limit clipped the torque."""
+        return self.at_limit_steps[self._last]
 
     def set_command(self, i: int, v_mps: float, omega_radps: float, t_s: float) -> None:
         """A fresh (v, omega) command for robot i arrived at time t_s."""
@@ -129,46 +204,32 @@ class Firmware:
         w_ref = np.where(tripped, 0.0, np.clip(self.cmd[:, 1], -p.omega_max_radps, p.omega_max_radps))
         self.tripped = tripped
         self.ref_mps = np.stack([v_ref, w_ref], axis=2)                      # (S, N, 2)
-        self._v_ref = v_ref[:, :, None]                                       # (S, N, 1)
+        self._v_ref = np.ascontiguousarray(v_ref)                             # (S, N)
         self._turn = w_ref * p.track_width_eff_m                              # (S, N)
+        #: (S, N, 2) bool: per planned step, duty saturated or torque clipped by the current limit
+        self.at_limit_steps = np.zeros((max(len(t_s), 1), self.n, 2), dtype=bool)
 
-    def control(self, k: int, counts: np.ndarray, wheel_speed_radps: np.ndarray) -> np.ndarray:
-        """Physics step k of the plan: the PI loop on the encoder counts (N, 2) (integers, as
-        int64 or float64), the motor on the true side wheel speed (N, 2) [rad/s], which only
-        the motor model sees (back EMF), never the controller. Returns the torque (N, 2) [N m];
-        ``duty``, ``duty_raw``, ``torque_nm`` and ``at_limit`` keep this step's values."""
-        if self.prev_counts is None:
-            self.prev_counts = counts
-        raw = (counts - self.prev_counts) / self._speed_scale
-        self.prev_counts = counts
-        se = self.speed_est
-        se += self._alpha2 * (raw - se)
-        e_s = self._turn[k] - (se[:, 1] - se[:, 0])
-        err = (self._v_ref[k] - se) + (self.p.k_turn * e_s)[:, None] * _TURN_SIGN
-        step_err = err * self._dt2
-        integral = self.integral + step_err
-        duty_raw = self._kp * err + self._ki * integral
-        over = np.abs(duty_raw) >= self._one
-        # Conditional integration (anti-windup): stop integrating while the output is
-        # saturated in the direction the error pushes, so the loop recovers without overshoot.
-        # (Beyond +/-1, duty and error have the same sign exactly when their product is > 0.)
-        saturated = over & (duty_raw * err > self._zero2)
-        self.integral = np.where(saturated, self.integral, integral)
-        duty = np.minimum(np.maximum(duty_raw, self._minus_one), self._one)
-        tau = motor_torque(duty, wheel_speed_radps, self._stall, self._no_load)
-        self.duty, self.duty_raw, self.torque_nm = duty, duty_raw, tau
-        self.at_limit = over | (np.abs(tau) >= self._limit)
-        return tau
+    def control(self, k: int, wheel_angle_rad: np.ndarray, wheel_speed_radps: np.ndarray) -> np.ndarray:
+        """Physics step k of the plan: the encoders read from the true side wheel angles (N, 2)
+        [rad], the PI loop on their counts, the motor on the true side wheel speed (N, 2)
+        [rad/s], which only the motor model sees (back EMF), never the controller. Returns the
+        torque (N, 2) [N m]; ``duty``, ``duty_raw``, ``torque_nm`` and ``at_limit`` keep this
+        step's values."""
+        _control_step(k, wheel_angle_rad, wheel_speed_radps, self.r, self._const, self._state, self._turn,
+                      self._v_ref, self._out, self.at_limit_steps, not self._primed)
+        self._primed, self._last = True, k
+        return self.torque_nm
 
-    def step(self, t_s: float, counts: np.ndarray, wheel_speed_radps: np.ndarray) -> FirmwareOutput:
+    def step(self, t_s: float, wheel_angle_rad: np.ndarray, wheel_speed_radps: np.ndarray) -> FirmwareOutput:
         """One firmware step at time t_s (a plan of one step and its control).
 
-        counts: encoder counts (N, 2); wheel_speed_radps: true side wheel speed (N, 2), which
-        only the motor model sees (back EMF), never the controller.
+        wheel_angle_rad: true side wheel angles (N, 2), read through the encoders;
+        wheel_speed_radps: true side wheel speed (N, 2), which only the motor model sees (back
+        EMF), never the controller.
         """
         self.plan(np.array([t_s], dtype=float))
-        tau = self.control(0, np.array(counts, copy=True), wheel_speed_radps)
+        tau = self.control(0, np.asarray(wheel_angle_rad, dtype=float), np.asarray(wheel_speed_radps, dtype=float))
         return FirmwareOutput(
-            torque_nm=tau, duty=self.duty, at_limit=self.at_limit, speed_est_mps=self.speed_est.copy(),
+            torque_nm=tau.copy(), duty=self.duty.copy(), at_limit=self.at_limit.copy(), speed_est_mps=self.speed_est.copy(),
             ref_mps=self.ref_mps[0], watchdog_tripped=self.tripped[0],
         )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 
 def encoder_counts(wheel_angle_rad: np.ndarray, wheel_radius_m: float, counts_per_m: np.ndarray) -> np.ndarray:
@@ -10,9 +11,11 @@ def encoder_counts(wheel_angle_rad: np.ndarray, wheel_radius_m: float, counts_pe
     return encoder_counts_f(wheel_angle_rad, wheel_radius_m, counts_per_m[:, None]).astype(np.int64)
 
 
+@njit(cache=True)
 def encoder_counts_f(wheel_angle_rad: np.ndarray, wheel_radius_m: float, counts_per_m: np.ndarray) -> np.ndarray:
     """The same counts as whole float64 numbers (exact below 2**53), for the firmware's loop at
-    physics rate, which only takes their differences; counts_per_m broadcast against the angles."""
+    physics rate, which only takes their differences (compiled: it calls this per robot and side
+    with floats; arrays broadcast, counts_per_m against the angles)."""
     return np.floor(wheel_angle_rad * wheel_radius_m * counts_per_m)
 
 

@@ -47,7 +47,6 @@ from ..protocol.codec import (ClockMode, CommandMsg, HelloMsg, Role, SensorMsg, 
                               StartMsg, TelemetryMsg, TickDoneMsg, CoverageMapMsg, GoalMsg, SlamEstimateMsg, TrackMsg, TruthMsg,
                               covariance_matrix, MAX_GYRO_SAMPLES)
 from ..scenario import Scenario, dump_scenario, load_scenario
-from ..sim.simulator import Simulator
 from ..tick_loop import Participant, RecordingMonitor, SafetyMonitor, ScriptedDrives, run_ticks
 from ..protocol.acceptance import Peer
 from ..protocol.signing import Signing
@@ -307,6 +306,9 @@ class _Run:
         # and the recorder's set-up here instead of following it.
         self._start_processes()
         try:
+            # Imported here, after the spawn: PyBullet and the compiled firmware load while the
+            # children import, not before they start.
+            from ..sim.simulator import Simulator
             sim = Simulator(scn, rng=np.random.default_rng(seeds(scn)["sim"]))
             from ..recording.recorder import Recorder
             self.monitor = monitor = coverage_monitor(scn)

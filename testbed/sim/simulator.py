@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..robot.firmware import Firmware, FirmwareParams
-from ..robot.sensors import Gyro, encoder_counts, encoder_counts_f
+from ..robot.sensors import Gyro, encoder_counts
 from ..scenario.schema import Scenario
 from .contacts import ContactTracker
 from .world import World, build_world, p, yaw_from_quaternion
@@ -35,6 +35,12 @@ class TickState:
     contacts: list               # ContactEvent objects that began this tick
 
 
+def _side_shafts(fl, rl, fr, rr) -> tuple:
+    """(left angle, right angle, left speed, right speed) of the motor shafts from the four
+    wheels' joint states: each side's shaft is the mean of its two chained wheels."""
+    return (fl[0] + rl[0]) / 2, (fr[0] + rr[0]) / 2, (fl[1] + rl[1]) / 2, (fr[1] + rr[1]) / 2
+
+
 class Simulator:
     """The PyBullet world with the robots' firmware. Deterministic given the scenario and seed."""
 
@@ -58,10 +64,6 @@ class Simulator:
         self.contacts = ContactTracker(self.world)
         self.step_count = 0
         self.tick = 0
-        self._angles = np.zeros((self.n, 2))
-        self._speeds = np.zeros((self.n, 2))
-        self._torque = np.zeros((self.n, 2))
-        self._cpm2 = self.fw.p.counts_per_m[:, None]
         self._read_wheels()
 
     @property
@@ -77,55 +79,49 @@ class Simulator:
 
         Per physics step the loop makes the fewest PyBullet calls the API allows (it has no
         call that reads or drives several bodies: one per robot to drive its four wheels, one
-        to read them, one for the gyro's rate) and the firmware's array operations; the gyro
-        noise and the tick's bookkeeping are done once per tick, for all its steps at once."""
+        to read them, one for the gyro's rate) and one compiled call for every robot's
+        encoders, firmware and motors; the gyro noise and the tick's bookkeeping are done once
+        per tick, for all its steps at once."""
         cid, robots, joints = self.cid, self.world.robots, self.world.wheel_joints
         fw, n, substeps = self.fw, self.n, self.substeps
         set_torques, step, joint_states, base_velocity = (p.setJointMotorControlArray, p.stepSimulation,
                                                           p.getJointStates, p.getBaseVelocity)
-        torque_mode, cpm, r = p.TORQUE_CONTROL, self._cpm2, self.fw.r
+        torque_mode, control, array = p.TORQUE_CONTROL, fw.control, np.array
         fw.plan(np.arange(self.step_count, self.step_count + substeps) * self.dt)
-        limit = np.empty((substeps, n, 2), dtype=bool)
         rates = []
         angles, speeds = self._angles, self._speeds
         for k_step in range(substeps):
-            tau = fw.control(k_step, encoder_counts_f(angles, r, cpm), speeds)
-            limit[k_step] = fw.at_limit
-            half = (tau / 2.0).tolist()  # the side's torque is shared by its two wheels
+            half = (control(k_step, angles, speeds) / 2.0).tolist()  # the side's torque is shared by its two wheels
             for k, body in enumerate(robots):
                 hl, hr = half[k]
                 set_torques(body, joints[k], torque_mode, forces=[hl, hl, hr, hr], physicsClientId=cid)
             step(physicsClientId=cid)
             wheels = []
             for k, body in enumerate(robots):
-                fl, rl, fr, rr = joint_states(body, joints[k], physicsClientId=cid)
-                # The side's motor shaft: mean of its two chained wheels.
-                wheels.append(((fl[0] + rl[0]) / 2, (fr[0] + rr[0]) / 2, (fl[1] + rl[1]) / 2, (fr[1] + rr[1]) / 2))
+                wheels.append(_side_shafts(*joint_states(body, joints[k], physicsClientId=cid)))
                 rates.append(base_velocity(body, physicsClientId=cid)[1][2])
-            w = np.array(wheels)
+            w = array(wheels)
             angles, speeds = w[:, :2], w[:, 2:]
         self._angles, self._speeds = angles, speeds
         self.step_count += substeps
-        gyro = np.ascontiguousarray(self.gyro.sample_block(np.array(rates).reshape(substeps, n)).T)  # (N, S), summed as before
-        self._torque = fw.torque_nm
+        gyro = np.ascontiguousarray(self.gyro.sample_block(array(rates).reshape(substeps, n)).T)  # (N, S), summed as before
         self.tick += 1
         pose, vel = self._poses()
         return TickState(
             tick=self.tick, t_s=self.t_s, pose=pose, velocity=vel,
             wheel_speed_radps=self._speeds.copy(), torque_nm=fw.torque_nm.copy(), duty=fw.duty.copy(),
-            at_limit_frac=limit.any(axis=2).sum(axis=0) / self.substeps,
+            at_limit_frac=fw.at_limit_steps.any(axis=2).sum(axis=0) / self.substeps,
             counts=self.counts(),
             gyro_radps=gyro.mean(axis=1), gyro_samples=gyro, ref=fw.ref_mps[-1], watchdog_tripped=fw.tripped[-1],
             contacts=self.contacts.update(self.t_s),
         )
 
     def _read_wheels(self) -> None:
-        cid = self.cid
+        cid, wheels = self.cid, []
         for k, body in enumerate(self.world.robots):
-            st = p.getJointStates(body, self.world.wheel_joints[k], physicsClientId=cid)
-            # The side's motor shaft: mean of its two chained wheels.
-            self._angles[k] = ((st[0][0] + st[1][0]) / 2, (st[2][0] + st[3][0]) / 2)
-            self._speeds[k] = ((st[0][1] + st[1][1]) / 2, (st[2][1] + st[3][1]) / 2)
+            wheels.append(_side_shafts(*p.getJointStates(body, self.world.wheel_joints[k], physicsClientId=cid)))
+        w = np.array(wheels)
+        self._angles, self._speeds = w[:, :2], w[:, 2:]  # views, as step_tick keeps them
 
     def _poses(self) -> tuple[np.ndarray, np.ndarray]:
         cid = self.cid

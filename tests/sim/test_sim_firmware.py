@@ -5,7 +5,7 @@ import math
 import numpy as np
 
 from testbed.robot.firmware import Firmware, FirmwareParams
-from testbed.robot.sensors import Gyro
+from testbed.robot.sensors import Gyro, encoder_counts
 
 DT = 1e-3
 R = 0.05
@@ -60,7 +60,7 @@ def test_firmware_steps_all_robots_as_the_scalar_law_does_each():
     fw = Firmware(p, R, DT)
     ref = [ScalarFirmware(p, i) for i in range(n)]
     rng = np.random.default_rng(3)
-    counts = np.zeros((n, 2))
+    angles = np.zeros((n, 2))
     step, tripped_seen, saturated_seen = 0, set(), 0
     for tick in range(60):
         for i in range(n):
@@ -73,9 +73,10 @@ def test_firmware_steps_all_robots_as_the_scalar_law_does_each():
         times = np.arange(step, step + steps_per_tick) * DT
         fw.plan(times)
         for k in range(steps_per_tick):
-            counts = counts + rng.integers(-3, 4, size=(n, 2))
+            angles = angles + rng.uniform(-3, 3, size=(n, 2)) / (R * p.counts_per_m[:, None])  # about 3 counts a step
             speed = rng.uniform(-16, 16, size=(n, 2))
-            tau = fw.control(k, counts.copy(), speed)
+            tau = fw.control(k, angles.copy(), speed)
+            counts = encoder_counts(angles, R, p.counts_per_m)  # what the firmware reads
             for i in range(n):
                 t_ref, lim_ref, tripped = ref[i].step(times[k], tuple(counts[i]), tuple(speed[i]))
                 np.testing.assert_allclose(tau[i], t_ref, rtol=0, atol=1e-12)
@@ -96,12 +97,12 @@ def test_step_is_a_plan_of_one_step_and_its_control():
     for fw in (a, b):
         fw.set_command(0, 0.3, 0.5, 0.0)
         fw.set_command(1, -0.2, -1.0, 0.0)
-    counts = np.zeros((2, 2), dtype=np.int64)
+    angles = np.zeros((2, 2))
     for k in range(30):
-        counts = counts + np.array([[1, 2], [-1, 0]])
-        out = a.step(k * DT, counts, np.full((2, 2), 3.0))
+        angles = angles + np.array([[1, 2], [-1, 0]]) / (R * 633.202)
+        out = a.step(k * DT, angles, np.full((2, 2), 3.0))
         b.plan(np.array([k * DT]))
-        tau = b.control(0, counts.astype(float), np.full((2, 2), 3.0))
+        tau = b.control(0, angles, np.full((2, 2), 3.0))
         assert np.array_equal(out.torque_nm, tau) and np.array_equal(out.duty, b.duty)
         assert np.array_equal(out.ref_mps, [[0.3, 0.5], [-0.2, -1.0]])
 
