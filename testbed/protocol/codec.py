@@ -288,7 +288,8 @@ class SensorMsg(Message):
             raise _bad(type(self), "gyro_radps", g, f"values within float32 range (|x| <= {_F32_MAX:.4g})")
         # float32 on the wire: round here so that decode(encode(m)) == m.
         if g:
-            object.__setattr__(self, "gyro_radps", tuple(np.asarray(g, dtype="<f4").astype(float).tolist()))
+            # (struct's float32 is numpy's: the same C cast; a tenth of the cost for ten samples)
+            object.__setattr__(self, "gyro_radps", struct.unpack(f"<{len(g)}f", struct.pack(f"<{len(g)}f", *g)))
 
     def _fixed(self) -> tuple:
         return (self.robot_index, self.tick, self.time_s, self.left_counts, self.right_counts, len(self.gyro_radps))

@@ -184,7 +184,8 @@ class AgentCore:
             arena = self.transform.to_arena(pkt.poses[others])
             for j, row in zip(others, arena):
                 self.peers[j] = Pose(float(row[0]), float(row[1]), float(row[2]))
-        own = pkt.own_pose() if pkt.receiver_id == self.index else None
+        # The packet's own entry (MocapPacket.own_pose), on the usable rows found above.
+        own = pkt.poses[self.index].copy() if pkt.receiver_id == self.index and usable[self.index] else None
         if own is None:
             self.est.add_mocap(t, None)
             return

@@ -90,7 +90,7 @@ def _gyro_for_packet(samples: np.ndarray) -> tuple:
     """At most MAX_GYRO_SAMPLES per SENSOR: average consecutive blocks when there are more."""
     n = len(samples)
     if n <= MAX_GYRO_SAMPLES:
-        return tuple(float(x) for x in samples)
+        return tuple(samples.tolist())
     k = -(-n // MAX_GYRO_SAMPLES)
     return tuple(float(x) for x in np.add.reduceat(samples, np.arange(0, n, k)) / np.diff(np.append(np.arange(0, n, k), n)))
 

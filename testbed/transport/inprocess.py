@@ -32,6 +32,7 @@ class LocalNetwork:
     def __init__(self) -> None:
         self._endpoints: dict[Address, LocalEndpoint] = {}
         self._nodes: list[Node] = []
+        self._resolved: dict[Address, Address] = {}  # each destination's name looked up once, not per datagram
 
     def attach(self, ep: "LocalEndpoint") -> None:
         if ep.address in self._endpoints:
@@ -46,7 +47,11 @@ class LocalNetwork:
 
     def deliver(self, data: bytes, src: Address, dst: Address) -> None:
         # As on UDP: a datagram to an address where nobody listens is sent, and lost.
-        ep = self._endpoints.get((socket.gethostbyname(dst[0]), int(dst[1])))
+        key = (dst[0], dst[1])
+        to = self._resolved.get(key)
+        if to is None:
+            to = self._resolved[key] = (socket.gethostbyname(dst[0]), int(dst[1]))
+        ep = self._endpoints.get(to)
         if ep is not None:
             ep.queue.append((data, src))
 
