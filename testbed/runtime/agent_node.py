@@ -18,7 +18,7 @@ from ..scenario import load_scenario
 from ..transport.endpoints import read_run_info
 from ..transport.udp import Endpoint
 from .agent_service import AgentService, agent_endpoint
-from .config import handshake_wait_s
+from .config import handshake_wait_s, yield_to_simulator
 from .counters import reporting_counters
 from .ports import inherited_socket
 from .run_signing import child_signing
@@ -38,6 +38,7 @@ def main(argv: list[str]) -> int:
     with reporting_counters(endpoint, run_dir, f"agent-{scn.robots[index].id}") as ep:
         agent = AgentService(scn, index, info, ep)
         gc.freeze()  # start-up objects live for the whole run: keep the cyclic GC off them
+        print(f"priority: nice {yield_to_simulator(scn)}", flush=True)
         last_heard = time.monotonic()
         next_hello = 0.0
         while True:

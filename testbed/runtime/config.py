@@ -79,6 +79,13 @@ def spawned_wait_s(scn) -> float:
     return scn.runtime.startup_timeout_s * -(-n // spawn_window())
 
 
+def yield_to_simulator(scn) -> int:
+    """Lower this spawned child's priority by ``runtime.child_nice`` in a lockstep run (after
+    its set-up, so that its imports are not slowed); returns the niceness it now has."""
+    n = scn.runtime.child_nice if scn.runtime.clock == "lockstep" else 0
+    return os.nice(n) if hasattr(os, "nice") else 0
+
+
 def handshake_wait_s(scn) -> float:
     """How long a spawned process waits for START, hearing nothing from the simulator [s]: as
     long as the simulator may wait for the others, spawned and external, and then sim_silent_s."""

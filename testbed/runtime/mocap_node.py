@@ -19,7 +19,7 @@ from ..scenario import load_scenario
 from ..transport.endpoints import read_run_info
 from ..transport.udp import Endpoint
 from .clock import DeadlineClock
-from .config import handshake_wait_s, natnet_server
+from .config import handshake_wait_s, yield_to_simulator, natnet_server
 from .counters import reporting_counters, write_schedule
 from .mocap_service import MocapService, mocap_endpoint
 from .ports import inherited_socket
@@ -52,6 +52,7 @@ def _loop(scn, mocap: MocapService, ep, natnet) -> int:
     # Before START the simulator may be waiting for external agents: silence is expected that long.
     silent_s, handshake_s = scn.runtime.sim_silent_s, handshake_wait_s(scn)
     gc.freeze()  # start-up objects live for the whole run: keep the cyclic GC off them
+    print(f"priority: nice {yield_to_simulator(scn)}", flush=True)
     last_heard, next_hello = time.monotonic(), 0.0
     while True:
         clock = mocap.clock

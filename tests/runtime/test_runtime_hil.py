@@ -8,6 +8,7 @@ import hashlib
 import hmac
 import json
 import math
+import os
 import random
 import socket
 import struct
@@ -256,6 +257,9 @@ def test_realtime_mocap_stream_is_100hz_and_accurate(launch, tmp_path):
         listener.close()
     proc.communicate(timeout=60)
     assert proc.returncode == 0
+    # Realtime: every process paces itself, none yields to another (runtime.child_nice is lockstep's).
+    for log in ("mocap_node.log", "agent_node-0.log"):
+        assert f"priority: nice {os.nice(0)}" in (out / log).read_text(), log
     m = json.loads((out / "metrics.json").read_text())
     schedule = m["mocap_schedule"]
     arrivals = np.array(arrivals)

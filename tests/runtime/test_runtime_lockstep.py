@@ -43,6 +43,10 @@ def test_waypoint_robots_on_the_full_stack(tmp_path):
         c = m["datagram_counters"][ep]
         assert c["received"] - c["accepted"] - c["foreign"] == 0, c
     assert processes_mentioning(str(out)) == [], "a process outlived the run"
+    # Lockstep: every child yields to the simulator (runtime.child_nice, 19 by default) once set up.
+    expected = min(19, os.nice(0) + 19)
+    for log in ("mocap_node.log", "agent_node-0.log", "agent_node-1.log", "agent_node-2.log"):
+        assert f"priority: nice {expected}" in (out / log).read_text(), log
     from rerun.chunk import RrdReader
     ents = {c.entity_path for c in RrdReader(str(out / "recording.rrd")).stream()}
     for e in ("/world/estimates/r0", "/world/estimates/r0/ellipse", "/world/mocap/r1", "/plots/command/r2/v",
