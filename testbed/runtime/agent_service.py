@@ -92,12 +92,13 @@ class AgentService:
             share = msg.tick % self.share_every == 0 and bool(self.peers)
             report = msg.tick % self.telemetry_every == 0 or msg.tick == self.last_tick
             command, state, telemetry = core.on_sensor(msg, state=share, telemetry=report)
-            # GOALs first: queued at the sensors before the simulator can start the next tick.
+            # COMMAND(k) last: it is the agent's "tick done" (docs/protocol.md 6.1), so that all it
+            # sent for tick k (GOALs at the sensors, its reports at the recorder) is queued there
+            # before the simulator goes on, however late this process is scheduled.
             for out in core.outbox:
                 if isinstance(out, GoalMsg) and out.robot_index != index and out.robot_index in self.agents:
                     ep.send(out, self.agents[out.robot_index])
                 ep.send(out, self.recorder)
-            ep.send(command, self.sim)
             # Each datagram wakes its receiver: share and report at their own rates.
             if share:
                 for p in self.peers:
@@ -108,6 +109,7 @@ class AgentService:
                 cmap = core.coverage_map_msg(msg.tick, msg.time_s)
                 if cmap is not None:
                     ep.send(cmap, self.recorder)
+            ep.send(command, self.sim)
         elif isinstance(msg, StateMsg):
             core.on_state(msg)
         elif isinstance(msg, MeasurementMsg):

@@ -77,17 +77,15 @@ def test_before_its_first_estimate_an_agent_halts_calibrating_and_telemetry_come
                 sim.send(SensorMsg(0, k, k / 100.0, 0, 0, (0.0,)), agent_addr)
                 cmd = _receive(sim, CommandMsg, 20)
                 assert (cmd.tick, cmd.halt_reason, cmd.v_mps, cmd.omega_radps) == (k, HaltReason.CALIBRATING, 0.0, 0.0)
-                for d in recorder.recv_all():
-                    if isinstance(d.message, TelemetryMsg):
-                        assert d.message.calibrating and math.isnan(d.message.mocap_x_m)
-                        telemetry_ticks.append(d.message.tick)
+                # 6.1: COMMAND(k) is sent last, so the tick's TELEMETRY is queued here already.
+                got = [d.message for d in recorder.recv_all() if isinstance(d.message, TelemetryMsg)]
+                assert [m.tick for m in got] == ([k] if k in (0, 5, 10, 11) else []), k
+                assert all(m.calibrating and math.isnan(m.mocap_x_m) for m in got)
+                telemetry_ticks += [m.tick for m in got]
             sim.send(ShutdownMsg(ShutdownReason.END_OF_RUN, 11), agent_addr)
             _receive(sim, CommandMsg)
             assert proc.wait(timeout=60) == 0
-            deadline = time.monotonic() + 5
-            while time.monotonic() < deadline:
-                telemetry_ticks += [d.message.tick for d in recorder.poll(0.1) if isinstance(d.message, TelemetryMsg)]
-            assert sorted(telemetry_ticks) == [0, 5, 10, 11]
+            assert telemetry_ticks == [0, 5, 10, 11]
             counters = json.loads((tmp_path / "agent-r0.counters.json").read_text())
             assert counters["replay"] == 1
         finally:
