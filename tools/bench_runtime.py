@@ -13,6 +13,11 @@ Each case is also run with the same nodes inside the simulator's process
 and CPU seconds per simulated second (every process of a run counted), the figure that decides
 how many runs a sweep gets through per hour.
 
+The start-up above is this process's: after the first run it has PyBullet, numba's compiled
+firmware and Rerun loaded. What a user's command pays is `fresh_command`: `testbed run` of the
+3-robot case for 1 s of sim time in a new Python, each transport, `--repeats` times interleaved:
+its start-up to the first tick (metrics.json) and the whole command's wall time.
+
 Then the scaling cases (`--many`, default 30 and 40 robots), one full-stack run each (UDP, then
 in-process) after a bare one: whether they start within the default `runtime.startup_timeout_s` and run, their
 start-up and real-time factor.
@@ -27,12 +32,14 @@ import json
 import math
 import os
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 from testbed.runtime.sim_node import RunError, run_distributed
-from testbed.scenario import validate_scenario
+from testbed.scenario import dump_scenario, validate_scenario
 from testbed.sim.simulator import Simulator
 
 
@@ -83,6 +90,22 @@ def full(scn) -> dict:
             "deadline_misses": sum(r["agent"]["deadline_misses"] for r in m["robots"].values())}
 
 
+def fresh(scn) -> dict:
+    """A fresh `testbed run` of `scn` (a new Python, nothing imported yet): its start-up to the
+    first tick and the whole command's wall time, or its error."""
+    with tempfile.TemporaryDirectory() as d:
+        path, out = Path(d) / "scenario.yaml", Path(d) / "out"
+        path.write_text(dump_scenario(scn))
+        t0 = time.perf_counter()
+        r = subprocess.run([sys.executable, "-m", "testbed", "run", str(path), "--out", str(out), "--no-progress"],
+                           capture_output=True, text=True)
+        command_s = time.perf_counter() - t0
+        if r.returncode:
+            return {"error": (r.stderr or r.stdout)[-300:]}
+        m = json.loads((out / "metrics.json").read_text())
+    return {"error": m["error"], "startup_s": m["startup_s"], "command_s": command_s}
+
+
 def _median(runs, key, digits=3):
     ok = [r[key] for r in runs if r["error"] is None]
     return round(statistics.median(ok), digits) if ok else None
@@ -124,6 +147,13 @@ def main(argv=None) -> int:
                         "startup_s_samples": [round(r["startup_s"], 2) for r in ok],
                         "deadline_misses": sum(r["deadline_misses"] for r in ok),
                         "errors": [r["error"] for r in runs + local if r["error"] is not None]})
+    fresh_runs = {"udp": [], "inprocess": []}
+    for _ in range(args.repeats):
+        for transport in fresh_runs:
+            fresh_runs[transport].append(fresh(scenario(3, 1.0, transport=transport)))
+    fresh_command = [{"robots": 3, "transport": t, "sim_s": 1.0, "repeats": args.repeats,
+                      "startup_s": _median(rs, "startup_s", 2), "command_s": _median(rs, "command_s", 2),
+                      "errors": [r["error"] for r in rs if r["error"] is not None]} for t, rs in fresh_runs.items()]
     many = []
     for n in args.many:
         b = bare(scenario(n, args.many_seconds))
@@ -140,7 +170,7 @@ def main(argv=None) -> int:
                          "whole_run_s": r["whole_run_s"], "deadline_misses": r.get("deadline_misses"), "error": r["error"]})
     print(json.dumps({"date": time.strftime("%Y-%m-%d", time.gmtime()), "cpus": os.cpu_count(),
                       "load_average_1min": round(os.getloadavg()[0], 2),
-                      "results": results, "many_robots": many}, indent=2))
+                      "results": results, "fresh_command": fresh_command, "many_robots": many}, indent=2))
     return 0
 
 

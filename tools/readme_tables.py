@@ -276,6 +276,14 @@ def _performance_md(physics: Path, runtime: Path) -> str:
         rs = [r for (m, _), r in runs.items() if m == n]
         return "" if not rs else str(sum(r["deadline_misses"] or 0 for r in rs))
 
+    fresh = {(r["robots"], r["transport"]): r for r in rt.get("fresh_command", [])}
+
+    def fresh_cell(n):
+        a, b = fresh.get((n, "udp")), fresh.get((n, "inprocess"))
+        if a is None or b is None or a["startup_s"] is None or b["startup_s"] is None:
+            return ""
+        return f"{a['startup_s']:.3g} s, {a['command_s']:.3g} s / {b['startup_s']:.3g} s, {b['command_s']:.3g} s"
+
     head = "| measure | " + " | ".join(f"{n} robots" for n in counts) + " |"
     lines = [head, "| --- |" + " --- |" * len(counts),
              "| simulator / PyBullet stepping alone, 1 kHz (simulator speed) | "
@@ -284,7 +292,10 @@ def _performance_md(physics: Path, runtime: Path) -> str:
              "| in-process / simulator | " + cells(lambda n: ratio(n, "inprocess")) + " |",
              "| CPU s per sim s, UDP / in-process (every process of the run) | "
              + cells(lambda n: pair(n, "cpu_s_per_sim_s")) + " |",
-             "| start-up to the first tick, UDP / in-process | " + cells(lambda n: pair(n, "startup_s", " s")) + " |",
+             "| start-up to the first tick, UDP / in-process (in the benchmark's process, its imports done) | "
+             + cells(lambda n: pair(n, "startup_s", " s")) + " |",
+             "| a fresh `testbed run` of 1 s: start-up to the first tick, whole command, UDP / in-process | "
+             + cells(fresh_cell) + " |",
              "| deadline misses | " + cells(misses) + " |"]
     machine = (f"Measured {ph.get('date', '?')} on {ph.get('machine', '?')}, {ph['cpus']} CPUs, Python {ph['python']}, "
                f"PyBullet API {ph['pybullet_api']}; the load average over the last minute as each ended, its own "

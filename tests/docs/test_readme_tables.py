@@ -112,6 +112,8 @@ def test_the_performance_table_is_the_benchmarks_figures(tmp_path):
                             "inprocess_ratio": 0.37, "inprocess_rtf": 1.32, "cpu_s_per_sim_s": 1.41,
                             "inprocess_cpu_s_per_sim_s": 0.76, "startup_s": 2.1, "inprocess_startup_s": 0.15,
                             "deadline_misses": 0}],
+               "fresh_command": [{"robots": 3, "transport": "udp", "startup_s": 1.6, "command_s": 4.2},
+                                 {"robots": 3, "transport": "inprocess", "startup_s": 0.9, "command_s": 2.5}],
                "many_robots": [{"robots": 40, "transport": "udp", "started": False, "error": "r7 did not say HELLO",
                                 "deadline_misses": None},
                                {"robots": 40, "transport": "inprocess", "started": True, "ratio": 0.59,
@@ -125,7 +127,8 @@ def test_the_performance_table_is_the_benchmarks_figures(tmp_path):
     assert lines[3] == "| full stack (UDP, lockstep, recording on) / simulator | 0.42 (1.50x vs 3.58x) | did not start (r7 did not say HELLO) |"
     assert lines[4] == "| in-process / simulator | 0.37 (1.32x) | 0.59 (0.24x) |"
     assert lines[5].endswith("| 1.41 / 0.76 |  |")  # no UDP figure for 40: no pair
-    assert lines[6] == "| start-up to the first tick, UDP / in-process | 2.1 s / 0.15 s |  |"
+    assert lines[6] == "| start-up to the first tick, UDP / in-process (in the benchmark's process, its imports done) | 2.1 s / 0.15 s |  |"
+    assert lines[7] == "| a fresh `testbed run` of 1 s: start-up to the first tick, whole command, UDP / in-process | 1.6 s, 4.2 s / 0.9 s, 2.5 s |  |"
     assert lines[-1].startswith("Measured 2026-01-02 on x86_64, CPU, 2 CPUs")
 
 
