@@ -13,6 +13,10 @@ Each case is also run with the same nodes inside the simulator's process
 and CPU seconds per simulated second (every process of a run counted), the figure that decides
 how many runs a sweep gets through per hour.
 
+`child_nice`: the full stack over UDP for the first robot count with the spawned children at
+the simulator's priority (`runtime.child_nice: 0`) and at the default, interleaved, `--repeats`
+times each: what their yielding to the simulator buys.
+
 The start-up above is this process's: after the first run it has PyBullet, numba's compiled
 firmware and Rerun loaded. What a user's command pays is `fresh_command`: `testbed run` of the
 3-robot case for 1 s of sim time in a new Python, each transport, `--repeats` times interleaved:
@@ -43,7 +47,7 @@ from testbed.scenario import dump_scenario, validate_scenario
 from testbed.sim.simulator import Simulator
 
 
-def scenario(n: int, seconds: float, recording: bool = True, transport: str = "udp"):
+def scenario(n: int, seconds: float, recording: bool = True, transport: str = "udp", child_nice: int | None = None):
     cols = math.ceil(math.sqrt(n))
     robots = []
     for k in range(n):
@@ -54,7 +58,8 @@ def scenario(n: int, seconds: float, recording: bool = True, transport: str = "u
     size = max(5.0, 1.4 + 1.2 * (cols - 1))
     return validate_scenario({"name": f"bench_runtime_{n}", "seed": 1, "duration_s": seconds, "robots": robots,
                               "arena": {"size_m": [size, size]},
-                              "outputs": {"recording": recording}, "runtime": {"transport": transport}})
+                              "outputs": {"recording": recording},
+                              "runtime": {"transport": transport, **({} if child_nice is None else {"child_nice": child_nice})}})
 
 
 def bare(scn) -> float:
@@ -147,6 +152,16 @@ def main(argv=None) -> int:
                         "startup_s_samples": [round(r["startup_s"], 2) for r in ok],
                         "deadline_misses": sum(r["deadline_misses"] for r in ok),
                         "errors": [r["error"] for r in runs + local if r["error"] is not None]})
+    # runtime.child_nice: the spawned children's priority, 0 (equal to the simulator's) against
+    # the default, on the first robot count over UDP, interleaved.
+    default_nice = scenario(1, 1.0).runtime.child_nice
+    nice_runs = {0: [], default_nice: []}
+    for _ in range(args.repeats):
+        for value in nice_runs:
+            nice_runs[value].append(full(scenario(args.robots[0], args.sim_seconds, child_nice=value)))
+    child_nice = [{"robots": args.robots[0], "child_nice": v, "repeats": args.repeats, "full_stack_rtf": _median(rs, "rtf"),
+                   "full_stack_rtf_samples": [round(r["rtf"], 3) for r in rs if r["error"] is None],
+                   "errors": [r["error"] for r in rs if r["error"] is not None]} for v, rs in nice_runs.items()]
     fresh_runs = {"udp": [], "inprocess": []}
     for _ in range(args.repeats):
         for transport in fresh_runs:
@@ -170,7 +185,7 @@ def main(argv=None) -> int:
                          "whole_run_s": r["whole_run_s"], "deadline_misses": r.get("deadline_misses"), "error": r["error"]})
     print(json.dumps({"date": time.strftime("%Y-%m-%d", time.gmtime()), "cpus": os.cpu_count(),
                       "load_average_1min": round(os.getloadavg()[0], 2),
-                      "results": results, "fresh_command": fresh_command, "many_robots": many}, indent=2))
+                      "results": results, "child_nice": child_nice, "fresh_command": fresh_command, "many_robots": many}, indent=2))
     return 0
 
 

@@ -324,7 +324,7 @@ TABLES = {t.name: t for t in (
           _exp5_short, _exp5_md),
     # Timings: no short version (a busy machine moves them); the benchmarks print every cell.
     Table("performance", ("python tools/bench_physics.py --hz 1000 > runs/bench_physics.json",
-                          "python tools/bench_runtime.py --repeats 2 > runs/bench_runtime.json"),
+                          "python tools/bench_runtime.py --repeats 3 > runs/bench_runtime.json"),
           None, _performance_md),
     Table("tracking_closing", ("python tools/reproduce_tracking.py --out runs/tracking_paper --skip-mc --skip-timing",),
           _closing_short, _closing_md),
