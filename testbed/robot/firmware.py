@@ -71,10 +71,11 @@ class FirmwareOutput:
 
 
 # The per-step loop is compiled (numba): per physics step it is a handful of floating-point
-# operations per robot, and as numpy array calls it cost 25 us a step whatever the robot count
-# (the call, not the arithmetic), a sixth of a 3-robot step; compiled it costs about 1 us. The
-# operations are the array code's, in the same order (no fast-math), so the numbers are too.
-# cache=True keeps the machine code beside this file: only the first run on a machine compiles.
+# operations per robot, and as numpy array calls it and the encoders cost 36 us a step whatever
+# the robot count (the calls, not the arithmetic), a fifth of a 3-robot step; compiled, about
+# 1 us. The operations are the array code's, in the same order (no fast-math), so the numbers
+# are too. cache=True keeps the machine code beside this file: only the first run on a machine
+# compiles. Compiled code does not check bounds: ``Firmware.control`` checks its arguments.
 
 # The constants' and the state's last axis, per robot and side.
 _CPM, _SCALE, _ALPHA, _KP, _KI, _STALL, _LIMIT, _NO_LOAD, _K_TURN, _DT = range(10)
@@ -215,6 +216,11 @@ class Firmware:
         [rad/s], which only the motor model sees (back EMF), never the controller. Returns the
         torque (N, 2) [N m]; ``duty``, ``duty_raw``, ``torque_nm`` and ``at_limit`` keep this
         step's values."""
+        if not 0 <= k < self._turn.shape[0]:
+            raise IndexError(f"Firmware.control: step {k} is not in the plan's {self._turn.shape[0]} steps")
+        if wheel_angle_rad.shape != (self.n, 2) or wheel_speed_radps.shape != (self.n, 2):
+            raise ValueError(f"Firmware.control: wheel angles and speeds must be ({self.n}, 2) float arrays, "
+                             f"got {wheel_angle_rad.shape} and {wheel_speed_radps.shape}")
         _control_step(k, wheel_angle_rad, wheel_speed_radps, self.r, self._const, self._state, self._turn,
                       self._v_ref, self._out, self.at_limit_steps, not self._primed)
         self._primed, self._last = True, k

@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+import pytest
 
 from testbed.robot.firmware import Firmware, FirmwareParams
 from testbed.robot.sensors import Gyro, encoder_counts
@@ -117,3 +118,13 @@ def test_gyro_block_gives_the_samples_of_one_call_per_step_bit_for_bit():
         assert np.array_equal(got, expected)
         assert np.array_equal(block.bias, one.bias)
     assert not np.array_equal(got[0], got[1]), "noise and walk should move the samples"
+
+
+def test_control_refuses_a_step_outside_the_plan_and_wrongly_shaped_wheels():
+    # The compiled loop does not check bounds: the call does, before it runs.
+    fw = Firmware(params(2), R, DT)
+    fw.plan(np.arange(3) * DT)
+    with pytest.raises(IndexError, match="step 3 is not in the plan's 3 steps"):
+        fw.control(3, np.zeros((2, 2)), np.zeros((2, 2)))
+    with pytest.raises(ValueError, match=r"must be \(2, 2\) float arrays, got \(3, 2\)"):
+        fw.control(0, np.zeros((3, 2)), np.zeros((3, 2)))
