@@ -15,23 +15,25 @@ class RunSeries:
 
     def __init__(self, wanted: set[str]):
         self.wanted = set(wanted)
-        self._t: dict[str, list[float]] = {n: [] for n in self.wanted}
-        self._v: dict[str, list[float]] = {n: [] for n in self.wanted}
+        # (t, value) pairs, each appended in one step: a Ctrl-C (KeyboardInterrupt, raised
+        # wherever the run is) can land between two statements, never inside one append, so
+        # an interrupted run's series stay whole (two lists once got 219 times and 220 values).
+        self._samples: dict[str, list[tuple[float, float]]] = {n: [] for n in self.wanted}
 
     def wants(self, name: str) -> bool:
         return name in self.wanted
 
     def add(self, name: str, t_s: float, value: float) -> None:
         if name in self.wanted:
-            self._t[name].append(float(t_s))
-            self._v[name].append(float(value))
+            self._samples[name].append((float(t_s), float(value)))
 
     def names(self) -> list[str]:
         return sorted(self.wanted)
 
     def __call__(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         """(t [s], values) of a kept series (empty arrays for one with no samples)."""
-        return np.asarray(self._t.get(name, ()), dtype=float), np.asarray(self._v.get(name, ()), dtype=float)
+        pairs = np.asarray(self._samples.get(name, ()), dtype=float).reshape(-1, 2)
+        return pairs[:, 0].copy(), pairs[:, 1].copy()
 
     def save(self, path: Path) -> None:
         """One pair of arrays per series: ``<name>.t`` and ``<name>.v``."""
@@ -47,7 +49,7 @@ def load_series(path: Path) -> RunSeries:
     with np.load(path) as z:
         out = RunSeries({k[:-2] for k in z.files})
         for n in out.wanted:
-            out._t[n], out._v[n] = list(z[f"{n}.t"]), list(z[f"{n}.v"])
+            out._samples[n] = list(zip(z[f"{n}.t"].tolist(), z[f"{n}.v"].tolist()))
     return out
 
 

@@ -153,3 +153,18 @@ def test_keeping_only_the_series_asked_for():
     s = RunSeries({"series.a"})
     s.add("series.b", 1.0, 2.0)
     assert s.names() == ["series.a"] and len(s("series.b")[0]) == 0
+
+
+def test_an_interrupt_inside_a_sample_leaves_every_series_whole():
+    # Ctrl-C raises KeyboardInterrupt wherever the run is: a sample is kept whole or not at all
+    # (an interrupted run once had 219 times and 220 values, and its expectations crashed).
+    class Interrupting:
+        def __float__(self):
+            raise KeyboardInterrupt
+
+    s = RunSeries({"x"})
+    s.add("x", 0.0, 1.0)
+    with pytest.raises(KeyboardInterrupt):
+        s.add("x", 0.01, Interrupting())
+    t, v = s("x")
+    assert t.tolist() == [0.0] and v.tolist() == [1.0]
