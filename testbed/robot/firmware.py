@@ -78,13 +78,13 @@ class FirmwareOutput:
 # compiles. Compiled code does not check bounds: ``Firmware.control`` checks its arguments.
 
 # The constants' and the state's last axis, per robot and side.
-_CPM, _SCALE, _ALPHA, _KP, _KI, _STALL, _LIMIT, _NO_LOAD, _K_TURN, _DT = range(10)
+_CPM, _SCALE, _ALPHA, _KP, _KI, _STALL, _LIMIT, _NO_LOAD, _K_TURN = range(9)
 _PREV, _EST, _INTEGRAL = range(3)
 _TAU, _DUTY, _DUTY_RAW = range(3)
 
 
 @njit(cache=True)
-def _control_step(k, angles, speeds, wheel_radius_m, c, s, turn, v_ref, out, at_limit, first):
+def _control_step(k, angles, speeds, wheel_radius_m, dt_s, c, s, turn, v_ref, out, at_limit, first):
     """Physics step k for every robot: encoders, the speed filter, the PI loop with its
     turn coupling and conditional integration, the motor. Writes out[..., _TAU/_DUTY/_DUTY_RAW],
     at_limit[k] and the state s in place."""
@@ -100,7 +100,7 @@ def _control_step(k, angles, speeds, wheel_radius_m, c, s, turn, v_ref, out, at_
         for j in range(2):
             # e_L = v - v_L - k e_s, e_R = v - v_R + k e_s
             err = (v_ref[k, i] - s[i, j, _EST]) + coupling * (-1.0 if j == 0 else 1.0)
-            integral = s[i, j, _INTEGRAL] + err * c[i, j, _DT]
+            integral = s[i, j, _INTEGRAL] + err * dt_s
             duty_raw = c[i, j, _KP] * err + c[i, j, _KI] * integral
             over = abs(duty_raw) >= 1.0
             # Conditional integration (anti-windup): stop integrating while the output is
@@ -138,23 +138,22 @@ class Firmware:
         self._was_tripped = np.ones(n, dtype=bool)
         # Filter coefficient of the discrete first-order low-pass.
         alpha = self.dt / (params.speed_filter_tau_s + self.dt)
-        const = np.zeros((n, 2, 10))
+        const = np.zeros((n, 2, 9))
         for axis, value in ((_CPM, params.counts_per_m), (_SCALE, params.counts_per_m * self.dt),  # counts per step at 1 m/s
                             (_ALPHA, alpha), (_KP, params.kp), (_KI, params.ki), (_STALL, params.stall_torque_nm),
                             (_LIMIT, params.stall_torque_nm * (1 - 1e-9)), (_NO_LOAD, params.no_load_speed_radps),
-                            (_K_TURN, params.k_turn), (_DT, np.full(n, self.dt))):
+                            (_K_TURN, params.k_turn)):
             const[:, :, axis] = np.asarray(value, dtype=float)[:, None]
         self._const = const
         self._state = np.zeros((n, 2, 3))         # encoder counts last step, speed estimate, integral
         self._out = np.zeros((n, 2, 3))           # torque, duty, raw duty of the last step
         self._primed = False                      # the first step has no previous counts
-        self._last = 0
         self.plan(np.zeros(0))
         # The kernel's first call in a process loads its machine code (a third of a second):
         # here, in the run's set-up (while the agents start), not in its first tick. On
         # scratch arrays in the layout the simulator passes (views of one array per tick).
         scratch = np.zeros((n, 4))
-        _control_step(0, scratch[:, :2], scratch[:, 2:], self.r, const, np.zeros((n, 2, 3)), np.zeros((1, n)),
+        _control_step(0, scratch[:, :2], scratch[:, 2:], self.r, self.dt, const, np.zeros((n, 2, 3)), np.zeros((1, n)),
                       np.zeros((1, n)), np.zeros((n, 2, 3)), np.zeros((1, n, 2), dtype=bool), True)
 
     @property
@@ -209,6 +208,7 @@ class Firmware:
         self._turn = w_ref * p.track_width_eff_m                              # (S, N)
         #: (S, N, 2) bool: per planned step, duty saturated or torque clipped by the current limit
         self.at_limit_steps = np.zeros((max(len(t_s), 1), self.n, 2), dtype=bool)
+        self._last = 0
 
     def control(self, k: int, wheel_angle_rad: np.ndarray, wheel_speed_radps: np.ndarray) -> np.ndarray:
         """Physics step k of the plan: the encoders read from the true side wheel angles (N, 2)
@@ -221,7 +221,7 @@ class Firmware:
         if wheel_angle_rad.shape != (self.n, 2) or wheel_speed_radps.shape != (self.n, 2):
             raise ValueError(f"Firmware.control: wheel angles and speeds must be ({self.n}, 2) float arrays, "
                              f"got {wheel_angle_rad.shape} and {wheel_speed_radps.shape}")
-        _control_step(k, wheel_angle_rad, wheel_speed_radps, self.r, self._const, self._state, self._turn,
+        _control_step(k, wheel_angle_rad, wheel_speed_radps, self.r, self.dt, self._const, self._state, self._turn,
                       self._v_ref, self._out, self.at_limit_steps, not self._primed)
         self._primed, self._last = True, k
         return self.torque_nm

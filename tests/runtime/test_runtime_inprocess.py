@@ -124,3 +124,30 @@ def test_a_failing_node_ends_like_a_crashed_process(tmp_path, monkeypatch):
     assert 2.5 <= events[0]["t_s"] <= 2.6
     assert "RuntimeError: controller blew up" in (tmp_path / "agent_node-1.log").read_text()
     assert m["robots"]["r0"]["agent"]["deadline_misses"] == 0, "the other agents go on"
+
+
+def test_each_agent_sends_its_command_last_for_its_tick(tmp_path, monkeypatch):
+    """docs/protocol.md 6.1: COMMAND(k) is an agent's tick done, sent after its STATE and
+    TELEMETRY of tick k. The in-process network hands datagrams over in the order they are
+    sent, so the order is seen exactly: after each agent's TELEMETRY(k) its next COMMAND is
+    COMMAND(k), not COMMAND(k + 1)."""
+    from testbed.protocol.codec import MAGIC, CommandMsg, TelemetryMsg, decode_with_header
+    from testbed.transport.inprocess import LocalNetwork
+    sent = []
+    deliver = LocalNetwork.deliver
+
+    def recording(self, data, src, dst):
+        if data[:4] == MAGIC:  # the thesis's mocap packets have no header
+            sent.append((src, decode_with_header(data)[1]))
+        deliver(self, data, src, dst)
+    monkeypatch.setattr(LocalNetwork, "deliver", recording)
+    _run(ROOT / "scenarios" / "thesis" / "exp1.yaml", tmp_path / "run", "runtime.transport=inprocess")
+    checked = 0
+    for agent in {s for s, m in sent if isinstance(m, TelemetryMsg)}:
+        mine = [m for s, m in sent if s == agent]
+        for i, m in enumerate(mine):
+            if isinstance(m, TelemetryMsg):
+                command = next(c for c in mine[i + 1:] if isinstance(c, CommandMsg))
+                assert command.tick == m.tick, (agent, m.tick, command.tick)
+                checked += 1
+    assert checked >= 3 * 30, f"{checked} TELEMETRY datagrams: too few to say anything"  # 3 agents, 3 s
