@@ -3,7 +3,7 @@
 OK = 0
 CRASH = 1          # an unexpected error: a bug, reported with its traceback
 BAD_INPUT = 2      # a scenario, command line or output folder that cannot be used; nothing was written
-RUN_FAILED = 3     # the run could not start, or lost a vital process
+RUN_FAILED = 3     # the run could not start, lost a vital process, or a robot's plug-in (controller, estimator) failed
 WARNINGS = 4       # --strict, and the run finished with warnings (listed on stderr and in metrics.json)
 EXPECTATIONS_FAILED = 5  # the run finished and an expectation of the scenario failed (`testbed test`: one of the runs)
 INTERRUPTED = 130  # Ctrl-C or SIGTERM; the outputs were still written
@@ -13,7 +13,7 @@ def of_run(result: dict, strict: bool = False) -> int:
     """The exit code of a finished (or interrupted) run, from its metrics: the worst first."""
     if result["interrupted"]:
         return INTERRUPTED
-    if result.get("error"):
+    if result.get("error") or any((r.get("agent") or {}).get("fault") for r in result.get("robots", {}).values()):
         return RUN_FAILED
     if result.get("expectations", {}).get("failed"):
         return EXPECTATIONS_FAILED

@@ -1,9 +1,11 @@
-"""The controller plug-in interface and the small value types it uses.
+"""The built-in control laws' own interface and the small value types every controller uses.
 
-A controller is a pure object: ``compute(t_s, own, peers)`` takes the sim time, the robot's own
+A control law is a pure object: ``compute(t_s, own, peers)`` takes the sim time, the robot's own
 pose estimate and the latest poses of other robots (all in the arena frame) and returns a
 ``Command``. Any state it keeps (integrators, the current waypoint) changes only inside
-``compute``, so a test can drive it with fixed inputs.
+``compute``, so a test can drive it with fixed inputs. The built-in plug-ins
+(``testbed.plugin.Controller`` subclasses, e.g. ``testbed.control.waypoint.Waypoint``) hand
+their ``Observation`` to such a law; a user's controller need not have one.
 """
 
 from __future__ import annotations
@@ -42,10 +44,10 @@ class Command:
 STOP = Command(0.0, 0.0)
 
 
-class Controller(ABC):
-    """Base class of controller plug-ins."""
+class ControlLaw(ABC):
+    """Base class of the built-in control laws."""
 
-    #: registry name, set by subclasses
+    #: the plug-in name it runs under
     name: str = ""
 
     @abstractmethod

@@ -40,8 +40,9 @@ from ..coverage.grid import Grid
 from ..coverage.maps import CoverageMap, SensingTrace
 from ..coverage.params import (AvoidanceParams, ControllerParams, HeadingMode, PairParams, ProximityParams,
                                SensingParams, UnicycleGains)
-from ..scenario.controller_params import COVERAGE_DEFAULTS
-from .base import Command, Controller, Pose
+from ..plugin import Controller, Observation, Outputs, Setup
+from ..scenario.controller_params import COVERAGE_DEFAULTS, CoverageParams
+from .base import Command, ControlLaw, Pose
 
 DEFAULTS = COVERAGE_DEFAULTS  # the scenario schema is the one source of the defaults
 _PAIR_KEYS = {"R_m", "r_m", "inner_factor", "gamma_a", "R_hat_m", "gamma_p", "avoid", "proximity", "inner_value"}
@@ -94,7 +95,7 @@ def preference_map(spec, grid: Grid) -> np.ndarray | None:
     return phi
 
 
-class CoverageAgentController(Controller):
+class CoverageAgentController(ControlLaw):
     name = "coverage"
 
     def __init__(self, params: Mapping, context: Mapping | None = None):
@@ -179,3 +180,35 @@ def coverage_from_params(params: Mapping[str, object], rng: np.random.Generator 
     params = dict(params)
     context = params.pop("context", None)
     return CoverageAgentController(params, context)
+
+
+class Coverage(Controller):
+    """The ``coverage`` plug-in: the thesis's safe coverage law (parameters: ``CoverageParams``).
+
+    Its context comes from the run: the robot's index, every robot's id and sensing, the
+    obstacles and the arena from ``Setup.world``; the grid and C* from the scenario's coverage
+    block. Not built at validation: a robot keeps a map per peer (about 0.2 MB each at the
+    thesis grid), and its parameters are checked in full by ``CoverageParams``.
+    """
+
+    Params = CoverageParams
+    uses_peers = True
+    construct_on_validate = False
+
+    def __init__(self, params: CoverageParams, setup: Setup) -> None:
+        w = setup.world
+        context = {
+            "self_index": setup.robot.index, "robot_ids": [r.id for r in w.robots],
+            "sensing": {r.index: (r.sensing_peak, r.sensing_radius_m) for r in w.robots},
+            "obstacles": {o.id: (o.x_m, o.y_m) for o in w.obstacles}, "arena_m": tuple(w.arena_m),
+        }
+        if setup.scenario is not None:
+            from ..runtime.config import coverage_grid
+            context.update(grid=coverage_grid(setup.scenario), c_star=setup.scenario.coverage.c_star)
+        self.law = CoverageAgentController(params.model_dump(exclude_unset=True), context)
+
+    def step(self, obs: Observation, out: Outputs) -> Command:
+        return self.law.compute(obs.t_s, obs.estimate.pose, obs.peers)
+
+    def coverage_map(self) -> CoverageMap:
+        return self.law.coverage_map()

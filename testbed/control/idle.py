@@ -4,13 +4,21 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from testbed.control.base import STOP, Command, Controller, Pose
+from testbed.control.base import STOP, Command, ControlLaw, Pose
+from testbed.plugin import Controller, Observation, Outputs
 
 
-class IdleController(Controller):
+class IdleController(ControlLaw):
     """Returns a zero command every tick."""
 
     name = "idle"
 
     def compute(self, t_s: float, own: Pose, peers: Mapping[int, Pose]) -> Command:
+        return STOP
+
+
+class Idle(Controller):
+    """The ``idle`` plug-in: stands still every tick; takes no parameters."""
+
+    def step(self, obs: Observation, out: Outputs) -> Command:
         return STOP

@@ -18,11 +18,12 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 
-from testbed.control.base import STOP, Command, Controller, Pose
+from testbed.control.base import STOP, Command, ControlLaw, Pose
 from testbed.mocap.frames import wrap_angle
+from testbed.plugin import Controller, Observation, Outputs, Setup
 
 
-class SlamController(Controller):
+class SlamController(ControlLaw):
     name = "slam"
 
     def __init__(self, k_heading_per_s: float = 2.0) -> None:
@@ -48,6 +49,25 @@ class SlamController(Controller):
 
     def reset(self) -> None:
         self._plan = None
+
+
+class Slam(Controller):
+    """The ``slam`` plug-in: the SLAM agent's planner drives it through ``set_plan`` / ``stop``.
+    Its one parameter is the scenario's ``slam.k_heading_per_s`` (the slam block is where the
+    mission's parameters live; ``agent.params`` stays empty)."""
+
+    def __init__(self, params: None, setup: Setup) -> None:
+        k = setup.scenario.slam.k_heading_per_s if setup.scenario is not None else 2.0
+        self.law = SlamController(float(k))
+
+    def set_plan(self, t_s: float, heading_rad: float, turn_rate_radps: float, speed_mps: float) -> None:
+        self.law.set_plan(t_s, heading_rad, turn_rate_radps, speed_mps)
+
+    def stop(self) -> None:
+        self.law.stop()
+
+    def step(self, obs: Observation, out: Outputs) -> Command:
+        return self.law.compute(obs.t_s, obs.estimate.pose, obs.peers)
 
 
 def slam_from_params(params: Mapping[str, object], rng=None) -> SlamController:

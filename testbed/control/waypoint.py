@@ -31,8 +31,11 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+from typing import Literal
 
-from testbed.control.base import STOP, Command, Controller, Pose
+from testbed.control.base import STOP, Command, ControlLaw, Pose
+from testbed.plugin import Controller, Observation, Outputs, Setup
 
 
 def _wrap(a: float) -> float:
@@ -150,7 +153,7 @@ class ExternalGoals:
         pass
 
 
-class WaypointController(Controller):
+class WaypointController(ControlLaw):
     """Go to each waypoint in turn; stops (and sets ``finished``) when the source runs out.
 
     Attributes: ``target`` (current waypoint or None), ``reached`` (waypoints reached so far).
@@ -265,9 +268,61 @@ def waypoint_from_params(params: Mapping[str, object], rng: np.random.Generator 
     return WaypointController(source, gains)
 
 
+_GAINS = WaypointGains()  # the defaults live with the law
+
+
+class WaypointParams(BaseModel):
+    """`agent.params` of `controller: waypoint`: exactly one of `waypoints`, `region` or `goals`, and any gain."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    waypoints: tuple[tuple[float, float], ...] | None = Field(None, description="Waypoints [[x, y], ...] in the arena frame [m], driven in order.")
+    cycle: bool | None = Field(None, description="With `waypoints`: start again after the last (default false: stop there).")
+    region: tuple[float, float, float, float] | None = Field(None, description="Random waypoints drawn uniformly in [x_min, x_max, y_min, y_max] [m] from the robot's Generator, forever.")
+    min_step_m: float | None = Field(None, ge=0, allow_inf_nan=False, description="With `region`: each new waypoint at least this far from the last [m].")
+    goals: Literal["messages"] | None = Field(None, description="`messages`: goals come from GOAL datagrams (a tracking run's sensor robots).")
+    v_max_mps: float = Field(_GAINS.v_max_mps, ge=0, allow_inf_nan=False, description="Speed limit [m/s].")
+    k_v_per_s: float = Field(_GAINS.k_v_per_s, ge=0, allow_inf_nan=False, description="Speed per metre of distance [1/s]; the robot slows inside v_max / k_v.")
+    k_p_per_s: float = Field(_GAINS.k_p_per_s, ge=0, allow_inf_nan=False, description="Turn rate per radian of heading error [1/s] (thesis 2).")
+    k_i_per_s2: float = Field(_GAINS.k_i_per_s2, ge=0, allow_inf_nan=False, description="Integral gain on the heading error [1/s^2].")
+    integral_limit_radps: float = Field(_GAINS.integral_limit_radps, ge=0, allow_inf_nan=False, description="Cap on the integral term [rad/s] (anti-windup).")
+    omega_max_radps: float = Field(_GAINS.omega_max_radps, ge=0, allow_inf_nan=False, description="Turn-rate limit [rad/s].")
+    spin_threshold_radps: float = Field(_GAINS.spin_threshold_radps, ge=0, allow_inf_nan=False, description="Above this commanded turn rate the robot turns on the spot [rad/s] (thesis 1.0).")
+    arrive_radius_m: float = Field(_GAINS.arrive_radius_m, gt=0, allow_inf_nan=False, description="A waypoint closer than this is reached [m] (thesis 0.0762).")
+    near_radius_m: float = Field(_GAINS.near_radius_m, ge=0, allow_inf_nan=False, description="Inside this the robot reverses rather than turning round [m] (thesis 0.1524).")
+
+    @model_validator(mode="after")
+    def _one_source(self):
+        # The law's own checks (exactly one source, cycle with a list, ...), so they cannot drift.
+        waypoint_from_params(self.plain(), np.random.default_rng(0))
+        return self
+
+    def plain(self) -> dict:
+        """The parameters as the law's plain mapping (unset options left out)."""
+        return {k: [list(p) for p in v] if k == "waypoints" else v
+                for k, v in self.model_dump(exclude_none=True).items()}
+
+
+class Waypoint(Controller):
+    """The ``waypoint`` plug-in: the go-to-point law on the estimate, its waypoints from the
+    scenario (a list, a region drawn from the robot's Generator) or from GOAL datagrams."""
+
+    Params = WaypointParams
+
+    def __init__(self, params, setup: Setup) -> None:
+        self.law = waypoint_from_params(params.plain(), setup.rng)
+
+    def step(self, obs: Observation, out: Outputs) -> Command:
+        return self.law.compute(obs.t_s, obs.estimate.pose, obs.peers)
+
+    def set_goal(self, x_m: float, y_m: float) -> bool:
+        return self.law.set_goal(x_m, y_m)
+
+
 __all__ = [
     "ExternalGoals",
     "RandomWaypoints",
+    "Waypoint",
     "WaypointController",
     "WaypointGains",
     "WaypointList",

@@ -44,6 +44,7 @@ from testbed.control.base import Pose
 from testbed.estimation.kalman import KalmanConfig, ThesisKalman
 from testbed.estimation.odometry import COUNTS_PER_M_THESIS, EncoderOdometry, GyroCalibrator
 from testbed.estimation.yaw import YawGate, unwrap_to
+from testbed.plugin import Estimate, Estimator, Odometry, Setup
 
 
 @dataclass(frozen=True)
@@ -280,3 +281,35 @@ class AgentEstimator:
         """True while calibrating, while the lock is lost, or when the newest accepted mocap pose
         is older than ``halt_after_s``."""
         return self.calibrating or self.lock_lost or self.mocap_age_s(t_s) > self.config.halt_after_s
+
+
+class ThesisFusion(Estimator):
+    """The ``thesis_kalman`` estimator plug-in (the default): ``AgentEstimator`` behind the
+    estimator interface. Its parameters are the agent block's (``kalman``, ``mocap_gate``,
+    ``settle_s``, ``yaw_gate_rad``, ``halt_after_s``), so ``estimator_params`` stays empty; a
+    unit test without a scenario gets ``FusionConfig()``'s thesis values."""
+
+    def __init__(self, params: None, setup: Setup) -> None:
+        config = FusionConfig()
+        if setup.scenario is not None:
+            from ..runtime.config import fusion_config
+            config = fusion_config(setup.scenario, setup.scenario.robots[setup.robot.index])
+        self.est = AgentEstimator(config)
+
+    def predict(self, t_s: float, odometry: Odometry) -> None:
+        self.est.add_odometry(t_s, odometry.left_counts, odometry.right_counts, list(odometry.gyro_radps) or 0.0)
+
+    def correct(self, t_s: float, mocap: Pose | None) -> bool:
+        return self.est.add_mocap(t_s, None if mocap is None else np.array([mocap.x_m, mocap.y_m, mocap.yaw_rad]))
+
+    def estimate(self, t_s: float) -> Estimate:
+        est = self.est
+        x, y, yaw = (float(v) for v in est.state)
+        halt = "mocap_lost" if est.lock_lost else "mocap_stale" if est.should_halt(t_s) else None
+        return Estimate(Pose(x, y, yaw), est.covariance, valid=est.initialised, calibrating=est.calibrating,
+                        halt=None if est.calibrating else halt)
+
+    def counters(self) -> dict[str, int]:
+        est = self.est
+        return {"yaw_rejections": est.yaw_rejections, "gate_rejections": est.gate_rejections, "relocks": est.relocks,
+                "mocap_unusable": est.mocap_unusable}

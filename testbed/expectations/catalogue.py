@@ -17,7 +17,7 @@ _ROBOT = ("distance_travelled_m", "peak_speed_mps", "final_speed_mps", "torque_l
           "time_outside_arena_s", "max_outside_arena_m", "contacts", "min_distance_to_robot_m", "min_distance_to_obstacle_m")
 _AGENT = ("estimation_rms_position_m", "estimation_rms_yaw_rad", "mocap_packets_received", "mocap_packets_expected",
           "yaw_rejections", "mocap_gate_rejections", "relocks", "mocap_unusable", "deadline_misses",
-          "commands_received", "halts", "halted_at_end", "halt_reason_at_end", "process_events")
+          "commands_received", "halts", "halted_at_end", "halt_reason_at_end", "process_events", "fault")
 _COVERAGE = ("final_coverage_error", "time_to_satisfactory_s", "satisfactory_error", "time_inside_r_s",
              "time_inside_R_s", "time_pair_beyond_R_hat_s", "reachable_fraction", "error_floor",
              "final_reachable_error", "time_to_satisfactory_reachable_s", "levels_m.r", "levels_m.R", "levels_m.R_hat")
@@ -43,6 +43,7 @@ SERIES_DOC = {
     "series.robots.<id>.nearest_robot_m": "distance to the nearest other robot, centre to centre [m] (two robots or more)",
     "series.robots.<id>.nearest_obstacle_m": "distance to the nearest obstacle, centre to centre [m] (with obstacles)",
     "series.robots.<id>.estimation_error_m": "agent robots: position error of the agent's estimate against the truth, per TELEMETRY [m]",
+    "series.robots.<id>.<name>": "agent robots: a scalar its controller plug-in declares (`scalars`) and records (`Outputs.scalar`), per tick it records one",
     "series.min_robot_distance_m": "smallest distance between any two robots [m] (two robots or more)",
     "series.coverage.error": "the coverage error e(t), every control tick (coverage enabled)",
     "series.tracking.error_m": "target position error of each TRACK estimate [m] (tracking enabled)",
@@ -82,6 +83,8 @@ def metric_paths(scn) -> set[str]:
             paths.add(f"robots.{r.id}.drive")
             if r.drive in ("agent", "external"):
                 paths |= {f"robots.{r.id}.agent.{k}" for k in _AGENT}
+            for name in _scalars(r):
+                paths |= {f"robots.{r.id}.values.{name}.{k}" for k in ("count", "last", "min", "max", "mean")}
     if scn.distributed and scn.coverage.enabled:
         paths |= {f"coverage.{k}" for k in _COVERAGE}
     if scn.distributed and scn.tracking.enabled:
@@ -110,6 +113,7 @@ def series_names(scn) -> set[str]:
             names.add(f"series.robots.{r.id}.nearest_obstacle_m")
         if scn.distributed and r.drive in ("agent", "external"):
             names.add(f"series.robots.{r.id}.estimation_error_m")
+        names |= {f"series.robots.{r.id}.{k}" for k in _scalars(r)}
     if len(ids) > 1:
         names.add("series.min_robot_distance_m")
     if scn.distributed and scn.coverage.enabled:
@@ -119,6 +123,11 @@ def series_names(scn) -> set[str]:
     if scn.distributed and scn.slam.enabled:
         names |= {"series.slam.robot_error_m", "series.slam.trace_per_state", "series.slam.nees_per_state"}
     return names
+
+
+def _scalars(robot) -> tuple[str, ...]:
+    """The scalar series a robot's controller plug-in declares (an agent robot's)."""
+    return robot.agent.controller_class.scalars if robot.drive == "agent" else ()
 
 
 def matches(pattern: str, names) -> list[str]:

@@ -18,6 +18,7 @@ from testbed.protocol.codec import (
     BeaconsMsg,
     CommandMsg,
     CoverageMapMsg,
+    FaultMsg,
     GoalMsg,
     HelloMsg,
     MeasurementMsg,
@@ -28,6 +29,7 @@ from testbed.protocol.codec import (
     StartMsg,
     StateMsg,
     TelemetryMsg,
+    ValuesMsg,
     TickDoneMsg,
     TrackMsg,
     TruthMsg,
@@ -66,6 +68,7 @@ ACCEPTS: dict[Role, dict[type, frozenset[Role]]] = {
     Role.SIM: {
         HelloMsg: _OTHERS,
         CommandMsg: frozenset({Role.AGENT}),
+        FaultMsg: frozenset({Role.AGENT}),
         TickDoneMsg: _FINISHERS,
         ShutdownMsg: _OTHERS,
     },
@@ -90,12 +93,14 @@ ACCEPTS: dict[Role, dict[type, frozenset[Role]]] = {
         TrackMsg: frozenset({Role.AGENT}),
         GoalMsg: frozenset({Role.AGENT}),
         SlamEstimateMsg: frozenset({Role.AGENT}),
+        ValuesMsg: frozenset({Role.AGENT}),
     },
 }
 ACCEPTS[Role.FUSION] = ACCEPTS[Role.AGENT]
 
 # Messages an agent sends about itself: their robot index must be the sender's.
-_OWN_INDEX = (CommandMsg, StateMsg, TelemetryMsg, CoverageMapMsg, SlamEstimateMsg, HelloMsg, TickDoneMsg)
+_OWN_INDEX = (CommandMsg, StateMsg, TelemetryMsg, CoverageMapMsg, SlamEstimateMsg, ValuesMsg, FaultMsg, HelloMsg,
+              TickDoneMsg)
 
 
 def refusal(receiver: Peer, sender: Peer, msg: object, *, fusion_index: int | None = None,

@@ -86,6 +86,8 @@ class MsgType(IntEnum):
     TRACK = 9
     BEACONS = 10
     SLAM_ESTIMATE = 11
+    VALUES = 12
+    FAULT = 13
     HELLO = 16
     START = 17
     TICK_DONE = 18
@@ -112,6 +114,24 @@ class HaltReason(IntEnum):
     SHUTDOWN = 4  # the run is ending
     ERROR = 5  # the agent hit an internal error
     MOCAP_LOST = 6  # a run of rejected mocap poses: lock lost until consistent poses relock it
+    USER_CODE = 7  # the robot's controller or estimator plug-in failed: stopped for the rest of the run (FAULT)
+
+
+class ValueKind(IntEnum):
+    """What one item of a VALUES datagram is."""
+
+    SCALAR = 1
+    POINTS = 2
+    LINE_STRIP = 3
+    GRID = 4
+
+
+class FaultPart(IntEnum):
+    """Which part of an agent failed (FAULT)."""
+
+    CONTROLLER = 0
+    ESTIMATOR = 1
+    AGENT = 2  # the agent program itself
 
 
 class ShutdownReason(IntEnum):
@@ -875,6 +895,224 @@ class SlamEstimateMsg(Message):
         return (self.robot_index,)
 
 
+MAX_VALUES_BYTES = 60000  #: payload of one VALUES after the header, leaving room for a signing trailer
+MAX_VALUE_NAME = 32
+MAX_VALUE_POINTS = 3700  #: points in one POINTS / LINE_STRIP item (16 bytes each)
+MAX_VALUE_CELLS = 14900  #: cells in one GRID item (float32 each)
+MAX_FAULT_TEXT = 1024    #: bytes of a FAULT's UTF-8 text
+_VALUE_NAME_CHARS = frozenset("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_")
+_ITEM_HEAD = struct.Struct("<BB")
+_GRID_HEAD = struct.Struct("<HHdddd")
+_U16 = struct.Struct("<H")
+_F64 = struct.Struct("<d")
+
+
+def _value_name(cls: type, k: int, name: object) -> str:
+    if (not isinstance(name, str) or not 1 <= len(name) <= MAX_VALUE_NAME or not name[0].isalpha()
+            or not set(name) <= _VALUE_NAME_CHARS):
+        raise _bad(cls, f"items[{k}].name", name, f"1-{MAX_VALUE_NAME} ASCII letters, digits or '_', a letter first")
+    return name
+
+
+def _value_item(cls: type, k: int, item: object) -> tuple:
+    """One VALUES item, checked: (SCALAR, name, value), (POINTS | LINE_STRIP, name, ((x, y), ...)),
+    (GRID, name, (rows, cols, (x_min, x_max, y_min, y_max), (v, ...)))."""
+    try:
+        kind, name, payload = item
+        kind = ValueKind(kind)
+    except (TypeError, ValueError):
+        raise _bad(cls, f"items[{k}]", item, "(kind, name, payload) with a ValueKind") from None
+    name = _value_name(cls, k, name)
+    where = f"items[{k}] ({name})"
+    try:
+        if kind == ValueKind.SCALAR:
+            v = float(payload)
+            if not math.isfinite(v):
+                raise ValueError
+            return (kind, name, v)
+        if kind in (ValueKind.POINTS, ValueKind.LINE_STRIP):
+            pts = tuple((float(x), float(y)) for x, y in payload)
+            if len(pts) > MAX_VALUE_POINTS:
+                raise CountError(f"{cls.__name__}.{where}: {len(pts)} points, at most {MAX_VALUE_POINTS}")
+            if not all(math.isfinite(x) and math.isfinite(y) for x, y in pts):
+                raise ValueError
+            return (kind, name, pts)
+        rows, cols, extent, values = payload
+        rows, cols = operator.index(rows), operator.index(cols)
+        extent = tuple(float(v) for v in extent)
+        values = tuple(float(v) for v in values)
+        if not (rows >= 1 and cols >= 1 and len(extent) == 4):
+            raise ValueError
+        if rows * cols > MAX_VALUE_CELLS:
+            raise CountError(f"{cls.__name__}.{where}: {rows} x {cols} cells, at most {MAX_VALUE_CELLS}")
+        if (len(values) != rows * cols or not all(math.isfinite(v) for v in extent)
+                or not (extent[0] < extent[1] and extent[2] < extent[3])):
+            raise ValueError
+        f32 = struct.unpack(f"<{len(values)}f", struct.pack(f"<{len(values)}f", *values))  # what the wire carries
+        if not all(math.isfinite(v) for v in f32):
+            raise ValueError
+        return (kind, name, (rows, cols, extent, f32))
+    except CountError:
+        raise
+    except (TypeError, ValueError, OverflowError, struct.error):
+        raise _bad(cls, where, payload, f"a finite {kind.name.lower()} payload") from None
+
+
+def _item_bytes(item: tuple) -> bytes:
+    kind, name, payload = item
+    head = _ITEM_HEAD.pack(kind, len(name)) + name.encode("ascii")
+    if kind == ValueKind.SCALAR:
+        return head + _F64.pack(payload)
+    if kind in (ValueKind.POINTS, ValueKind.LINE_STRIP):
+        return head + _U16.pack(len(payload)) + struct.pack(f"<{2 * len(payload)}d", *(c for p in payload for c in p))
+    rows, cols, extent, values = payload
+    return head + _GRID_HEAD.pack(rows, cols, *extent) + struct.pack(f"<{len(values)}f", *values)
+
+
+@dataclass(frozen=True, slots=True)
+class ValuesMsg(Message):
+    """VALUES, agent → recorder: what the robot's controller recorded at one tick (plug-in API
+    ``Outputs``): named scalars, points, line strips and grids. A tick's items that do not fit
+    one datagram come in several VALUES of the same tick. items: see ``_value_item``."""
+
+    TYPE: ClassVar[MsgType] = MsgType.VALUES
+    _S: ClassVar[struct.Struct] = struct.Struct("<" + _HDR + "HIdH")
+
+    robot_index: int
+    tick: int
+    time_s: float
+    items: tuple = ()
+
+    def __post_init__(self) -> None:
+        _robot(self, "robot_index")
+        _int(self, "tick", 0, 2**32)
+        _float(self, "time_s", nonneg=True)
+        try:
+            items = tuple(self.items)
+        except TypeError:
+            raise _bad(type(self), "items", self.items, "a sequence of (kind, name, payload)") from None
+        items = tuple(_value_item(type(self), k, it) for k, it in enumerate(items))
+        size = self._S.size - HEADER_SIZE + sum(len(_item_bytes(it)) for it in items)
+        if size > MAX_VALUES_BYTES:
+            raise CountError(f"ValuesMsg: {size} bytes of payload, at most {MAX_VALUES_BYTES}")
+        object.__setattr__(self, "items", items)
+
+    def _fixed(self) -> tuple:
+        return (self.robot_index, self.tick, self.time_s, len(self.items))
+
+    def _tail(self) -> bytes:
+        return b"".join(_item_bytes(it) for it in self.items)
+
+    def robot_indices(self) -> tuple[int, ...]:
+        return (self.robot_index,)
+
+
+def _decode_values(data: bytes) -> ValuesMsg:
+    s = ValuesMsg._S
+    if len(data) < s.size:
+        raise LengthError(f"ValuesMsg: {len(data)} bytes, at least {s.size}")
+    if len(data) - HEADER_SIZE > MAX_VALUES_BYTES:
+        raise LengthError(f"ValuesMsg: {len(data) - HEADER_SIZE} bytes of payload, at most {MAX_VALUES_BYTES}")
+    robot, tick, time_s, n = s.unpack_from(data)[5:]
+    pos, items = s.size, []
+
+    def need(k: int) -> None:
+        if pos + k > len(data):
+            raise LengthError(f"ValuesMsg: item {len(items)} runs past the end ({len(data)} bytes)")
+
+    for _ in range(n):
+        need(_ITEM_HEAD.size)
+        kind, m = _ITEM_HEAD.unpack_from(data, pos)
+        pos += _ITEM_HEAD.size
+        need(m)
+        try:
+            name = data[pos:pos + m].decode("ascii")
+        except UnicodeDecodeError:
+            raise FieldValueError(f"ValuesMsg: item {len(items)} name is not ASCII") from None
+        pos += m
+        if kind == ValueKind.SCALAR:
+            need(8)
+            payload = _F64.unpack_from(data, pos)[0]
+            pos += 8
+        elif kind in (ValueKind.POINTS, ValueKind.LINE_STRIP):
+            need(2)
+            count = _U16.unpack_from(data, pos)[0]
+            pos += 2
+            if count > MAX_VALUE_POINTS:
+                raise CountError(f"ValuesMsg: {count} points, at most {MAX_VALUE_POINTS}")
+            need(16 * count)
+            flat = struct.unpack_from(f"<{2 * count}d", data, pos)
+            pos += 16 * count
+            payload = tuple(zip(flat[0::2], flat[1::2]))
+        elif kind == ValueKind.GRID:
+            need(_GRID_HEAD.size)
+            rows, cols, *extent = _GRID_HEAD.unpack_from(data, pos)
+            pos += _GRID_HEAD.size
+            if rows * cols > MAX_VALUE_CELLS:
+                raise CountError(f"ValuesMsg: {rows} x {cols} cells, at most {MAX_VALUE_CELLS}")
+            need(4 * rows * cols)
+            payload = (rows, cols, tuple(extent), struct.unpack_from(f"<{rows * cols}f", data, pos))
+            pos += 4 * rows * cols
+        else:
+            raise FieldValueError(f"ValuesMsg: item {len(items)} has unknown kind {kind}")
+        items.append((kind, name, payload))
+    if pos != len(data):
+        raise LengthError(f"ValuesMsg: {len(data)} bytes, its {n} items end at {pos}")
+    return ValuesMsg(robot, tick, time_s, tuple(items))
+
+
+@dataclass(frozen=True, slots=True)
+class FaultMsg(Message):
+    """FAULT, agent → simulator, once: the robot's controller or estimator failed at ``tick``
+    (``text``: what raised, where, in UTF-8); from then on the agent commands a stop (halt
+    reason USER_CODE) and the run reports it."""
+
+    TYPE: ClassVar[MsgType] = MsgType.FAULT
+    _S: ClassVar[struct.Struct] = struct.Struct("<" + _HDR + "HIdBH")
+
+    robot_index: int
+    tick: int
+    time_s: float
+    part: FaultPart
+    text: str
+
+    def __post_init__(self) -> None:
+        _robot(self, "robot_index")
+        _int(self, "tick", 0, 2**32)
+        _float(self, "time_s", nonneg=True)
+        _enum(self, "part", FaultPart)
+        if not isinstance(self.text, str) or not self.text:
+            raise _bad(type(self), "text", self.text, "a non-empty string")
+        raw = self.text.encode("utf-8", errors="replace")
+        if len(raw) > MAX_FAULT_TEXT:  # cut on a character boundary
+            raw = raw[:MAX_FAULT_TEXT].decode("utf-8", errors="ignore").encode("utf-8")
+        object.__setattr__(self, "text", raw.decode("utf-8"))
+
+    def _fixed(self) -> tuple:
+        return (self.robot_index, self.tick, self.time_s, self.part, len(self.text.encode("utf-8")))
+
+    def _tail(self) -> bytes:
+        return self.text.encode("utf-8")
+
+    def robot_indices(self) -> tuple[int, ...]:
+        return (self.robot_index,)
+
+
+def _decode_fault(data: bytes) -> FaultMsg:
+    s = FaultMsg._S
+    if len(data) < s.size:
+        raise LengthError(f"FaultMsg: {len(data)} bytes, at least {s.size}")
+    robot, tick, time_s, part, n = s.unpack_from(data)[5:]
+    if not 1 <= n <= MAX_FAULT_TEXT:
+        raise CountError(f"FaultMsg: text of {n} bytes, 1 to {MAX_FAULT_TEXT}")
+    _exact(FaultMsg, data, s.size + n)
+    try:
+        text = data[s.size:].decode("utf-8")
+    except UnicodeDecodeError:
+        raise FieldValueError("FaultMsg: text is not UTF-8") from None
+    return FaultMsg(robot, tick, time_s, part, text)
+
+
 def _role_robot(obj: object) -> None:
     role = _enum(obj, "role", Role)
     if role == Role.AGENT:
@@ -993,8 +1231,8 @@ class ShutdownMsg(Message):
 
 MESSAGE_CLASSES: dict[int, type[Message]] = {
     c.TYPE: c for c in (SensorMsg, MeasurementMsg, CommandMsg, StateMsg, TelemetryMsg, TruthMsg,
-                        GoalMsg, CoverageMapMsg, TrackMsg, BeaconsMsg, SlamEstimateMsg, HelloMsg, StartMsg, TickDoneMsg,
-                        ShutdownMsg)
+                        GoalMsg, CoverageMapMsg, TrackMsg, BeaconsMsg, SlamEstimateMsg, ValuesMsg, FaultMsg, HelloMsg,
+                        StartMsg, TickDoneMsg, ShutdownMsg)
 }
 
 
@@ -1071,6 +1309,10 @@ def _decode_body(h: Header, data: bytes) -> Message:  # noqa: C901 - one branch 
         _exact(cls, data, s.size + _BEACON_ITEM.size * n)
         obs = tuple(_BEACON_ITEM.unpack_from(data, s.size + _BEACON_ITEM.size * k) for k in range(n))
         return BeaconsMsg(f[0], f[1], f[2], obs)
+    if t == MsgType.VALUES:
+        return _decode_values(data)
+    if t == MsgType.FAULT:
+        return _decode_fault(data)
     if t == MsgType.SLAM_ESTIMATE:
         if len(data) < s.size:
             raise LengthError(f"SlamEstimateMsg: {len(data)} bytes, at least {s.size}")
@@ -1177,6 +1419,8 @@ __all__ = [
     "SensorMsg", "MeasurementMsg", "CommandMsg", "StateMsg", "TelemetryMsg", "TruthMsg", "GoalMsg",
     "CoverageMapMsg", "MAX_MAP_CELLS", "TrackMsg", "BeaconsMsg", "SlamEstimateMsg", "MAX_BEACONS", "MAX_PLAN_STEPS",
     "HelloMsg", "StartMsg", "TickDoneMsg", "ShutdownMsg", "MESSAGE_CLASSES", "MocapPacket",
+    "ValuesMsg", "ValueKind", "FaultMsg", "FaultPart", "MAX_VALUES_BYTES", "MAX_VALUE_POINTS", "MAX_VALUE_CELLS",
+    "MAX_FAULT_TEXT",
     "covariance_upper", "covariance_matrix", "decode", "decode_with_header", "decode_header",
     "decode_datagram", "decode_mocap", "encode_mocap", "is_project_datagram", "ProtocolError",
 ]

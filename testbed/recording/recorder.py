@@ -271,7 +271,7 @@ class Recorder:
                 column_shares=[2, 3], name="Coverage",
             )
             own = [self._map_view(f"coverage/robots/{r.id}", f"{r.id}'s own map", aspect=1.3)
-                   for r in self.scn.robots if r.agent.controller == "coverage"]
+                   for r in self.scn.robots if r.agent.kind == "coverage"]
             tabs.append(rrb.Grid(self._map_view("coverage/global", "Coverage (global map)", aspect=1.3), *own,
                                  grid_columns=2, name="Maps"))
         elif self.scn.tracking.enabled:
@@ -311,6 +311,10 @@ class Recorder:
                 ),
                 column_shares=[3, 2], name="Arena",
             )
+        names = sorted({n for r in self.scn.robots if r.drive == "agent" for n in r.agent.controller_class.scalars})
+        if names:  # the controllers' own scalars, one plot per name across robots
+            tabs.append(rrb.Vertical(*[self._plot("plots/values", name, contents=[f"+ /plots/values/*/{name}"])
+                                       for name in names], name="Values"))
         # The file is read as fast as it loads: "following" keeps the time cursor on the newest
         # data, so the viewer opens at the end of the run (and follows a run still being written).
         return rrb.Blueprint(
@@ -596,6 +600,35 @@ class Recorder:
         for name, v in values:
             rec.log(f"plots/slam/{name}", rr.Scalars(v))
         self._log_refs(t_s)
+
+    def add_values(self, index: int, t_s: float, items) -> None:
+        """What robot ``index``'s controller recorded at t_s (plug-in ``Outputs`` items): scalars
+        as plots under ``plots/values/<id>/<name>``, shapes in the arena under
+        ``world/values/<id>/<name>`` (a grid as a heat map scaled to its own range)."""
+        rec, rid = self.rec, self.ids[index]
+        rec.set_time(TIMELINE, duration=t_s)
+        color = robot_color(index)
+        for it in items:
+            if it.kind == "scalar":
+                rec.log(f"plots/values/{rid}/{it.name}", rr.Scalars(it.value))
+                continue
+            entity = f"world/values/{rid}/{it.name}"
+            if it.kind == "points":
+                xyz = np.column_stack([it.value, np.full(len(it.value), 0.02)])
+                rec.log(entity, rr.Points3D(xyz, colors=[color], radii=0.03))
+            elif it.kind == "line_strip":
+                xyz = np.column_stack([it.value, np.full(len(it.value), 0.02)])
+                rec.log(entity, rr.LineStrips3D([xyz], colors=[color], radii=0.012))
+            else:
+                g = np.asarray(it.value, dtype=float)
+                lo, hi = float(g.min()), float(g.max())
+                u8 = np.zeros(g.shape, dtype=np.uint8) if hi <= lo else ((g - lo) / (hi - lo) * 255).astype(np.uint8)
+                x0, x1, y0, y1 = it.extent
+                rec.log(entity, rr.GridMap.from_fields(
+                    data=u8[::-1].tobytes(),  # a GridMap's first row is its top edge
+                    format=rr.components.ImageFormat(width=g.shape[1], height=g.shape[0], color_model="L",
+                                                     channel_datatype="U8"),
+                    cell_size=(x1 - x0) / g.shape[1], translation=[x0, y0, -0.001], colormap=COLORMAP))
 
     def add_goal(self, t_s: float, rid: str, index: int, goal_xy: tuple[float, float]) -> None:
         self.rec.set_time(TIMELINE, duration=t_s)

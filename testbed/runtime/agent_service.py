@@ -9,17 +9,20 @@ packets go to the socket-free ``AgentCore``.
 
 from __future__ import annotations
 
+import sys
 import time
 
 import numpy as np
 
-from ..control.registry import create
 from ..mocap.packet import MocapPacket
+from ..plugin.loading import construct
+from ..plugin.wire import values_messages
 from ..protocol.acceptance import Peer
-from ..protocol.codec import (BeaconsMsg, CommandMsg, GoalMsg, HaltReason, HelloMsg, MeasurementMsg, Role, SensorMsg,
-                              ShutdownMsg, StartMsg, StateMsg)
+from ..protocol.codec import (BeaconsMsg, CommandMsg, FaultMsg, GoalMsg, HaltReason, HelloMsg, MeasurementMsg, Role,
+                              SensorMsg, ShutdownMsg, StartMsg, StateMsg)
+from ..scenario.plugins import setup_for
 from .agent_core import AgentCore, SlamAgentCore
-from .config import controller_params, fusion_config, mocap_transform, seeds, share_targets
+from .config import controller_params, mocap_transform, seeds, share_targets
 
 
 def agent_endpoint(scn, info, index: int) -> tuple[str, int, dict]:
@@ -47,15 +50,24 @@ class AgentService:
         if scn.tracking.enabled and index == scn.fusion_index:
             from .tracking_link import fusion_centre
             fc = fusion_centre(scn, np.random.default_rng(seeds(scn)["tracking"].spawn(1)[0]))
-        controller = create(robot.agent.controller, controller_params(scn, index), rng)
+        # The plug-ins, as validation built them: a user's module is found on python_path here
+        # too (an agent process imports it anew).
+        sys.path[:0] = [d for d in scn.python_path if d not in sys.path]
+        agent = robot.agent
+        setup = setup_for(scn, index, rng)
+        controller = construct(agent.controller_class, controller_params(scn, index), setup)
         lockstep = scn.runtime.clock == "lockstep"
-        if robot.agent.controller == "slam":
+        counts_per_m = robot.model.encoder.counts_per_m
+        if agent.kind == "slam":
             from . import slam_link
-            self.core = SlamAgentCore(index, fusion_config(scn, robot), controller, mocap_transform(scn),
-                                      slam_link.onboard(scn, index), slam_link.schedule(scn), lockstep=lockstep)
+            self.core = SlamAgentCore(index, controller, mocap_transform(scn), slam_link.onboard(scn, index),
+                                      slam_link.schedule(scn), lockstep=lockstep, counts_per_m=counts_per_m)
         else:
-            self.core = AgentCore(index, fusion_config(scn, robot), controller, mocap_transform(scn), lockstep=lockstep,
-                                  fusion_centre=fc, mocap_latency_frames=scn.mocap.latency_frames)
+            estimator = construct(agent.estimator_class, agent.estimator_params_value, setup)
+            self.core = AgentCore(index, estimator, controller, mocap_transform(scn), lockstep=lockstep,
+                                  fusion_centre=fc, mocap_latency_frames=scn.mocap.latency_frames,
+                                  counts_per_m=counts_per_m)
+        self.fault_sent = False
         hz = scn.physics.control_hz
         self.share_every = max(1, round(hz / robot.agent.share_hz))
         self.telemetry_every = max(1, round(hz / scn.outputs.record_hz))
@@ -83,7 +95,7 @@ class AgentService:
             # Stop the robot: a halted COMMAND (reason shutdown) for the newest tick seen.
             ep.send(CommandMsg(index, self.last_sensor_tick, 0.0, 0.0, halt_reason=HaltReason.SHUTDOWN), self.sim)
             cpu = time.process_time()
-            self.summary = (f"agent {index}: {core.est.mocap_received} mocap packets, {core.goals_applied} goals, cpu {cpu:.2f} s "
+            self.summary = (f"agent {index}: {core.mocap_received} mocap packets, {core.goals_applied} goals, cpu {cpu:.2f} s "
                             f"({cpu - self.cpu_at_start:.2f} s after START)")
             return 0
         elif isinstance(msg, SensorMsg):
@@ -95,6 +107,13 @@ class AgentService:
             # COMMAND(k) last: it is the agent's "tick done" (docs/protocol.md 6.1), so that all it
             # sent for tick k (GOALs at the sensors, its reports at the recorder) is queued there
             # before the simulator goes on, however late this process is scheduled.
+            if core.fault is not None and not self.fault_sent:
+                f = core.fault
+                ep.send(FaultMsg(index, f.tick, f.t_s, f.part, f.text), self.sim)
+                self.fault_sent = True
+            if core.values:
+                for values in values_messages(index, msg.tick, msg.time_s, core.values):
+                    ep.send(values, self.recorder)
             for out in core.outbox:
                 if isinstance(out, GoalMsg) and out.robot_index != index and out.robot_index in self.agents:
                     ep.send(out, self.agents[out.robot_index])

@@ -112,31 +112,23 @@ def coverage_grid(scn):
 
 def share_targets(scn, index: int) -> list[int]:
     """The robots robot ``index``'s agent sends its STATE to: every other agent whose controller
-    reads its peers' poses (``testbed.control.registry.uses_peers``), a tracking run's fusion
-    centre (it places the sensors by them), and every outside program (drive: external), which
-    may use them for anything."""
-    from ..control.registry import uses_peers
+    reads its peers' estimates (its class's ``uses_peers``), a tracking run's fusion centre (it
+    places the sensors by them), and every outside program (drive: external), which may use them
+    for anything."""
     fusion = scn.fusion_index if scn.tracking.enabled else None
     return [j for j, r in enumerate(scn.robots)
-            if j != index and (r.drive == "external" or r.drive == "agent" and (uses_peers(r.agent.controller) or j == fusion))]
+            if j != index and (r.drive == "external" or r.drive == "agent" and (r.agent.controller_class.uses_peers or j == fusion))]
 
 
-def controller_params(scn, index: int) -> dict:
-    """A robot's controller parameters, with the scenario context a coverage controller needs."""
-    robot = scn.robots[index]
-    params = dict(robot.agent.params)
-    if scn.tracking.enabled and robot.role == "sensor":
-        params["v_max_mps"] = robot.tracking.v_max_mps  # the planner's limit is the controller's
-    if robot.agent.controller == "slam":
-        params["context"] = {"k_heading_per_s": scn.slam.k_heading_per_s}
-    if robot.agent.controller == "coverage":
-        params["context"] = {
-            "self_index": index, "robot_ids": [r.id for r in scn.robots],
-            "sensing": {i: (r.sensing.peak, r.sensing.radius_m) for i, r in enumerate(scn.robots)},
-            "obstacles": {o.id: o.position_m for o in scn.obstacles},
-            "grid": coverage_grid(scn), "c_star": scn.coverage.c_star, "arena_m": tuple(scn.arena.size_m),
-        }
-    return params
+def controller_params(scn, index: int):
+    """A robot's validated controller parameters (its class's Params instance): the scenario's,
+    with a tracking sensor's speed limit, which is the planner's, in a waypoint controller's."""
+    agent = scn.robots[index].agent
+    if scn.tracking.enabled and scn.robots[index].role == "sensor" and agent.kind == "waypoint":
+        from ..plugin.loading import validate_params
+        params, _ = validate_params(agent.controller_class, {**agent.params, "v_max_mps": scn.robots[index].tracking.v_max_mps})
+        return params
+    return agent.controller_params
 
 
 def natnet_server(scn, system, where: dict):

@@ -43,9 +43,10 @@ from ..expectations.catalogue import wanted_series
 from ..expectations.series import RunSeries, SeriesMonitor
 from ..metrics import RunMetrics
 from ..runner import write_metrics
-from ..protocol.codec import (ClockMode, CommandMsg, HelloMsg, Role, SensorMsg, ShutdownMsg, ShutdownReason,
-                              StartMsg, TelemetryMsg, TickDoneMsg, CoverageMapMsg, GoalMsg, SlamEstimateMsg, TrackMsg, TruthMsg,
-                              covariance_matrix, MAX_GYRO_SAMPLES)
+from ..plugin.wire import items_of
+from ..protocol.codec import (ClockMode, CommandMsg, FaultMsg, FaultPart, HelloMsg, Role, SensorMsg, ShutdownMsg,
+                              ShutdownReason, StartMsg, TelemetryMsg, TickDoneMsg, CoverageMapMsg, GoalMsg, SlamEstimateMsg,
+                              TrackMsg, TruthMsg, ValuesMsg, covariance_matrix, MAX_GYRO_SAMPLES)
 from ..scenario import Scenario, dump_scenario, load_scenario
 from ..tick_loop import Participant, RecordingMonitor, SafetyMonitor, ScriptedDrives, run_ticks
 from ..protocol.acceptance import Peer
@@ -84,6 +85,8 @@ class _Robot:
         self.err_sq_yaw = 0.0
         self.err_n = 0
         self.events: list[dict] = []
+        self.fault: str | None = None          # what its plug-in raised (FAULT), once
+        self.values: dict[str, list] = {}      # scalar name -> [count, sum, min, max, last]
 
 
 def _gyro_for_packet(samples: np.ndarray) -> tuple:
@@ -174,6 +177,9 @@ class _Run:
         self.network = None           # runtime.transport inprocess: the LocalNetwork the nodes run on
         self._local_scn = None        # ... and the resolved scenario they read, as a process would
         self.held = {}                # address -> the bound socket of a child not spawned yet (ports.reserve)
+        # robot index -> the scalars its controller declares (what its VALUES may summarise)
+        self.scalars = {i: r.agent.controller_class.scalars for i, r in enumerate(scn.robots)
+                        if r.drive == "agent" and r.agent.controller_class.scalars}
 
     # ------------------------------------------------------------------ start-up
     def _spawn(self, module: str, *args) -> subprocess.Popen:
@@ -404,6 +410,8 @@ class _Run:
                 self.mocap_done = max(self.mocap_done, m.tick)
             elif isinstance(m, CommandMsg):
                 self._inbox.append(m)
+            elif isinstance(m, FaultMsg):
+                self._on_fault(m)
             elif isinstance(m, HelloMsg) and self.start_msg is not None:
                 # Its START was lost (or it restarted): START again, to where it listens.
                 addr = self.mocap_addr if m.role == Role.MOCAP else self.agent_addr.get(m.robot_index)
@@ -411,6 +419,18 @@ class _Run:
                     self.ep.send(self.start_msg, addr)
             else:
                 self.ep.discard()
+
+    def _on_fault(self, m: FaultMsg) -> None:
+        """A robot's own code failed: its agent holds it from now on; the run reports it (exit 3)."""
+        r = self.robots[m.robot_index]
+        if r.fault is not None:
+            self.ep.discard("replay")  # one per run and robot; another is not news
+            return
+        r.fault = m.text
+        ev = {"t_s": round(m.time_s, 6), "process": f"agent {r.id}",
+              "event": f"{FaultPart(m.part).name.lower()} failed, robot stopped: {m.text}"}
+        r.events.append(ev)
+        self.events.append(ev)
 
     def _check_shutdown(self, d) -> None:
         """Any process of the run may end it with SHUTDOWN (reason error) when it fails."""
@@ -530,6 +550,9 @@ class _Run:
                 if recorder:
                     recorder.add_goal(m.time_s, self.robots[m.robot_index].id, m.robot_index, (m.goal_x_m, m.goal_y_m))
                 continue
+            if type(m) is ValuesMsg:
+                self._on_values(m, recorder)
+                continue
             if type(m) is CoverageMapMsg:
                 if recorder:
                     recorder.log_heatmap(m.time_s, m.levels(), entity=f"coverage/robots/{self.robots[m.robot_index].id}")
@@ -552,6 +575,25 @@ class _Run:
                 recorder.add_telemetry(m.robot_index, m.time_s, np.array([m.x_m, m.y_m, m.yaw_rad]),
                                        covariance_matrix(m.covariance),
                                        np.array([m.mocap_x_m, m.mocap_y_m, m.mocap_yaw_rad]), (m.v_mps, m.omega_radps), err)
+
+    def _on_values(self, m: ValuesMsg, recorder) -> None:
+        """What a robot's controller recorded: scalars into its series and summary, all into the recording."""
+        r = self.robots[m.robot_index]
+        declared = self.scalars.get(m.robot_index, ())
+        items = items_of(m)
+        for it in items:
+            if it.kind != "scalar":
+                continue
+            if it.name not in declared:  # an outside program's own name: drawn, not summarised
+                continue
+            v = it.value
+            st = r.values.setdefault(it.name, [0, 0.0, v, v, v])
+            st[0] += 1
+            st[1] += v
+            st[2], st[3], st[4] = min(st[2], v), max(st[3], v), v
+            self.series.add(f"series.robots.{r.id}.{it.name}", m.time_s, v)
+        if recorder:
+            recorder.add_values(m.robot_index, m.time_s, items)
 
     def _shutdown(self, reason, tick: int) -> None:
         for _ in range(1 if self.network is not None else 3):  # in-process nothing is lost
@@ -618,7 +660,17 @@ class _Run:
                 "halted_at_end": bool(tel.halted) if tel else None,
                 "halt_reason_at_end": tel.halt_reason.name.lower() if tel else None,
                 "process_events": r.events,
+                "fault": r.fault,
             }
+            if r.index in self.scalars:
+                entry["values"] = {name: _summary(r.values.get(name)) for name in self.scalars[r.index]}
+
+
+def _summary(st: list | None) -> dict:
+    """A scalar's figures in metrics.json (robots.<id>.values.<name>)."""
+    if not st:
+        return {"count": 0, "last": None, "min": None, "max": None, "mean": None}
+    return {"count": st[0], "last": st[4], "min": st[2], "max": st[3], "mean": st[1] / st[0]}
 
 
 class _FullStackClock:
@@ -846,7 +898,7 @@ def coverage_monitor(scn):
     from ..coverage.monitor import CoverageMonitor
     from ..coverage.params import SensingParams
     from .config import coverage_grid
-    p = next(({**DEFAULTS, **r.agent.params} for r in scn.robots if r.agent.controller == "coverage"), DEFAULTS)
+    p = next(({**DEFAULTS, **r.agent.params} for r in scn.robots if r.agent.kind == "coverage"), DEFAULTS)
     return CoverageMonitor(coverage_grid(scn), scn.coverage.c_star, [r.id for r in scn.robots],
                            [SensingParams(r.sensing.peak, r.sensing.radius_m) for r in scn.robots],
                            {o.id: o.position_m for o in scn.obstacles}, float(p["r_m"]), float(p["R_m"]),

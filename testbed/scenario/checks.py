@@ -64,7 +64,7 @@ def advisories(scn) -> list[str]:
     if nat.enabled and not _loopback(nat.host):
         out.append(f"mocap.natnet.host is {nat.host}: the robots' poses are streamed (NatNet, unauthenticated, read-only) "
                    f"to anyone who can reach it")
-    if scn.coverage.enabled and not any(r.agent.controller == "coverage" and r.drive == "agent" for r in scn.robots):
+    if scn.coverage.enabled and not any(r.agent.kind == "coverage" and r.drive == "agent" for r in scn.robots):
         out.append("coverage.enabled is true but no robot runs the coverage controller: the coverage "
                    "figures score robots that do not try to cover")
     return out
@@ -159,7 +159,7 @@ def _coverage_pairs(p: Parts):
     ids = {r.id for r in p.robots.values()}
     obstacle_ids = {o.id for o in p.obstacles.values()}
     for k, r in p.robots.items():
-        if r.agent.controller != "coverage":
+        if r.agent.kind != "coverage":
             continue
         for rid in r.agent.params.get("pairs", {}) or {}:
             if rid not in ids or rid == r.id:
@@ -194,7 +194,7 @@ def _tracking(p: Parts):
         r = robots[k]
         if r.drive not in ("agent", "external"):
             yield f"robots[{k}].drive", f"a sensor robot in a tracking run needs drive agent or external, got {r.drive!r}"
-        if r.drive == "agent" and (r.agent.controller != "waypoint" or r.agent.params.get("goals") != "messages"):
+        if r.drive == "agent" and (r.agent.kind != "waypoint" or r.agent.params.get("goals") != "messages"):
             yield (f"robots[{k}].agent", "a sensor robot drives to the fusion centre's goals: "
                    "controller waypoint with params.goals: messages")
         if "v_max_mps" in r.agent.params:
@@ -214,7 +214,7 @@ def _slam(p: Parts):
     sl = p.slam
     if sl is None:
         return
-    slam_robots = [k for k, r in sorted(p.robots.items()) if r.agent.controller == "slam"]
+    slam_robots = [k for k, r in sorted(p.robots.items()) if r.agent.kind == "slam"]
     if not sl.enabled:
         for k in slam_robots:
             yield f"robots[{k}].agent.controller", "the slam controller needs slam.enabled: true (its beacons and planner)"

@@ -31,7 +31,26 @@ def load_scenario(path: str | Path, overrides: list[str] | tuple[str, ...] = ())
     data = _read_with_includes(path, depth=0, chain=())
     for text in overrides:
         data = apply_override(data, text)
-    return validate_scenario(data, source=str(path))
+    return validate_scenario(with_python_path(data, path.resolve().parent), source=str(path))
+
+
+def with_python_path(data: Any, folder: Path) -> Any:
+    """``python_path`` as absolute folders, relative entries against the scenario file's
+    ``folder``; when absent, ``[folder]`` if a robot names a plug-in by import path (so a
+    scenario beside its controller's module finds it, and its resolved copy does too)."""
+    if not isinstance(data, dict):
+        return data
+    given = data.get("python_path")
+    if given is None:
+        robots = data.get("robots") if isinstance(data.get("robots"), list) else []
+        by_path = any(isinstance(r, dict) and isinstance(r.get("agent"), dict)
+                      and any(":" in str(r["agent"].get(k, "")) for k in ("controller", "estimator")) for r in robots)
+        return {**data, "python_path": [str(folder)]} if by_path else data
+    if isinstance(given, str):
+        given = [given]
+    if isinstance(given, list) and all(isinstance(d, str) for d in given):
+        return {**data, "python_path": [str((folder / d).resolve()) for d in given]}
+    return data  # not a list of folders: the schema says what is wrong
 
 
 def validate_scenario(data: Any, source: str = "<scenario>") -> Scenario:
@@ -39,8 +58,11 @@ def validate_scenario(data: Any, source: str = "<scenario>") -> Scenario:
     ScenarioError that lists every problem, each under its path in the scenario."""
     if not isinstance(data, dict):
         raise ScenarioError(f"{source}: expected a mapping at the top level, got {type(data).__name__}")
+    from ..plugin.loading import search_path
+    folders = data.get("python_path")
     try:
-        return Scenario.model_validate(data)
+        with search_path(folders if isinstance(folders, list) and all(isinstance(d, str) for d in folders) else ()):
+            return Scenario.model_validate(data)
     except ValidationError as exc:
         found = _problems(exc)
         if not any(e["type"] == "problems" and not e["loc"] for e in exc.errors()):

@@ -13,7 +13,8 @@ import re
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (AfterValidator, BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, field_validator,
+                      model_validator)
 from pydantic_core import PydanticCustomError
 
 from ..protocol.signing import DEFAULT_WINDOW_S
@@ -220,8 +221,10 @@ class MocapGate(_Frozen):
 class Agent(_Frozen):
     """The controller process of a robot (drive: agent or external)."""
 
-    controller: Literal["waypoint", "idle", "coverage", "slam"] = Field("idle", description="Controller plug-in: 'waypoint' (PI go-to-point, thesis xy_control), 'coverage' (the thesis's safe coverage control with avoidance and proximity), 'slam' (active EKF-SLAM: the planner's turn rate at the slam block's speed; its parameters are the slam block's) or 'idle'.")
-    params: dict = Field(default_factory=dict, description="Controller parameters. waypoint: exactly one of `waypoints` [[x, y], ...] [m] (with `cycle`) or `region` [x_min, x_max, y_min, y_max] [m] (random waypoints), plus gains (`v_max_mps`, `k_p_per_s`, ...). coverage: the coverage controller parameters (table below the scenario reference). Sensor robots of a tracking run: `goals: messages`.")
+    controller: str = Field("idle", description="Controller plug-in: a built-in name, 'waypoint' (PI go-to-point, thesis xy_control), 'coverage' (the thesis's safe coverage control with avoidance and proximity), 'slam' (active EKF-SLAM: the planner's turn rate at the slam block's speed; its parameters are the slam block's) or 'idle'; a name an installed package registers in the entry-point group `testbed.controllers`; or an import path `module:Class` (a testbed.plugin.Controller subclass, imported with python_path in front of sys.path).")
+    params: dict = Field(default_factory=dict, description="The controller's parameters, validated against its class's Params. waypoint: exactly one of `waypoints` [[x, y], ...] [m] (with `cycle`) or `region` [x_min, x_max, y_min, y_max] [m] (random waypoints), plus gains (`v_max_mps`, `k_p_per_s`, ...). coverage: the coverage controller parameters (table below the scenario reference). Sensor robots of a tracking run: `goals: messages`. `testbed schema --plugin NAME` prints any plug-in's table.")
+    estimator: str = Field("thesis_kalman", description="Estimator plug-in: 'thesis_kalman' (the thesis's Kalman fusion of odometry, gyro and mocap, tuned by kalman, mocap_gate, settle_s, yaw_gate_rad and halt_after_s below), a name of the entry-point group `testbed.estimators`, or an import path `module:Class` (a testbed.plugin.Estimator subclass).")
+    estimator_params: dict = Field(default_factory=dict, description="The estimator's parameters, validated against its class's Params (thesis_kalman takes none: its parameters are the fields of this block).")
     host: str = Field("127.0.0.1", description="Address the agent listens on (for external: where the outside program listens).")
     port: int = Field(0, ge=0, le=65535, description="UDP port the agent listens on; 0 picks a free one (external agents need a fixed port).")
     settle_s: float = Field(2.0, gt=0, le=60, allow_inf_nan=False, description="Gyro-zero calibration at the start [s]: the robot stands still and the estimate follows the mocap (thesis: 6 s).")
@@ -231,23 +234,55 @@ class Agent(_Frozen):
     kalman: Kalman = Kalman()
     mocap_gate: MocapGate = MocapGate()
 
+    _classes: tuple = PrivateAttr(default=(None, None, None, None))
+
     @model_validator(mode="after")
-    def _controller_params(self):
-        # Validate now, so a typo fails at load, not mid-run; every problem under its scenario name.
-        if self.controller == "coverage":
-            from .controller_params import CoverageParams
+    def _plugins(self):
+        # Resolve and check both plug-ins now, so a typo fails at load, not mid-run; every
+        # problem under its scenario name.
+        from ..plugin import Controller, Estimator
+        from ..plugin.loading import PluginError, load_class, validate_params
+        found, out = [], []
+        for key, pkey, kind, name, data in (("controller", "params", Controller, self.controller, self.params),
+                                            ("estimator", "estimator_params", Estimator, self.estimator, self.estimator_params)):
             try:
-                CoverageParams.model_validate(self.params)
-            except ValidationError as exc:
-                raise problems_error([("params" + "".join(f"[{x}]" if isinstance(x, int) else f".{x}" for x in e["loc"]),
-                                       describe_error(e)) for e in exc.errors()]) from None
-            return self
-        from ..control.registry import create
-        try:
-            create(self.controller, self.params, np.random.default_rng(0))
-        except (ValueError, TypeError) as exc:
-            raise problems_error([("params", f"controller {self.controller!r}: {exc}")]) from None
+                cls = load_class(name, kind)
+            except PluginError as exc:
+                found.append((key, str(exc)))
+                out += [None, None]
+                continue
+            value, problems = validate_params(cls, dict(data))
+            found += [(pkey + (loc if loc.startswith("[") else f".{loc}" if loc else ""), msg) for loc, msg in problems]
+            out += [cls, value]
+        if found:
+            raise problems_error(found)
+        self._classes = tuple(out)
         return self
+
+    @property
+    def controller_class(self) -> type:
+        """The controller's plug-in class (testbed.plugin.Controller)."""
+        return self._classes[0]
+
+    @property
+    def controller_params(self):
+        """The controller's validated parameters (an instance of its Params, or None)."""
+        return self._classes[1]
+
+    @property
+    def estimator_class(self) -> type:
+        return self._classes[2]
+
+    @property
+    def estimator_params_value(self):
+        return self._classes[3]
+
+    @property
+    def kind(self) -> str:
+        """The controller's installed name (``waypoint`` also for ``testbed.control.waypoint:Waypoint``),
+        else its import path: what the run's built-in wiring (coverage, slam, tracking) looks at."""
+        from ..plugin.loading import installed_name
+        return installed_name(self.controller)
 
 
 class Sensing(_Frozen):
@@ -610,6 +645,7 @@ class Scenario(_Frozen):
     tracking: Tracking = Tracking()
     slam: Slam = Slam()
     outputs: Outputs = Outputs()
+    python_path: tuple[str, ...] = Field((), description="Folders put in front of sys.path to import plug-ins named by import path (agent.controller: module:Class), in this process and in every agent process. In a scenario file, relative to the file's folder; when the key is absent and a robot names a plug-in by import path, the file's own folder. The resolved scenario holds them as absolute paths.")
     expect: tuple[Expectation, ...] = Field((), description="What the run must show: checks on metrics.json and the run's time series, evaluated at the end of `testbed run` (a failed one exits 5) and by `testbed test`.")
 
     @model_validator(mode="before")
@@ -621,6 +657,9 @@ class Scenario(_Frozen):
     def _consistent(self):
         from .checks import Parts, problems
         found = problems(Parts.of(self))
+        if not found:
+            from .plugins import construction_problems, scalar_problems
+            found = scalar_problems(self) + construction_problems(self)
         if not found:
             from ..expectations.catalogue import expectation_problems
             found = expectation_problems(self)
@@ -652,7 +691,7 @@ class Scenario(_Frozen):
     @property
     def slam_index(self) -> int:
         """Index of the SLAM robot (slam enabled): the one whose agent runs the slam controller."""
-        return next(k for k, r in enumerate(self.robots) if r.agent.controller == "slam")
+        return next(k for k, r in enumerate(self.robots) if r.agent.kind == "slam")
 
     @property
     def distributed(self) -> bool:

@@ -1,17 +1,17 @@
-"""The coverage controller plug-in: peer maps from known poses, merging within proximity."""
+"""The coverage control law of the coverage plug-in: peer maps from known poses, merging within proximity."""
 
 import numpy as np
 import pytest
 
 from testbed.control.base import Pose
-from testbed.control.registry import create
+from testbed.control.coverage import CoverageAgentController
 from testbed.coverage.grid import Grid
 
 
 def make(index=0, **params):
     ctx = {"self_index": index, "sensing": {0: (12.0, 0.25), 1: (12.0, 0.25)}, "obstacles": {"o": (4.0, 4.0)},
            "grid": Grid(), "c_star": 40.0}
-    return create("coverage", {**params, "context": ctx}, np.random.default_rng(0))
+    return CoverageAgentController(params, ctx)
 
 
 def test_peer_map_is_built_from_its_poses_and_merged_in_proximity():
@@ -48,7 +48,7 @@ def test_bad_parameters_are_rejected():
 def make_ids(**params):
     ctx = {"self_index": 0, "robot_ids": ["a", "b", "c"], "sensing": {i: (12.0, 0.25) for i in range(3)},
            "obstacles": {"o": (4.0, 4.0)}, "grid": Grid(), "c_star": 40.0}
-    return create("coverage", {**params, "context": ctx}, np.random.default_rng(0))
+    return CoverageAgentController(params, ctx)
 
 
 def test_per_pair_parameters_by_scenario_id():

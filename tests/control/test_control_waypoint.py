@@ -7,8 +7,8 @@ import pytest
 
 from testbed.control import registry
 from testbed.control.base import STOP, Command, Pose
-from testbed.control.idle import IdleController
-from testbed.control.waypoint import RandomWaypoints, WaypointController, WaypointGains, WaypointList
+from testbed.control.idle import Idle, IdleController
+from testbed.control.waypoint import RandomWaypoints, Waypoint, WaypointController, WaypointGains, WaypointList
 
 
 def drive(ctrl, pose, t_end, dt=0.01, omega_bias=0.0, stop_when_finished=True):
@@ -87,26 +87,25 @@ def test_random_waypoint_robot_keeps_reaching_targets():
     assert path[:, 0].min() > 0.2 and path[:, 0].max() < 4.8
 
 
-def test_idle_and_registry():
+def test_idle_and_the_installed_names():
     assert IdleController().compute(0.0, Pose(0, 0, 0), {}) == Command(0.0, 0.0)
-    assert registry.available() == ["coverage", "idle", "slam", "waypoint"]
-    assert isinstance(registry.create("idle"), IdleController)
+    # The built-ins are this project's entry points, found as a user's package's would be.
+    assert {"coverage", "idle", "slam", "waypoint"} <= set(registry.available())
+    assert isinstance(registry.create("idle"), Idle)
     c = registry.create("waypoint", {"waypoints": [[1.0, 1.0]], "v_max_mps": 0.2})
-    assert isinstance(c, WaypointController) and c.gains.v_max_mps == 0.2
+    assert isinstance(c, Waypoint) and isinstance(c.law, WaypointController) and c.law.gains.v_max_mps == 0.2
+    by_path = registry.create("testbed.control.waypoint:Waypoint", {"waypoints": [[1.0, 1.0]], "v_max_mps": 0.2})
+    assert type(by_path) is Waypoint and by_path.law.gains == c.law.gains
     r = registry.create("waypoint", {"region": [0, 5, 0, 5]}, rng=np.random.default_rng(0))
-    assert isinstance(r.source, RandomWaypoints)
+    assert isinstance(r.law.source, RandomWaypoints)
     with pytest.raises(ValueError, match="unknown controller 'nope'"):
         registry.create("nope")
-    with pytest.raises(ValueError, match=r"unknown parameter\(s\) \['v_max'\]"):
+    with pytest.raises(ValueError, match="v_max: unknown key"):
         registry.create("waypoint", {"waypoints": [[1, 1]], "v_max": 1.0})
     with pytest.raises(ValueError, match="exactly one"):
         registry.create("waypoint", {})
-    with pytest.raises(ValueError, match="need a numpy Generator"):
-        registry.create("waypoint", {"region": [0, 5, 0, 5]})
     with pytest.raises(ValueError, match="takes no parameters"):
         registry.create("idle", {"x": 1})
-    with pytest.raises(ValueError, match="already registered"):
-        registry.register("idle", lambda p, r: IdleController())
 
 
 def test_bad_gains_and_sources():
@@ -124,7 +123,7 @@ def test_bad_gains_and_sources():
 
 def test_goals_from_messages_stop_until_set_and_follow_each_new_goal():
     from testbed.control.registry import create
-    c = create("waypoint", {"goals": "messages", "arrive_radius_m": 0.01, "near_radius_m": 0.1})
+    c = create("waypoint", {"goals": "messages", "arrive_radius_m": 0.01, "near_radius_m": 0.1}).law
     here = Pose(1.0, 1.0, 0.0)
     assert c.compute(0.0, here, {}) == Command(0.0, 0.0)  # no goal yet: stand still
     assert c.set_goal(1.05, 1.0)
@@ -136,7 +135,7 @@ def test_goals_from_messages_stop_until_set_and_follow_each_new_goal():
     assert c.compute(0.03, Pose(0.951, 1.0, 0.0), {}) == Command(0.0, 0.0)  # reached: wait for the next
     with pytest.raises(ValueError, match="finite"):
         c.set_goal(float("nan"), 0.0)
-    with pytest.raises(ValueError, match="goals must be 'messages'"):
+    with pytest.raises(ValueError, match="goals: expected 'messages'"):
         create("waypoint", {"goals": "radio"})
     with pytest.raises(ValueError, match="exactly one of"):
         create("waypoint", {"goals": "messages", "waypoints": [[0, 0]]})

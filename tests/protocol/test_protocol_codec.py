@@ -20,6 +20,10 @@ from testbed.protocol import (
     MAX_GYRO_SAMPLES,
     MAX_ROBOTS,
     MESSAGE_CLASSES,
+    FaultMsg,
+    FaultPart,
+    ValueKind,
+    ValuesMsg,
     NO_ROBOT,
     ClockMode,
     CommandMsg,
@@ -88,6 +92,10 @@ SAMPLES = [
     SlamEstimateMsg(0, 200, 2.0, 0, (), (1.0, 2.0, 0.5), (1e-4, 0.0, 0.0, 1e-4, 0.0, 1e-5)),
     SlamEstimateMsg(3, 5200, 52.0, 50, (6, 0, 2), tuple(np.arange(9.0)), SlamEstimateMsg.upper(np.eye(9) * 0.01),
                     tuple(np.linspace(-0.3, 0.3, MAX_PLAN_STEPS)), 0.002, 0.35, (3.0, 1.0, -3.1)),
+    ValuesMsg(0, 7, 0.07),
+    ValuesMsg(2, 2**32 - 1, 1.5, ((ValueKind.SCALAR, "a", -1.25), (ValueKind.LINE_STRIP, "path_1", ((0.0, 0.0), (1.0, 2.5))),
+                                  (ValueKind.GRID, "G", (2, 3, (0.0, 1.0, -1.0, 1.0), (0.0, 0.5, 1.0, 1.5, 2.0, 2.5))))),
+    FaultMsg(1, 3, 0.03, FaultPart.ESTIMATOR, "RuntimeError: \u00fcber (est.py:3)"),
 ]
 
 

@@ -18,6 +18,8 @@ from testbed.protocol import (
     ClockMode,
     CommandMsg,
     CoverageMapMsg,
+    FaultMsg,
+    FaultPart,
     GoalMsg,
     HaltReason,
     HelloMsg,
@@ -33,6 +35,8 @@ from testbed.protocol import (
     TickDoneMsg,
     TrackMsg,
     TruthMsg,
+    ValueKind,
+    ValuesMsg,
     NO_ROBOT,
 )
 
@@ -68,6 +72,10 @@ EXAMPLES = {
                                      covariance=(0.01, 0.0, 0.0, 0.0, 0.0, 0.01, 0.0, 0.0, 0.0, 0.001, 0.0, 0.0, 0.04, 0.0, 0.04),
                                      planned_turn_rates_radps=(0.3, 0.0), objective=0.0025, plan_time_s=0.004,
                                      dead_reckoning=(3.02, 0.98, 0.49)),
+    "VALUES": ValuesMsg(robot_index=1, tick=250, time_s=2.5,
+                        items=((ValueKind.SCALAR, "cost", 0.5), (ValueKind.POINTS, "goal", ((1.0, 2.0),)))),
+    "FAULT": FaultMsg(robot_index=1, tick=250, time_s=2.5, part=FaultPart.CONTROLLER,
+                      text="ZeroDivisionError: x (law.py:12)"),
     "HELLO": HelloMsg(role=Role.AGENT, robot_index=1, listen_port=40125),
     "START": StartMsg(run_id=7, mode=ClockMode.LOCKSTEP, n_robots=3, first_tick=0, t0_s=0.0,
                       control_hz=100.0, physics_hz=1000.0, mocap_hz=100.0, tick_timeout_s=0.5),

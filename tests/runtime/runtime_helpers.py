@@ -34,3 +34,23 @@ def free_port() -> int:
 
 
 
+
+
+def hand_setup(robots: int = 3, index: int = 0):
+    """A plug-in Setup for robot ``index`` of a hand-made world (no scenario)."""
+    import numpy as np
+
+    from testbed.plugin import Setup, hand_made_world
+    world = hand_made_world(robots=robots)
+    return Setup(world.robots[index], world, np.random.default_rng(0))
+
+
+def thesis_estimator():
+    """The default estimator plug-in with FusionConfig()'s thesis values."""
+    from testbed.estimation.fusion import ThesisFusion
+    return ThesisFusion(None, hand_setup())
+
+
+def idle_controller():
+    from testbed.control.idle import Idle
+    return Idle(None, hand_setup())

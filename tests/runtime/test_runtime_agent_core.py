@@ -1,8 +1,7 @@
 """The agent core's lockstep input rules, without sockets: what it uses at SENSOR(k) never
 depends on which datagram the OS delivered first."""
 
-from testbed.control.idle import IdleController
-from testbed.estimation.fusion import FusionConfig
+from runtime_helpers import idle_controller, thesis_estimator
 from testbed.mocap.frames import MocapTransform
 from testbed.protocol import SensorMsg, StateMsg
 from testbed.runtime.agent_core import AgentCore
@@ -15,7 +14,7 @@ def _state(robot, t, x):
 
 
 def test_peer_states_are_used_from_two_ticks_on():
-    core = AgentCore(0, FusionConfig(), IdleController(), MocapTransform())
+    core = AgentCore(0, thesis_estimator(), idle_controller(), MocapTransform())
     for k in range(3):
         core.on_sensor(SensorMsg(0, k, k * 0.01, 0, 0))
     # At SENSOR(3), STATE(1) (t = 0.01) is certainly here; STATE(2) may or may not have arrived.
@@ -31,7 +30,7 @@ def test_peer_states_are_used_from_two_ticks_on():
 
 
 def test_realtime_takes_states_at_once():
-    core = AgentCore(0, FusionConfig(), IdleController(), MocapTransform(), lockstep=False)
+    core = AgentCore(0, thesis_estimator(), idle_controller(), MocapTransform(), lockstep=False)
     core.on_state(_state(2, 5.0, 3.0))
     assert core.peers[2].x_m == 3.0
 
@@ -43,7 +42,7 @@ def test_with_mocap_latency_the_frames_used_are_those_published_before_the_tick(
     import numpy as np
     from testbed.mocap.packet import MocapPacket
 
-    core = AgentCore(0, FusionConfig(), IdleController(), MocapTransform(), mocap_latency_frames=2)
+    core = AgentCore(0, thesis_estimator(), idle_controller(), MocapTransform(), mocap_latency_frames=2)
     poses = np.zeros((1, 3))
     core.on_mocap(MocapPacket(poses, np.zeros(1), 7, 0))  # published at tick 9
     core.on_mocap(MocapPacket(poses, np.zeros(1), 6, 0))  # published at tick 8

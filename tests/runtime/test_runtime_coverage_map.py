@@ -2,16 +2,16 @@
 
 import numpy as np
 
-from testbed.control.idle import IdleController
+from testbed.control.idle import Idle
 from testbed.coverage.grid import Grid
 from testbed.coverage.maps import CoverageMap
-from testbed.estimation.fusion import FusionConfig
+from runtime_helpers import idle_controller, thesis_estimator
 from testbed.mocap.frames import MocapTransform
 from testbed.protocol import MAX_MAP_CELLS, decode
 from testbed.runtime.agent_core import AgentCore
 
 
-class _MapKeeper(IdleController):
+class _MapKeeper(Idle):
     def __init__(self, cmap):
         self.cmap = cmap
 
@@ -20,11 +20,11 @@ class _MapKeeper(IdleController):
 
 
 def _core(controller):
-    return AgentCore(2, FusionConfig(), controller, MocapTransform())
+    return AgentCore(2, thesis_estimator(), controller, MocapTransform())
 
 
 def test_no_map_no_message():
-    assert _core(IdleController()).coverage_map_msg(0, 0.0) is None
+    assert _core(idle_controller()).coverage_map_msg(0, 0.0) is None
 
 
 def test_thesis_grid_goes_whole_and_quantised():

@@ -3,10 +3,8 @@ and a tick's STATE and TELEMETRY are built only when they are sent."""
 
 import pytest
 
-from runtime_helpers import SCENARIOS
+from runtime_helpers import SCENARIOS, idle_controller, thesis_estimator
 from testbed.control import registry
-from testbed.control.idle import IdleController
-from testbed.estimation.fusion import FusionConfig
 from testbed.mocap.frames import MocapTransform
 from testbed.protocol import SensorMsg, StateMsg, TelemetryMsg
 from testbed.runtime.agent_core import AgentCore
@@ -44,7 +42,7 @@ def test_a_registered_controller_gets_states_unless_it_says_it_does_not_use_them
 
 
 def test_state_and_telemetry_are_built_only_when_asked_for():
-    core = AgentCore(0, FusionConfig(), IdleController(), MocapTransform())
+    core = AgentCore(0, thesis_estimator(), idle_controller(), MocapTransform())
     command, state, telemetry = core.on_sensor(SensorMsg(0, 0, 0.0, 0, 0), state=False, telemetry=False)
     assert command.tick == 0 and state is None and telemetry is None
     command, state, telemetry = core.on_sensor(SensorMsg(0, 1, 0.01, 0, 0), state=True, telemetry=False)

@@ -12,7 +12,7 @@ import pytest
 from runtime_helpers import ROOT
 from testbed.protocol import BeaconsMsg, CommandMsg, SensorMsg, SlamEstimateMsg
 from testbed.runtime import slam_link
-from testbed.runtime.config import controller_params, fusion_config, mocap_transform
+from testbed.runtime.config import mocap_transform
 from testbed.scenario import load_scenario
 
 SLAM = ROOT / "scenarios" / "slam"
@@ -39,9 +39,10 @@ def test_beacons_are_measured_from_the_true_pose_with_the_configured_noise():
 def _core(scn, index=0):
     from testbed.control.registry import create
     from testbed.runtime.agent_core import SlamAgentCore
-    robot = scn.robots[index]
-    return SlamAgentCore(index, fusion_config(scn, robot), create("slam", controller_params(scn, index)),
-                         mocap_transform(scn), slam_link.onboard(scn, index), slam_link.schedule(scn))
+    from testbed.scenario.plugins import setup_for
+    controller = create("slam", setup=setup_for(scn, index, np.random.default_rng(0)))
+    return SlamAgentCore(index, controller, mocap_transform(scn), slam_link.onboard(scn, index), slam_link.schedule(scn),
+                         counts_per_m=scn.robots[index].model.encoder.counts_per_m)
 
 
 def test_the_slam_agent_stands_still_maps_at_step_0_plans_and_stops_after_the_last_step():
