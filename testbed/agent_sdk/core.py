@@ -127,7 +127,8 @@ class AgentCore:
         self.shutdown: ShutdownReason | None = None
         self.sim_heard = 0          # datagrams taken from the simulator (the caller's silence watch)
         self.ticks = 0
-        self.mocap_packets = 0
+        self.mocap_packets = 0      # taken
+        self.mocap_applied = 0      # due at a SENSOR and applied (TELEMETRY's count: it does not depend on timing)
         self.unused = 0
         self.fault: Fault | None = None
         self._fault_sent = False
@@ -225,7 +226,8 @@ class AgentCore:
         for pkt in due:
             fresh = self._apply_mocap(t, k, pkt) or fresh
         for g in goals:
-            self._user(FaultPart.CONTROLLER, self.controller, k, t, lambda g=g: self.controller.set_goal(g.goal_x_m, g.goal_y_m))
+            self._user(FaultPart.CONTROLLER, self.controller, k, t,
+                       lambda g=g: self.controller.set_goal(g.goal_x_m, g.goal_y_m))
         est = self._user(FaultPart.ESTIMATOR, self.estimator, k, t, lambda: _checked(self.estimator.estimate(t), t))
         if est is not None:
             self.estimate = est
@@ -287,6 +289,7 @@ class AgentCore:
     def _apply_mocap(self, t: float, k: int, pkt: MocapPacket) -> Pose | None:
         """One packet: the other entries the thesis receiver keeps become peers' poses; the own
         entry (or None) goes to the estimator. The own pose when the estimator accepted it."""
+        self.mocap_applied += 1
         usable = pkt.usable()
         to_arena = self.info.mocap_to_arena.to_arena
         own = None
@@ -310,13 +313,14 @@ class AgentCore:
         try:
             return values_messages(self.index, k, t, items)
         except ProtocolError:
-            out = []
+            fit = []
             for item in items:
                 try:
-                    out += values_messages(self.index, k, t, [item])
+                    values_messages(self.index, k, t, [item])
+                    fit.append(item)
                 except ProtocolError:
                     self.values_refused += 1
-            return out
+            return values_messages(self.index, k, t, fit)
 
     def _telemetry(self, k: int, t: float, pose: Pose, cov: Sequence[float], v: float, w: float, reason: HaltReason,
                    calibrating: bool) -> TelemetryMsg:
@@ -326,7 +330,7 @@ class AgentCore:
             c = {}
         m = self._mocap_pose or Pose(math.nan, math.nan, math.nan)
         return TelemetryMsg(self.index, k, t, pose.x_m, pose.y_m, pose.yaw_rad, cov, m.x_m, m.y_m, m.yaw_rad, v, w,
-                            mocap_received=self.mocap_packets % 2**32, yaw_rejections=c.get("yaw_rejections", 0),
+                            mocap_received=self.mocap_applied % 2**32, yaw_rejections=c.get("yaw_rejections", 0),
                             halts=self.halts, gate_rejections=c.get("gate_rejections", 0), relocks=c.get("relocks", 0),
                             mocap_unusable=c.get("mocap_unusable", 0), halt_reason=reason, calibrating=calibrating)
 

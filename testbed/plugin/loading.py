@@ -93,9 +93,8 @@ def load_class(name: str, kind: type = Controller, python_path: Sequence[str] = 
             module = importlib.import_module(module_name)
         except ModuleNotFoundError as exc:
             if exc.name and module_name.startswith(exc.name.split(".")[0]) and exc.name in module_name:
-                where = ", ".join(python_path) if python_path else "sys.path"
-                raise PluginError(f"{name!r}: no module named {exc.name!r} (searched python_path {where} and the "
-                                  f"installed packages)") from None
+                raise PluginError(f"{name!r}: no module named {exc.name!r} on the scenario's python_path or sys.path "
+                                  f"(see python_path in the scenario reference)") from None
             raise PluginError(f"{name!r}: importing {module_name!r} raised {_describe(exc)}") from None
         except Exception as exc:  # the user's module raised at import (SyntaxError included)
             raise PluginError(f"{name!r}: importing {module_name!r} raised {_describe(exc)}") from None
@@ -136,18 +135,20 @@ def validate_params(cls: type, data: dict) -> tuple[object, list[tuple[str, str]
     if dataclasses.is_dataclass(params):
         known = {f.name for f in dataclasses.fields(params)}
         unknown = [(k, "unknown key") for k in sorted(set(data) - known)]
-        if unknown:
-            return None, unknown
-        adapter = TypeAdapter(params)
-        validate = adapter.validate_python
-    else:
-        validate = params.model_validate
+        value, problems = _validate(TypeAdapter(params).validate_python, {k: v for k, v in data.items() if k in known})
+        return (None if unknown else value), problems + unknown
+    return _validate(params.model_validate, data)
+
+
+def _validate(validate, data: dict) -> tuple[object, list[tuple[str, str]]]:
     try:
         return validate(data), []
     except ValidationError as exc:
         from ..scenario.schema import describe_error
         return None, [("".join(f"[{x}]" if isinstance(x, int) else f".{x}" for x in e["loc"]).lstrip("."), describe_error(e))
                       for e in exc.errors()]
+    except Exception as exc:  # a Params validator of the user's that raised something else
+        return None, [("", f"checking the parameters raised {_describe(exc)}")]
 
 
 def construct(cls: type, params: object, setup) -> object:

@@ -54,7 +54,9 @@ class Odometry:
     """The robot's own sensors at one control tick (the SENSOR datagram).
 
     left_counts, right_counts: cumulative encoder counts per side since the start.
-    left_mps, right_mps: wheel speeds from the counts since the previous tick [m/s] (0 at the first).
+    left_mps, right_mps: wheel speeds from the counts since the previous tick [m/s] (0 at the first);
+        quantised in steps of 1 / (counts_per_m * dt), 0.16 m/s with the thesis's 193 counts per
+        foot at 100 Hz: average them over ticks, or use the counts, for a speed.
     gyro_radps: the z-gyro samples since the previous tick [rad/s], oldest first (biased, noisy).
     """
 

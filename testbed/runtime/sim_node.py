@@ -239,6 +239,27 @@ class _Run:
         self._to_spawn = [("mocap", None)] + [("agent", r.index) for r in self.robots if r.drive == "agent"]
         self._spawned_at: dict = {}  # each spawned process's wait for HELLO counts from its spawn
         self._spawn_next(spawn_window())
+        for r in self.robots:
+            if r.drive == "external" and self.scn.robots[r.index].agent.command:
+                r.proc = self._launch_external(r)
+                self.procs.append((f"external agent {r.id}", r.proc))
+
+    def _launch_external(self, r) -> subprocess.Popen:
+        """An external robot's ``agent.command``: its outside program, started for the user."""
+        a = self.scn.robots[r.index].agent
+        argv = [sys.executable if part == "{python}" else part for part in a.command]
+        env = {**os.environ, "TESTBED_RUN_DIR": str(self.out.resolve()), "TESTBED_ROBOT_ID": r.id,
+               "TESTBED_ROBOT_INDEX": str(r.index)}
+        if self.scn.python_path:
+            env["PYTHONPATH"] = os.pathsep.join([*self.scn.python_path, *filter(None, [os.environ.get("PYTHONPATH")])])
+        log = open(self.out / f"external-{r.id}.log", "wb")
+        try:
+            return subprocess.Popen(argv, cwd=a.command_dir, stdin=subprocess.DEVNULL, stdout=log,
+                                    stderr=subprocess.STDOUT, env=env)
+        except OSError as exc:
+            raise RunError(f"robot {r.id}: agent.command {list(a.command)} could not be started: {exc}") from None
+        finally:
+            log.close()
 
     def _spawn_next(self, n: int) -> None:
         n = max(0, n)

@@ -112,6 +112,8 @@ def _per_robot(p: Parts):
     for k, r in p.robots.items():
         if r.drive == "external" and r.agent.port == 0:
             yield f"robots[{k}].agent.port", "an external agent needs a fixed port, got 0"
+        if r.agent.command and r.drive != "external":
+            yield f"robots[{k}].agent.command", f"a command starts an outside program for drive: external, this robot has drive: {r.drive}"
         if r.script and r.drive != "script":
             yield f"robots[{k}].script", f"a script only drives a robot with drive: script, this one has drive: {r.drive}"
 

@@ -31,7 +31,24 @@ def load_scenario(path: str | Path, overrides: list[str] | tuple[str, ...] = ())
     data = _read_with_includes(path, depth=0, chain=())
     for text in overrides:
         data = apply_override(data, text)
-    return validate_scenario(with_python_path(data, path.resolve().parent), source=str(path))
+    folder = path.resolve().parent
+    return validate_scenario(with_command_dirs(with_python_path(data, folder), folder), source=str(path))
+
+
+def with_command_dirs(data: Any, folder: Path) -> Any:
+    """Each external robot's ``agent.command_dir`` absolute, against the scenario file's folder
+    (default that folder), so the resolved scenario starts the program where the file said."""
+    if not isinstance(data, dict) or not isinstance(data.get("robots"), list):
+        return data
+    robots = []
+    for r in data["robots"]:
+        a = r.get("agent") if isinstance(r, dict) else None
+        if isinstance(a, dict) and a.get("command"):
+            d = a.get("command_dir")
+            if d is None or isinstance(d, str):
+                r = {**r, "agent": {**a, "command_dir": str((folder / (d or ".")).resolve())}}
+        robots.append(r)
+    return {**data, "robots": robots}
 
 
 def with_python_path(data: Any, folder: Path) -> Any:
