@@ -33,7 +33,11 @@ def main(argv: list[str] | None = None) -> int:
     val.add_argument("files", type=Path, nargs="+")
     val.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE")
 
-    sub.add_parser("schema", help="print the scenario reference (every key, unit and default) as Markdown")
+    sch = sub.add_parser("schema", help="print the scenario reference (every key, unit and default) as Markdown")
+    sch.add_argument("--plugin", metavar="NAME", help="instead, a controller plug-in's parameters (an installed name or module:Class)")
+    sch.add_argument("--estimator", metavar="NAME", help="instead, an estimator plug-in's parameters")
+    sch.add_argument("--python-path", metavar="DIR", action="append", default=[],
+                     help="a folder to import plug-ins from (as a scenario's python_path; default: the current folder)")
 
     met = sub.add_parser("metrics", help="list the metrics and time series a run of a scenario produces (for expect:)")
     met.add_argument("scenario", type=Path)
@@ -92,7 +96,16 @@ def main(argv: list[str] | None = None) -> int:
         return run_sweep(args.sweep, out, args.workers, args.backend, args.address, args.resume, args.shared,
                          progress=not args.no_progress, overrides=args.overrides)
     if args.cmd == "schema":
-        from .scenario.reference import reference_markdown
+        from .scenario.reference import plugin_markdown, reference_markdown
+        if args.plugin or args.estimator:
+            from .plugin import Controller, Estimator, PluginError
+            try:
+                print(plugin_markdown(args.plugin or args.estimator, Controller if args.plugin else Estimator,
+                                      [str(Path(d).resolve()) for d in args.python_path or ["."]]))
+            except PluginError as exc:
+                print(f"testbed schema: {exc}", file=sys.stderr)
+                return exit_codes.BAD_INPUT
+            return exit_codes.OK
         print(reference_markdown())
         return 0
     if args.cmd == "metrics":

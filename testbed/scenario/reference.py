@@ -11,13 +11,52 @@ from .schema import Scenario
 
 
 def reference_markdown() -> str:
-    from .controller_params import CoverageParams
     lines = ["| key | type | default | meaning |", "| --- | --- | --- | --- |"]
     _walk(Scenario, "", lines, seen=set())
-    lines += ["", "Coverage controller parameters (`robots[].agent.params` with `controller: coverage`):", "",
-              "| key | type | default | meaning |", "| --- | --- | --- | --- |"]
-    _walk(CoverageParams, "", lines, seen=set())
+    # The built-in plug-ins' parameters, from their classes' Params as any plug-in's are.
+    from ..plugin import Controller, load_class
+    for name in ("waypoint", "coverage"):
+        lines += ["", f"{name.capitalize()} controller parameters (`robots[].agent.params` with `controller: {name}`):", ""]
+        lines += plugin_table(load_class(name, Controller))
     return "\n".join(lines)
+
+
+def plugin_markdown(name: str, kind, python_path=()) -> str:
+    """`testbed schema --plugin NAME`: a plug-in's parameters and what it declares."""
+    from ..plugin import Controller
+    from ..plugin.loading import load_class, reference
+    cls = load_class(name, kind, python_path)
+    what = "controller" if kind is Controller else "estimator"
+    lines = [f"{what} `{name}` (`{reference(name, kind)}`), plug-in API version {cls.api_version}", ""]
+    import inspect
+    doc = inspect.cleandoc(cls.__doc__ or "")
+    if doc:
+        lines += [" ".join(doc.split("\n\n")[0].split()), ""]
+    if kind is Controller:
+        lines += [f"- reads its peers' shared estimates (`uses_peers`): {'yes' if cls.uses_peers else 'no'}",
+                  f"- scalar series it records (`series.robots.<id>.<name>`): {', '.join(cls.scalars) or 'none'}", ""]
+    lines += plugin_table(cls) if cls.Params is not None else ["It takes no parameters."]
+    return "\n".join(lines)
+
+
+def plugin_table(cls) -> list[str]:
+    """The Markdown table of a plug-in's Params (a pydantic model or a dataclass)."""
+    import dataclasses
+    lines = ["| key | type | default | meaning |", "| --- | --- | --- | --- |"]
+    params = cls.Params
+    if dataclasses.is_dataclass(params):
+        for f in dataclasses.fields(params):
+            if f.default is not dataclasses.MISSING:
+                default = f"`{_fmt(f.default)}`"
+            elif f.default_factory is not dataclasses.MISSING:
+                default = f"`{_fmt(f.default_factory())}`"
+            else:
+                default = "required"
+            tname = f.type if isinstance(f.type, str) else _type_name(f.type)
+            lines.append(f"| `{f.name}` | {tname} | {default} | {f.metadata.get('description', '')} |")
+        return lines
+    _walk(params, "", lines, seen=set())
+    return lines
 
 
 def _model_of(annotation):
