@@ -52,8 +52,8 @@ def main(argv: list[str] | None = None) -> int:
         return BAD_INPUT
     dropped = ", ".join(f"{k} {n}" for k, n in sorted(summary.dropped.items())) or "none"
     ended = "the simulator fell silent" if summary.shutdown is None else f"SHUTDOWN ({summary.shutdown.name.lower()})"
-    print(f"agent_sdk: robot {a.robot}: {summary.ticks} ticks, {summary.mocap_packets} mocap packets, dropped {dropped}; "
-          f"{ended}", flush=True)
+    print(f"agent_sdk: robot {a.robot}: {summary.ticks} ticks, {summary.mocap_packets} mocap packets, "
+          f"dropped {dropped}; {ended}", flush=True)
     for text in summary.faults:
         print(f"agent_sdk: fault: {text}", file=sys.stderr)
     if summary.faults or summary.shutdown != ShutdownReason.END_OF_RUN:

@@ -80,7 +80,8 @@ class Receiver:
             if project:
                 # Steps 2-6 come before the signature (step 7): the header with the signed flag
                 # cleared must be a good one.
-                decode_header(data[:_FLAGS] + bytes([data[_FLAGS] & 0xFE]) + data[_FLAGS + 1:] if len(data) > _FLAGS else data)
+                unflagged = data[:_FLAGS] + bytes([data[_FLAGS] & 0xFE]) + data[_FLAGS + 1:] if len(data) > _FLAGS else data
+                decode_header(unflagged)
             data, by = self._verifier.check(data, project=project)
             if (by.role, by.robot_index) != (sender.role, sender.wire_index):
                 raise RoleError(f"signed by ({by.role}, {by.robot_index}), sent from {sender.address}")

@@ -12,7 +12,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from ..plugin import API_VERSION, Controller, Estimator, PluginError, Setup
+from ..plugin import API_VERSION, Estimator, PluginError, Setup
 from ..plugin.loading import construct, validate_params
 
 
@@ -48,7 +48,8 @@ def build(kind: type, plugin: object, setup: Setup, params: Mapping | None) -> o
     what = kind.__name__
     if isinstance(plugin, kind):
         if params:
-            raise ValueError(f"params are given for a {what} instance ({type(plugin).__name__}); pass its class instead")
+            raise ValueError(f"params are given for a {what} instance ({type(plugin).__name__}); "
+                             f"pass its class instead")
         return plugin
     if not (isinstance(plugin, type) and issubclass(plugin, kind)):
         raise TypeError(f"expected a testbed.plugin.{what} subclass or instance, got {plugin!r}")

@@ -41,7 +41,9 @@ class Estimate:
     def __post_init__(self) -> None:
         if not isinstance(self.pose, Pose):
             raise TypeError(f"Estimate: pose must be a testbed.plugin.Pose, got {type(self.pose).__name__}")
-        cov = np.asarray(self.covariance, dtype=float)
+        cov = self.covariance
+        if type(cov) is not np.ndarray or cov.dtype != np.float64:
+            cov = np.asarray(cov, dtype=float)
         if cov.shape != (3, 3):
             raise ValueError(f"Estimate: covariance must be 3 x 3, got shape {cov.shape}")
         if self.halt not in (None, "mocap_stale", "mocap_lost"):
@@ -178,6 +180,8 @@ def finite_command(value: object, who: str) -> Command:
     if not isinstance(value, Command):
         raise TypeError(f"{who} returned {type(value).__name__} {value!r}, not a testbed.plugin.Command")
     v, w = value.v_mps, value.omega_radps
+    if type(v) is float and type(w) is float and math.isfinite(v) and math.isfinite(w):
+        return value  # the common case, without the slower checks below
     if not all(isinstance(x, numbers.Real) and not isinstance(x, bool) and math.isfinite(x) for x in (v, w)):
         raise ValueError(f"{who} returned a Command with non-finite or non-numeric values ({v!r}, {w!r})")
     return value

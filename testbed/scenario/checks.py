@@ -110,8 +110,9 @@ def _timing(p: Parts):
 
 def _per_robot(p: Parts):
     for k, r in p.robots.items():
-        if r.drive == "external" and r.agent.port == 0:
-            yield f"robots[{k}].agent.port", "an external agent needs a fixed port, got 0"
+        if r.drive == "external" and r.agent.port == 0 and not r.agent.command:
+            # With a command the run starts the program, which finds its port in endpoints.json.
+            yield f"robots[{k}].agent.port", "an external agent needs a fixed port (or an agent.command), got 0"
         if r.agent.command and r.drive != "external":
             yield f"robots[{k}].agent.command", f"a command starts an outside program for drive: external, this robot has drive: {r.drive}"
         if r.script and r.drive != "script":

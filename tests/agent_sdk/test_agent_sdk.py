@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import random
 import re
 import struct
@@ -504,7 +503,8 @@ def spawn():
 
 
 def _testbed_run(spawn, scenario: Path, out: Path) -> subprocess.Popen:
-    return spawn([sys.executable, "-m", "testbed.cli", "run", str(scenario), "--out", str(out), "--no-progress"], cwd=ROOT)
+    return spawn([sys.executable, "-m", "testbed.cli", "run", str(scenario), "--out", str(out), "--no-progress"],
+                 cwd=ROOT)
 
 
 def _finish(proc: subprocess.Popen, code: int = 0) -> bytes:
@@ -571,23 +571,25 @@ def test_run_in_a_signing_run_reports_its_controllers_fault_and_holds_the_robot(
     assert c["unsigned"] == c["signature"] == c["replay"] == c["role"] == 0
 
 
-def test_the_example_script_drives_the_robot_the_environment_names(tmp_path, spawn):
-    """examples/outside_agent/run_outside.py with examples/smallest/go_to_point.py (its own copy
-    of a go-to-point controller while that file is not there), as the run starts it."""
+def test_the_example_script_started_by_the_run_drives_its_robot(tmp_path, spawn):
+    """examples/outside_agent/run_outside.py as the run starts it (the robot's agent.command,
+    TESTBED_RUN_DIR and TESTBED_ROBOT_ID in its environment), with examples/smallest's
+    controller (a copy of the test's own while that file is not there)."""
     tree = tmp_path / "examples"
     (tree / "outside_agent").mkdir(parents=True)
     (tree / "smallest").mkdir()
-    (tree / "outside_agent" / "run_outside.py").write_text((ROOT / "examples/outside_agent/run_outside.py").read_text())
+    script = tree / "outside_agent" / "run_outside.py"
+    script.write_text((ROOT / "examples/outside_agent/run_outside.py").read_text())
     real = ROOT / "examples/smallest/go_to_point.py"
-    (tree / "smallest" / "go_to_point.py").write_text(real.read_text() if real.exists() else textwrap.dedent(GO_TO_POINT))
+    (tree / "smallest" / "go_to_point.py").write_text(real.read_text() if real.exists()
+                                                     else textwrap.dedent(GO_TO_POINT))
     goal = (2.2, 1.8)
+    command = json.dumps(["{python}", str(script), json.dumps(goal)])
     scenario, out = _hil(tmp_path, "example", "external", goal)
-    proc = _testbed_run(spawn, scenario, out)
-    env = {**os.environ, "TESTBED_RUN_DIR": str(out), "TESTBED_ROBOT_ID": "r0"}
-    said = _finish(spawn([sys.executable, str(tree / "outside_agent" / "run_outside.py"), json.dumps(goal)], env=env,
-                         cwd=ROOT))
-    _finish(proc)
-    assert said.startswith(b"400 ticks"), said
+    scenario.write_text(scenario.read_text().replace("settle_s: 1}", f"settle_s: 1, command: {command}}}"))
+    _finish(_testbed_run(spawn, scenario, out))
+    said = (out / "external-r0.log").read_text()
+    assert said.startswith("400 ticks"), said
     m = json.loads((out / "metrics.json").read_text())
     assert m["robots"]["r0"]["agent"]["commands_received"] > 0
     assert math.dist(m["final_poses"]["r0"][:2], goal) < math.dist((1.0, 1.0), goal) - 0.3
