@@ -26,7 +26,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("run_dir", help="the run's output folder (testbed run ... --out DIR): endpoints.json appears there")
     ap.add_argument("robot", help="the robot's id (or index); its scenario entry says drive: external")
     ap.add_argument("controller", help="the controller class, module:Class (a testbed.plugin.Controller subclass)")
-    ap.add_argument("--params", default="{}", help="the controller's parameters, a JSON object")
+    ap.add_argument("--params", default=None, help="the controller's parameters, a JSON object (default: the robot's agent.params in the scenario)")
     ap.add_argument("--estimator", help="an estimator class, module:Class (default: thesis_kalman)")
     ap.add_argument("--seed", type=int, help="seed of the plug-ins' Generator (default: from the scenario's seed)")
     ap.add_argument("--scenario", help="the run's scenario (default: RUN_DIR/scenario.resolved.yaml)")
@@ -34,8 +34,8 @@ def main(argv: list[str] | None = None) -> int:
     a = ap.parse_args(argv)
     from .loop import run
     try:
-        params = json.loads(a.params)
-        if not isinstance(params, dict):
+        params = None if a.params is None else json.loads(a.params)
+        if params is not None and not isinstance(params, dict):
             raise ValueError(f"--params must be a JSON object, got {a.params!r}")
         here = [os.getcwd()]
         controller = load_class(a.controller, Controller, python_path=here)

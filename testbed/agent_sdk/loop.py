@@ -36,6 +36,8 @@ def run(run_dir: str | Path, robot: int | str, controller: Controller | type[Con
     controller: a ``testbed.plugin.Controller`` subclass, built with ``params`` (validated
         against its ``Params``, as a scenario's ``agent.params`` are) and the robot's Setup; or an
         instance, used as it is.
+    params: None: the robot's ``agent.params`` in the scenario (so that the scenario says what
+        the outside program runs with, as for a spawned agent).
     estimator: an Estimator subclass (no parameters) or instance; None: ``thesis_kalman``, tuned
         by the robot's agent block (``settle_s``, ``kalman``, ``mocap_gate``, ...).
     seed: the plug-ins' Generator (``Setup.rng``); None: from the scenario's seed and the index.
@@ -48,6 +50,8 @@ def run(run_dir: str | Path, robot: int | str, controller: Controller | type[Con
     index = robot_index(scn, robot)
     rng = default_rng(scn, index) if seed is None else np.random.default_rng(seed)
     setup = setup_for(scn, index, rng)
+    if params is None and not isinstance(controller, Controller):
+        params = scn.robots[index].agent.params
     ctrl = build(Controller, controller, setup, params)
     est = default_estimator(setup) if estimator is None else build(Estimator, estimator, setup, None)
     core = AgentCore(info, CoreConfig.from_scenario(scn, index), ctrl, est)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import difflib
 import fnmatch
 
+from ..scenario.plugins import declared_scalars
 from ..transport.udp import COUNTER_KINDS
 
 _ROBOT = ("distance_travelled_m", "peak_speed_mps", "final_speed_mps", "torque_limit_fraction", "watchdog_trips",
@@ -43,7 +44,7 @@ SERIES_DOC = {
     "series.robots.<id>.nearest_robot_m": "distance to the nearest other robot, centre to centre [m] (two robots or more)",
     "series.robots.<id>.nearest_obstacle_m": "distance to the nearest obstacle, centre to centre [m] (with obstacles)",
     "series.robots.<id>.estimation_error_m": "agent robots: position error of the agent's estimate against the truth, per TELEMETRY [m]",
-    "series.robots.<id>.<name>": "agent robots: a scalar its controller plug-in declares (`scalars`) and records (`Outputs.scalar`), per tick it records one",
+    "series.robots.<id>.<name>": "agent and external robots: a scalar its controller plug-in (agent.controller) declares (`scalars`) and records (`Outputs.scalar`), per tick it records one",
     "series.min_robot_distance_m": "smallest distance between any two robots [m] (two robots or more)",
     "series.coverage.error": "the coverage error e(t), every control tick (coverage enabled)",
     "series.tracking.error_m": "target position error of each TRACK estimate [m] (tracking enabled)",
@@ -126,8 +127,7 @@ def series_names(scn) -> set[str]:
 
 
 def _scalars(robot) -> tuple[str, ...]:
-    """The scalar series a robot's controller plug-in declares (an agent robot's)."""
-    return robot.agent.controller_class.scalars if robot.drive == "agent" else ()
+    return declared_scalars(robot)
 
 
 def matches(pattern: str, names) -> list[str]:

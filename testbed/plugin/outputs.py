@@ -19,10 +19,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..protocol.codec import MAX_VALUE_CELLS, MAX_VALUE_POINTS
+
 NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,31}")
-MAX_POINTS = 4000        #: points in one points / line_strip item
-MAX_GRID_CELLS = 16000   #: cells in one grid item (float32 on the wire)
-MAX_ITEMS = 64           #: items one tick may record
+MAX_POINTS = MAX_VALUE_POINTS    #: points in one points / line_strip item (one VALUES datagram)
+MAX_GRID_CELLS = MAX_VALUE_CELLS  #: cells in one grid item (float32 on the wire)
+MAX_ITEMS = 64                    #: items one tick may record
+_F32_MAX = float(np.finfo(np.float32).max)
 
 
 @dataclass(frozen=True, slots=True)
@@ -58,6 +61,9 @@ class Outputs:
             v = float(value)
         except (TypeError, ValueError):
             raise TypeError(f"scalar {name!r}: expected a number, got {type(value).__name__} {value!r}") from None
+        if not math.isfinite(v):
+            # refused here, in the user's frame, rather than dropped later by the codec
+            raise ValueError(f"scalar {name!r}: {v} is not finite")
         self._add(Item("scalar", name, v))
 
     def points(self, name: str, xy) -> None:
@@ -76,6 +82,8 @@ class Outputs:
             raise ValueError(f"grid {name!r}: expected a non-empty (rows, cols) array, got shape {a.shape}")
         if a.size > MAX_GRID_CELLS:
             raise ValueError(f"grid {name!r}: {a.shape[0]} x {a.shape[1]} cells, at most {MAX_GRID_CELLS}")
+        if not np.isfinite(a).all() or np.abs(a).max() > _F32_MAX:
+            raise ValueError(f"grid {name!r}: values must be finite and within float32 range (|v| <= {_F32_MAX:.4g})")
         ext = tuple(float(v) for v in extent)
         if len(ext) != 4 or not all(math.isfinite(v) for v in ext) or not (ext[0] < ext[1] and ext[2] < ext[3]):
             raise ValueError(f"grid {name!r}: extent must be finite [x_min, x_max, y_min, y_max] with min < max, got {extent!r}")

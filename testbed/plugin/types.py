@@ -73,7 +73,10 @@ class Odometry:
 class Observation:
     """Everything a controller gets at one control tick.
 
-    t_s: sim time [s]; step: the control tick k (t_s = k / control_hz).
+    t_s: sim time [s] of the tick; step: the control tick k, counted from 0 at the run's start
+        (t_s = k / control_hz). Ticks on which the robot is held still (see ``Controller``)
+        reach no ``step`` call, so k can jump: a controller that integrates uses t_s, not a
+        count of its calls.
     estimate: the robot's own estimate (from its estimator).
     mocap: its own mocap pose accepted this tick (arena frame), None when no new one was.
     odometry: this tick's encoders and gyro.

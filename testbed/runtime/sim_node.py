@@ -48,6 +48,7 @@ from ..protocol.codec import (ClockMode, CommandMsg, FaultMsg, FaultPart, HelloM
                               ShutdownReason, StartMsg, TelemetryMsg, TickDoneMsg, CoverageMapMsg, GoalMsg, SlamEstimateMsg,
                               TrackMsg, TruthMsg, ValuesMsg, covariance_matrix, MAX_GYRO_SAMPLES)
 from ..scenario import Scenario, dump_scenario, load_scenario
+from ..scenario.plugins import declared_scalars
 from ..tick_loop import Participant, RecordingMonitor, SafetyMonitor, ScriptedDrives, run_ticks
 from ..protocol.acceptance import Peer
 from ..protocol.signing import Signing
@@ -178,8 +179,7 @@ class _Run:
         self._local_scn = None        # ... and the resolved scenario they read, as a process would
         self.held = {}                # address -> the bound socket of a child not spawned yet (ports.reserve)
         # robot index -> the scalars its controller declares (what its VALUES may summarise)
-        self.scalars = {i: r.agent.controller_class.scalars for i, r in enumerate(scn.robots)
-                        if r.drive == "agent" and r.agent.controller_class.scalars}
+        self.scalars = {i: declared_scalars(r) for i, r in enumerate(scn.robots) if declared_scalars(r)}
 
     # ------------------------------------------------------------------ start-up
     def _spawn(self, module: str, *args) -> subprocess.Popen:

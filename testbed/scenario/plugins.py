@@ -58,13 +58,20 @@ def construction_problems(scn) -> list[tuple[str, str]]:
     return out
 
 
+def declared_scalars(robot) -> tuple[str, ...]:
+    """The scalar series a robot's controller declares, so that its VALUES are summarised and
+    ``expect:`` may name them before anything runs. An external robot's ``agent.controller`` says
+    which class its outside program runs (an SDK program with the same class, say); its default,
+    idle, declares none."""
+    return robot.agent.controller_class.scalars if robot.drive in ("agent", "external") else ()
+
+
 def scalar_problems(scn) -> list[tuple[str, str]]:
     """A declared scalar that would shadow a series every robot has."""
     out = []
     for i, r in enumerate(scn.robots):
-        if r.drive == "agent":
-            clash = sorted(set(r.agent.controller_class.scalars) & RESERVED_SCALARS)
-            if clash:
-                out.append((f"robots[{i}].agent.controller", f"its scalars {clash} are names of the robot's own series; "
-                            "rename them"))
+        clash = sorted(set(declared_scalars(r)) & RESERVED_SCALARS)
+        if clash:
+            out.append((f"robots[{i}].agent.controller", f"its scalars {clash} are names of the robot's own series; "
+                        "rename them"))
     return out

@@ -71,6 +71,18 @@ def test_an_expectation_on_a_plugin_series_is_checked_against_its_declared_scala
     assert p.returncode == 2 and "did you mean series.robots.r0.phase," in p.stderr
 
 
+def test_an_external_robots_declared_controller_gives_its_series_names(tmp_path):
+    """An outside program running a plug-in class: the scenario names the class, so expect: may
+    name its scalars; without it (idle, the default) there are none to name."""
+    ext = {"id": "r0", "pose": [1.0, 1.0, 0.0], "drive": "external"}
+    want = [{"metric": "series.robots.r0.phase", "op": "<", "value": 100}]
+    ok = _scenario(tmp_path, [{**ext, "agent": {"controller": "lab_plugins:Recorder", "port": 47000}}], expect=want)
+    assert subprocess.run([sys.executable, "-m", "testbed", "validate", str(ok)], capture_output=True, timeout=120).returncode == 0
+    bare = _scenario(tmp_path, [{**ext, "agent": {"port": 47000}}], expect=want)
+    p = subprocess.run([sys.executable, "-m", "testbed", "validate", str(bare)], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2 and "series.robots.r0.phase" in p.stderr
+
+
 def test_a_module_beside_the_scenario_is_found_without_python_path(tmp_path):
     (tmp_path / "mine.py").write_text("from testbed.plugin import Controller, STOP\n"
                                       "class Still(Controller):\n    def step(self, obs, out):\n        return STOP\n")
