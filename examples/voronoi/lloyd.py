@@ -58,7 +58,8 @@ class Lloyd(Controller):
         out.scalar("cost_m4", float(d2[np.arange(len(owner)), owner].sum() * self.dA))
         mine = owner == ids.index(self.me)
         centroid = self.q[mine].mean(axis=0)
-        out.grid("cell", mine.reshape(self.shape).astype(float), self.extent)
+        if obs.step % 10 == 0:  # a heat map per tick would cost the recorder more than the law costs here
+            out.grid("cell", mine.reshape(self.shape).astype(float), self.extent)
         out.points("centroid", [centroid])
         dx, dy = centroid[0] - pose.x_m, centroid[1] - pose.y_m
         dist = math.hypot(dx, dy)

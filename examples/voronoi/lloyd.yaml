@@ -4,7 +4,7 @@
 # robot's cell (heat map) and centroid (point).
 name: lloyd
 seed: 2
-duration_s: 40
+duration_s: 24
 arena: {size_m: [5.0, 5.0]}
 robot_model:
   firmware: {v_max_mps: 0.3}
@@ -16,6 +16,7 @@ robots:
 expect:
   - {metric: robots.*.contacts, op: "==", value: 0, message: no contact}
   # Bunched in a corner the cost is 109 m^4; the best four robots can do in the 5 m square is
-  # 26.0 m^4 (four 2.5 m squares, 2 * 2.5 * 2.5^3 / 12 each). This run ends at 26.07.
-  - {metric: series.robots.r1.cost_m4, op: "<", value: 27.0, when: eventually, before_s: 38, message: the team spreads out to near the optimum}
-  - {metric: series.robots.*.to_centroid_m, op: "<", value: 0.05, after_s: 35, message: each robot settles at its centroid}
+  # 26.0 m^4 (four 2.5 m squares, 2 * 2.5 * 2.5^3 / 12 each). This run is below 27 at 13 s and
+  # ends at 26.07; the robots are within 5 cm of their centroids from 16 s.
+  - {metric: series.robots.r1.cost_m4, op: "<", value: 27.0, when: eventually, before_s: 20, message: the team spreads out to near the optimum}
+  - {metric: series.robots.*.to_centroid_m, op: "<", value: 0.05, after_s: 19, message: each robot settles at its centroid}
