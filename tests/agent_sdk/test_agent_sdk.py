@@ -249,17 +249,30 @@ class _Shapes(Controller):
     def step(self, obs, out):
         out.line_strip("path", [(0.0, 0.0), (1.0, 0.5)])
         out.grid("cost", np.arange(6.0).reshape(2, 3), (0.0, 3.0, 0.0, 2.0))
-        out.points("cloud", np.zeros((3800, 2)))  # Outputs takes it; a VALUES item carries at most 3 700
         return Command(0.0, 0.0)
 
 
-def test_recorded_shapes_become_values_items_and_one_the_protocol_cannot_carry_is_left_out():
+class _TooManyPoints(Controller):
+    def step(self, obs, out):
+        out.points("cloud", np.zeros((3701, 2)))  # a VALUES item carries at most 3 700
+        return Command(0.1, 0.0)
+
+
+def test_recorded_shapes_become_values_items():
     c = core(_Shapes(None, None))
     sim = start(c)
     values, command = (m for m, _ in decoded(c.on_datagram(*sim(sensor(0)))))
     assert values.items == ((ValueKind.LINE_STRIP, "path", ((0.0, 0.0), (1.0, 0.5))),
                             (ValueKind.GRID, "cost", (2, 3, (0.0, 3.0, 0.0, 2.0), (0.0, 1.0, 2.0, 3.0, 4.0, 5.0))))
-    assert c.values_refused == 1 and command.halt_reason == HaltReason.NONE
+    assert c.values_refused == 0 and command.halt_reason == HaltReason.NONE
+
+
+def test_a_value_the_protocol_cannot_carry_is_refused_in_the_controllers_own_call():
+    c = core(_TooManyPoints(None, None))
+    sim = start(c)
+    fault, command = (m for m, _ in decoded(c.on_datagram(*sim(sensor(0)))))
+    assert fault.part == FaultPart.CONTROLLER and "at most 3700" in fault.text and "test_agent_sdk.py:" in fault.text
+    assert command.halt_reason == HaltReason.USER_CODE and command.v_mps == 0.0
 
 
 class _Peers(Constant):
