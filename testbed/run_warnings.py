@@ -11,6 +11,8 @@ Pure: metrics in, strings out.
 
 from __future__ import annotations
 
+from .protocol.codec import PROTOCOL_VERSION
+
 
 def run_warnings(result: dict, advisories: list[str] = ()) -> list[str]:
     """The warnings of a finished (or interrupted) run's metrics, most serious first.
@@ -50,6 +52,10 @@ def run_warnings(result: dict, advisories: list[str] = ()) -> list[str]:
         if dropped:
             what = ", ".join(f"{v} {k}" for k, v in sorted(dropped.items()))
             out.append(f"{who}: datagrams dropped or failed: {what}")
+    for who, versions in result.get("other_protocol_versions", {}).items():
+        for v, n in sorted(versions.items()):
+            out.append(f"{who}: {n} datagrams of protocol version {v} dropped (kind version): their sender speaks "
+                       f"version {v}, this run version {PROTOCOL_VERSION} (docs/protocol.md, section Versions)")
     tr = result.get("tracking")
     if tr and tr.get("tracks_rejected"):
         out.append(f"tracking: {tr['tracks_rejected']} TRACK estimates rejected (not a valid covariance)")

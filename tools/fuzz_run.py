@@ -76,6 +76,7 @@ def one_run(out: Path, duration_s: float, n_hostile: int, seed: int) -> dict:
         sock.settimeout(0.2)
         stranger = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         seq, captured, started, left = 0, [], False, n_hostile
+        session = int(rng.integers(2**32))
         deadline = time.monotonic() + 60 + 30 * duration_s
 
         def send(msg) -> None:
@@ -85,7 +86,7 @@ def one_run(out: Path, duration_s: float, n_hostile: int, seed: int) -> dict:
 
         while time.monotonic() < deadline:
             if not started:
-                send(HelloMsg(Role.AGENT, ROBOT, port))
+                send(HelloMsg(Role.AGENT, ROBOT, port, session))
             try:
                 data, _ = sock.recvfrom(65536)
             except socket.timeout:

@@ -17,6 +17,7 @@ so the run goes on and says what failed.
 from __future__ import annotations
 
 import math
+import secrets
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -120,6 +121,7 @@ class AgentCore:
         self.share_to = [agents[j] for j in config.share_to if j in agents]
         self.uses_peers = bool(getattr(controller, "uses_peers", False))
         self.outputs = Outputs(tuple(getattr(controller, "scalars", ())))
+        self.session = secrets.randbits(32)  # its HELLOs' session: a restarted program is a new one (5.2)
         self.started = False
         self.done = False
         self.lockstep = True
@@ -149,7 +151,7 @@ class AgentCore:
 
     def hello(self) -> Datagram:
         """The HELLO to send (every 0.2 s) until ``started``."""
-        return self._out(HelloMsg(Role.AGENT, self.index, self.me.port), self.sim)
+        return self._out(HelloMsg(Role.AGENT, self.index, self.me.port, self.session), self.sim)
 
     def stop(self) -> list[Datagram]:
         """A halted COMMAND (reason shutdown) for the newest tick: what an agent sends when it

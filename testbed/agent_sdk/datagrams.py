@@ -3,7 +3,7 @@
 ``Sender`` numbers every datagram of the agent's one socket (the header's seq, section 3) and
 signs it when the run signs (3.1). ``Receiver`` applies section 5 in its order to every datagram
 that arrives: the source address (*foreign*), the codec's checks (its ``ProtocolError`` kinds),
-the signature, the sequence rule (*replay*) and the table of 5.1 for an agent (*role*). A bad
+the signature, the freshness rules of 5.2 (*replay*) and the table of 5.1 for an agent (*role*). A bad
 datagram is counted under its kind and dropped; nothing here raises on what the network brings.
 """
 
@@ -11,12 +11,12 @@ from __future__ import annotations
 
 from collections import Counter
 
-from ..protocol import (MAGIC, BeaconsMsg, GoalMsg, HelloMsg, MeasurementMsg, Message, MocapPacket, ProtocolError, Role,
+from ..protocol import (MAGIC, BeaconsMsg, GoalMsg, MeasurementMsg, Message, MocapPacket, ProtocolError, Role,
                         SensorMsg, ShutdownMsg, StartMsg, StateMsg, decode_header, decode_mocap, decode_with_header)
 from ..protocol.errors import RoleError
+from ..protocol.freshness import FrameRule, SequenceRule
 from .run_info import Address, Endpoint, RunInfo
 
-_SEQ_HALF = 2**31
 _FLAGS = 7  # header offset of the flags byte (bit 0: signed)
 
 
@@ -45,7 +45,7 @@ class Receiver:
         self.info, self.index, self.n_robots, self.fusion_index = info, index, n_robots, fusion_index
         self.received = 0
         self.dropped: Counter[str] = Counter()
-        self._last_seq: dict[Address, int] = {}
+        self._seqs, self._frames = SequenceRule(), FrameRule()
         self._verifier = None
         if info.signing is not None:
             from ..protocol.signing import Verifier
@@ -63,15 +63,16 @@ class Receiver:
         except ProtocolError as exc:
             self.dropped[exc.kind] += 1
             return None
-        if seq is not None and not isinstance(msg, HelloMsg):
-            last = self._last_seq.get(addr)
-            if last is not None and not 0 < (seq - last) % 2**32 < _SEQ_HALF:
-                self.dropped["replay"] += 1
-                return None
-            self._last_seq[addr] = seq
+        # An agent gets no HELLO (5.1): every seq is judged alike.
+        rule, verdict = ((self._frames, self._frames.judge(addr, msg.frame)) if seq is None
+                         else (self._seqs, self._seqs.judge(addr, seq)))
+        if verdict is None:
+            self.dropped["replay"] += 1
+            return None
         if not self._allowed(sender, msg):
             self.dropped["role"] += 1
             return None
+        rule.take(verdict)
         return sender, msg
 
     def _decode(self, data: bytes, sender: Endpoint) -> tuple[Message | MocapPacket, int | None]:

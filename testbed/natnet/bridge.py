@@ -54,6 +54,11 @@ class BridgeConfig:
                              f"{[b.index for b in self.bodies]}")
 
 
+#: A frame number this far below the last one means Motive restarted (one a little below is a
+#: datagram overtaken on the network, passed on as it is).
+RESTART_FRAMES = 1000
+
+
 class Bridge:
     """Turns frames into packets; ``set_model`` (from NAT_MODELDEF) resolves the names."""
 
@@ -65,6 +70,9 @@ class Bridge:
         self.resolved = dict(self._by_id)  # streaming id -> robot index
         self.frames = 0
         self.refused_frames = 0  # frame numbers a thesis packet cannot carry
+        self.restarts = 0        # Motive's frame count started again (a restarted Motive)
+        self._offset = 0         # added to Motive's frame numbers: see packets()
+        self._last_out: int | None = None
 
     @property
     def needs_model(self) -> bool:
@@ -99,10 +107,23 @@ class Bridge:
 
     def packets(self, frame: Frame) -> dict[int, bytes] | None:
         """One thesis packet per robot index (addressed to it), or None for a frame number a
-        packet cannot carry (negative, or beyond float32's exact integers: 2**24)."""
+        packet cannot carry (negative, or beyond float32's exact integers: 2**24). The packets'
+        frame number is Motive's, plus an offset once Motive restarted (``restarts``), so that
+        the numbers the agents see never go back."""
         if not 0 <= frame.frame <= MAX_FRAME:
             self.refused_frames += 1
             return None
+        out = frame.frame + self._offset
+        if self._last_out is not None and out < self._last_out - RESTART_FRAMES:
+            # Motive counts again from a low number: the agents take only frames newer than the
+            # last (docs/protocol.md 5.2), so the packets' numbers go on from where they were.
+            self._offset += self._last_out + 1 - out
+            out = self._last_out + 1
+            self.restarts += 1
+        if out > MAX_FRAME:
+            self.refused_frames += 1
+            return None
+        self._last_out = out if self._last_out is None else max(self._last_out, out)
         poses = self.poses(frame)
         self.frames += 1
-        return {i: encode(poses, frame.frame, i) for i in range(self.n)}
+        return {i: encode(poses, out, i) for i in range(self.n)}

@@ -34,11 +34,14 @@ class NatNetServer:
     for another supported one ('Bitstream,X.Y'); multicast_group: also send every frame there
     (data port, TTL 1), None for unicast only; a client not heard for ``client_timeout_s``
     (keep-alives count) is dropped; at most ``max_clients`` at once (more are refused); clock:
-    the time source of that timeout (seconds)."""
+    the time source of that timeout (seconds). sockets: the (command, data) sockets already
+    bound (by the run's launcher, so that a request sent before this server existed waits in
+    the command socket); the server owns them from then on, and host and ports are theirs."""
 
     def __init__(self, stream: StreamConfig, host: str = "127.0.0.1", command_port: int = 0, data_port: int = 0,
                  version: tuple[int, int] = (3, 1), multicast_group: str | None = None,
-                 client_timeout_s: float = 10.0, max_clients: int = 16, clock=time.monotonic):
+                 client_timeout_s: float = 10.0, max_clients: int = 16, clock=time.monotonic,
+                 sockets: tuple[socket.socket, socket.socket] | None = None):
         if version not in nn.SUPPORTED_VERSIONS:
             raise ValueError(f"NatNetServer: version {version} is not one of {nn.SUPPORTED_VERSIONS}")
         self.stream, self.version, self.multicast_group = stream, version, multicast_group
@@ -48,13 +51,18 @@ class NatNetServer:
         self.clients: dict[tuple[str, int], _Client] = {}
         self.latest: Frame | None = None
         self.frames_published = 0
-        self._cmd = _bind(host, command_port)
-        try:
-            # With a group, a client on this machine binds the data port too, to read the group.
-            self._data = _bind(host, data_port, shared=bool(multicast_group))
-        except BaseException:
-            self._cmd.close()
-            raise
+        if sockets is not None:
+            self._cmd, self._data = sockets
+            for s in sockets:
+                s.setblocking(False)
+        else:
+            self._cmd = _bind(host, command_port)
+            try:
+                # With a group, a client on this machine binds the data port too, to read the group.
+                self._data = _bind(host, data_port, shared=bool(multicast_group))
+            except BaseException:
+                self._cmd.close()
+                raise
         if multicast_group:
             self._data.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_TTL, 1)
             self._data.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_IF, socket.inet_aton(socket.gethostbyname(host)))

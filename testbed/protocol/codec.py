@@ -47,7 +47,7 @@ from testbed.protocol.errors import (
 )
 
 MAGIC = b"TBED"
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2  #: every change of a datagram's layout bumps it (docs/protocol.md, "Versions")
 MAX_ROBOTS = 256  #: robot indices are 0 … MAX_ROBOTS − 1; TRUTH carries at most this many poses
 MAX_GYRO_SAMPLES = 64  #: gyro samples in one SENSOR datagram
 MAX_MAP_CELLS = 65507 - 38  #: cells of one COVERAGE_MAP: the largest IPv4 UDP payload less the fixed part
@@ -1127,21 +1127,25 @@ class HelloMsg(Message):
 
     role: Role. robot_index: the robot for Role.AGENT, NO_ROBOT (0xFFFF) for every other role.
     listen_port: the UDP port it receives on, 1 … 65535, or 0 for "the source port of this HELLO".
+    session: uint32 the process draws at random when it starts and keeps: a HELLO of a session
+    the simulator has not seen from that address is a (re)start, whose seq begins afresh.
     """
 
     TYPE: ClassVar[MsgType] = MsgType.HELLO
-    _S: ClassVar[struct.Struct] = struct.Struct("<" + _HDR + "BHH")
+    _S: ClassVar[struct.Struct] = struct.Struct("<" + _HDR + "BHHI")
 
     role: Role
     robot_index: int = NO_ROBOT
     listen_port: int = 0
+    session: int = 0
 
     def __post_init__(self) -> None:
         _role_robot(self)
         _int(self, "listen_port", 0, 65536)
+        _int(self, "session", 0, 2**32)
 
     def _fixed(self) -> tuple:
-        return (self.role, self.robot_index, self.listen_port)
+        return (self.role, self.robot_index, self.listen_port, self.session)
 
     def robot_indices(self) -> tuple[int, ...]:
         return (self.robot_index,) if self.role == Role.AGENT else ()
@@ -1248,7 +1252,7 @@ def decode_header(data: bytes) -> Header:
         raise LengthError(f"header: {n} bytes, a project datagram has at least {HEADER_SIZE}")
     _, version, msg_type, reserved, seq = HEADER.unpack_from(data)
     if version != PROTOCOL_VERSION:
-        raise VersionError(f"header: protocol version {version}, this codec speaks {PROTOCOL_VERSION}")
+        raise VersionError(f"header: protocol version {version}, this codec speaks {PROTOCOL_VERSION}", version)
     if msg_type not in MESSAGE_CLASSES:
         raise UnknownTypeError(f"header: unknown message type {msg_type}")
     if reserved != 0:

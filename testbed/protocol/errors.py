@@ -27,9 +27,14 @@ class MagicError(ProtocolError):
 
 
 class VersionError(ProtocolError):
-    """A project datagram of another protocol version (its own kind: a peer from another build)."""
+    """A project datagram of another protocol version (its own kind: a peer from another build).
+    ``version``: the one the sender speaks, so that a run can say which."""
 
     kind = "version"
+
+    def __init__(self, message: str, version: int | None = None) -> None:
+        super().__init__(message)
+        self.version = version
 
 
 class UnknownTypeError(ProtocolError):

@@ -26,6 +26,7 @@ import numpy as np
 
 from testbed.protocol.codec import (
     NO_ROBOT,
+    PROTOCOL_VERSION,
     BeaconsMsg,
     ClockMode,
     CommandMsg,
@@ -71,7 +72,7 @@ def forged_messages(rng: np.random.Generator, n_robots: int, tick: int = 0) -> l
         TrackMsg(0, 1, tick, tick / 100, 9.0, 9.0, 0.0, 0.0, (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 1.0), 0.0),
         BeaconsMsg(r, tick, tick / 100, ((0, 0.01, 3.0), (1, 50.0, -3.0))),
         SlamEstimateMsg(r, tick, tick / 100, 0, (), (9.0, 9.0, 0.0), (1.0, 0.0, 0.0, 1.0, 0.0, 1.0), (3.0,)),
-        HelloMsg(Role.AGENT, r, 1), StartMsg(int(rng.integers(2**32)), ClockMode.REALTIME, n_robots, 0, 0.0, 1.0, 1.0, 1.0, 0.01),
+        HelloMsg(Role.AGENT, r, 1, int(rng.integers(2**32))), StartMsg(int(rng.integers(2**32)), ClockMode.REALTIME, n_robots, 0, 0.0, 1.0, 1.0, 1.0, 0.01),
         TickDoneMsg(Role.MOCAP, NO_ROBOT, tick + 5), ShutdownMsg(ShutdownReason.ERROR, tick),
         ShutdownMsg(ShutdownReason.END_OF_RUN, tick), CommandMsg(r, tick, 0.0, 0.0, halt_reason=HaltReason.ERROR),
     ]
@@ -128,7 +129,7 @@ def hostile_datagrams(rng: np.random.Generator, n: int, n_robots: int, captured:
 
 def _absurd(rng: np.random.Generator) -> bytes:
     """A header, then a count field far beyond its maximum (or its datagram's length)."""
-    hdr = struct.pack("<4sHBBI", b"TBED", 1, 0, 0, int(rng.integers(2**32)))
+    hdr = struct.pack("<4sHBBI", b"TBED", PROTOCOL_VERSION, 0, 0, int(rng.integers(2**32)))
     choice = int(rng.integers(3))
     if choice == 0:  # SENSOR claiming 65535 gyro samples
         return hdr[:6] + bytes([1]) + hdr[7:] + struct.pack("<HQdqqH", 0, 1, 0.01, 0, 0, 65535) + rng.bytes(16)

@@ -9,6 +9,7 @@ packets go to the socket-free ``AgentCore``.
 
 from __future__ import annotations
 
+import secrets
 import sys
 import time
 
@@ -78,10 +79,11 @@ class AgentService:
         self.started = False
         self.last_sensor_tick = 0
         self.cpu_at_start = time.process_time()
+        self.session = secrets.randbits(32)  # its HELLOs' session: a restart is a new one (docs/protocol.md 5.2)
         self.summary = ""  # what the agent says when it ends (its process prints it to its log)
 
     def hello(self) -> HelloMsg:
-        return HelloMsg(Role.AGENT, self.index, self.ep.port)
+        return HelloMsg(Role.AGENT, self.index, self.ep.port, self.session)
 
     def handle(self, d) -> int | None:
         """Act on one accepted datagram; the exit code when it ends the agent (SHUTDOWN), else None."""

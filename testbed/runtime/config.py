@@ -131,9 +131,10 @@ def controller_params(scn, index: int):
     return agent.controller_params
 
 
-def natnet_server(scn, system, where: dict):
+def natnet_server(scn, system, where: dict, sockets=None):
     """The mocap process's NatNet server (testbed.natnet) for the scenario, bound where
-    endpoints.json's "natnet" says, streaming what ``system`` (its MocapSystem) measures."""
+    endpoints.json's "natnet" says, streaming what ``system`` (its MocapSystem) measures;
+    sockets: the (command, data) sockets the launcher bound there, when it did."""
     from ..natnet.packets import parse_version
     from ..natnet.server import NatNetServer
     from ..natnet.stream import StreamConfig, mean_marker_error_m
@@ -145,4 +146,4 @@ def natnet_server(scn, system, where: dict):
         up_axis=nat.up_axis, units=nat.units)
     return NatNetServer(stream, host=where["host"], command_port=where["command_port"], data_port=where["data_port"],
                         version=parse_version(nat.version), multicast_group=nat.multicast_group,
-                        client_timeout_s=nat.client_timeout_s, max_clients=nat.max_clients)
+                        client_timeout_s=nat.client_timeout_s, max_clients=nat.max_clients, sockets=sockets)

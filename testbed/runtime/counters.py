@@ -18,6 +18,8 @@ def reporting_counters(endpoint, run_dir: Path, name: str):
             yield ep
         finally:
             (Path(run_dir) / f"{name}.counters.json").write_text(json.dumps(ep.counters))
+            if ep.other_versions:
+                (Path(run_dir) / f"{name}.versions.json").write_text(json.dumps(ep.other_versions))
 
 
 def _read(path: Path) -> dict | None:
@@ -31,6 +33,12 @@ def read_counters(run_dir: Path) -> dict[str, dict]:
     """{process name: counters} of the children that wrote theirs."""
     found = {f.name.removesuffix(".counters.json"): _read(f) for f in sorted(Path(run_dir).glob("*.counters.json"))}
     return {name: c for name, c in found.items() if c is not None}
+
+
+def read_other_versions(run_dir: Path) -> dict[str, dict[str, int]]:
+    """{process name: {protocol version: datagrams of it dropped}} of the children that got any."""
+    found = {f.name.removesuffix(".versions.json"): _read(f) for f in sorted(Path(run_dir).glob("*.versions.json"))}
+    return {name: v for name, v in found.items() if v}
 
 
 # A realtime mocap's deadline loop (testbed.runtime.clock.DeadlineClock.report): metrics.json's

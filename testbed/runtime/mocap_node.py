@@ -22,7 +22,7 @@ from .clock import DeadlineClock
 from .config import handshake_wait_s, yield_to_simulator, natnet_server
 from .counters import reporting_counters, write_schedule
 from .mocap_service import MocapService, mocap_endpoint
-from .ports import inherited_socket
+from .ports import inherited_natnet_sockets, inherited_socket
 from .run_signing import child_signing
 
 
@@ -38,7 +38,7 @@ def main(argv: list[str]) -> int:
         mocap = MocapService(scn, info, ep)
         try:
             if info.natnet:
-                natnet = mocap.natnet = natnet_server(scn, mocap.system, info.natnet)
+                natnet = mocap.natnet = natnet_server(scn, mocap.system, info.natnet, inherited_natnet_sockets())
             return _loop(scn, mocap, ep, natnet)
         finally:
             if mocap.clock is not None:  # realtime: however the loop ended

@@ -11,6 +11,7 @@ the latest TRUTH on its own deadline loop (``publish``).
 
 from __future__ import annotations
 
+import secrets
 import time
 
 import numpy as np
@@ -41,9 +42,10 @@ class MocapService:
         self.latest: np.ndarray | None = None  # the newest TRUTH's poses
         self.clock = None  # realtime: the process's DeadlineClock, from START
         self.summary = ""
+        self.session = secrets.randbits(32)  # its HELLOs' session (docs/protocol.md 5.2)
 
     def hello(self) -> HelloMsg:
-        return HelloMsg(Role.MOCAP, NO_ROBOT, self.ep.port)
+        return HelloMsg(Role.MOCAP, NO_ROBOT, self.ep.port, self.session)
 
     def publish(self, truth: np.ndarray) -> None:
         pub = self.system.step(truth)

@@ -44,7 +44,7 @@ from ..expectations.series import RunSeries, SeriesMonitor
 from ..metrics import RunMetrics
 from ..runner import write_metrics
 from ..plugin.wire import items_of
-from ..protocol.codec import (ClockMode, CommandMsg, FaultMsg, FaultPart, HelloMsg, Role, SensorMsg, ShutdownMsg,
+from ..protocol.codec import (PROTOCOL_VERSION, ClockMode, CommandMsg, FaultMsg, FaultPart, HelloMsg, Role, SensorMsg, ShutdownMsg,
                               ShutdownReason, StartMsg, TelemetryMsg, TickDoneMsg, CoverageMapMsg, GoalMsg, SlamEstimateMsg,
                               TrackMsg, TruthMsg, ValuesMsg, covariance_matrix, MAX_GYRO_SAMPLES)
 from ..scenario import Scenario, dump_scenario, load_scenario
@@ -58,8 +58,8 @@ from ..transport.udp import Endpoint
 from .clock import DeadlineClock
 from .config import mocap_transform, seeds, spawn_window, spawned_wait_s
 from .run_signing import CHILD_ENV, run_key, signing_doc
-from .counters import read_counters, read_schedule
-from .ports import CHILD_SOCKET_ENV, reserve, resolve
+from .counters import read_counters, read_other_versions, read_schedule
+from .ports import CHILD_SOCKET_ENV, NATNET_SOCKETS_ENV, reserve, resolve
 
 
 class RunError(RuntimeError):
@@ -124,10 +124,15 @@ def run_distributed(scn: Scenario, out_dir: str | Path, progress: bool = True, v
     run_id = secrets.randbits(32)
     key = run_key(scn, out)
     nat = scn.mocap.natnet
+    natnet_addrs: tuple = ()
+    if nat.enabled:
+        # Bound before endpoints.json names them: a client's NAT_CONNECT, sent at once, waits in
+        # the socket for the mocap process instead of meeting a closed port (it is not resent).
+        natnet_addrs = ((nat.host, reserve(nat.host, nat.command_port, taken, held)),
+                        (nat.host, reserve(nat.host, nat.data_port, taken, held, shared=bool(nat.multicast_group))))
     natnet = None if not nat.enabled else {
-        "host": nat.host, "command_port": resolve(nat.host, nat.command_port, taken),
-        "data_port": resolve(nat.host, nat.data_port, taken), "multicast_group": nat.multicast_group,
-        "version": nat.version}
+        "host": nat.host, "command_port": natnet_addrs[0][1], "data_port": natnet_addrs[1][1],
+        "multicast_group": nat.multicast_group, "version": nat.version}
     write_endpoints(out / "endpoints.json", infos, run_id=run_id, signing=signing_doc(scn),
                     mocap_to_arena=mocap_transform(scn).to_json(), natnet=natnet)
     peers = {i.address: Peer(i.role, i.robot_id) for i in infos}
@@ -136,7 +141,7 @@ def run_distributed(scn: Scenario, out_dir: str | Path, progress: bool = True, v
     fusion = scn.fusion_index if scn.tracking.enabled else None
     run = _Run(scn, out, robots, sim_addr, agent_addr, mocap_addr, progress, run_id, key)
     run.viewer = viewer
-    run.held = held
+    run.held, run.natnet_addrs = held, natnet_addrs
     endpoint = Endpoint
     if scn.runtime.transport == "inprocess":
         for sock in held.values():  # the nodes run here, on in-memory endpoints: no socket to hand over
@@ -178,6 +183,7 @@ class _Run:
         self.network = None           # runtime.transport inprocess: the LocalNetwork the nodes run on
         self._local_scn = None        # ... and the resolved scenario they read, as a process would
         self.held = {}                # address -> the bound socket of a child not spawned yet (ports.reserve)
+        self.natnet_addrs = ()        # the mocap's NatNet (command, data) addresses in held, when it serves NatNet
         # robot index -> the scalars its controller declares (what its VALUES may summarise)
         self.scalars = {i: declared_scalars(r) for i, r in enumerate(scn.robots) if declared_scalars(r)}
 
@@ -192,14 +198,20 @@ class _Run:
             cmd[1:3] = ["-m", "cProfile", "-o", str(self.out / f"{name}.prof"), "-m", "testbed.runtime.process"]
         log = open(self.out / f"{name}.log", "wb")
         env = dict(os.environ) if self.key is None else {**os.environ, CHILD_ENV: self.key.hex()}
-        # The socket bound for it at launch (ports.reserve): the child's from now on, not ours.
+        # The sockets bound for it at launch (ports.reserve): the child's from now on, not ours.
         sock = self.held.pop(self.mocap_addr if module == "mocap_node" else self.agent_addr[args[0]])
         env[CHILD_SOCKET_ENV] = str(sock.fileno())
+        socks = [sock]
+        if module == "mocap_node" and self.natnet_addrs:
+            natnet = [self.held.pop(a) for a in self.natnet_addrs]
+            env[NATNET_SOCKETS_ENV] = ",".join(str(s.fileno()) for s in natnet)
+            socks += natnet
         try:
             return subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT, env=env,
-                                    pass_fds=(sock.fileno(),))
+                                    pass_fds=tuple(s.fileno() for s in socks))
         finally:
-            sock.close()
+            for s in socks:
+                s.close()
 
     def _start_node(self, module: str, name: str, *args) -> Node:
         """runtime.transport inprocess: the node inside this process, where its process would be
@@ -306,9 +318,13 @@ class _Run:
                                f"runtime.startup_timeout_s (e.g. --set runtime.startup_timeout_s=120); their logs are in {self.out}")
             if need_external and elapsed > rt.external_wait_s:
                 missing = [self.robots[i].id for _, i in need_external]
+                other = self.ep.other_versions
+                why = (f"; {sum(other.values())} datagrams of protocol version {', '.join(map(str, sorted(other)))} "
+                       f"came from the run's addresses and were dropped: this run speaks version {PROTOCOL_VERSION} "
+                       f"(docs/protocol.md, section 9 says what changed)") if other else ""
                 raise StartupTimeout(f"external agent(s) {missing} did not say HELLO within {rt.external_wait_s:g} s "
                                f"(they must listen where endpoints.json says and send HELLO to the sim); "
-                               f"raise runtime.external_wait_s to wait longer")
+                               f"raise runtime.external_wait_s to wait longer{why}")
             for d in self.ep.poll(0.1):
                 self._check_shutdown(d)
                 if isinstance(d.message, HelloMsg):
@@ -647,6 +663,11 @@ class _Run:
             "stale_commands_dropped": self.stale_commands,
             # Every process's: the children wrote theirs when they ended (before this).
             "datagram_counters": {"sim": self.ep.counters, "recorder": self.rec_ep.counters, **read_counters(self.out)},
+            # who dropped datagrams of another protocol version, and of which (an outside program
+            # written from another edition of docs/protocol.md): the warning names both versions
+            "other_protocol_versions": {who: {str(v): n for v, n in versions.items()} for who, versions in
+                                        {"sim": self.ep.other_versions, "recorder": self.rec_ep.other_versions,
+                                         **read_other_versions(self.out)}.items() if versions},
             "final_poses": {r.id: [float(v) for v in sim.poses()[i]] for i, r in enumerate(scn.robots)},
             # realtime: the mocap's own deadline loop (testbed.runtime.clock); null in lockstep
             "mocap_schedule": read_schedule(self.out),

@@ -1,7 +1,7 @@
 """``endpoints.json``: where every process of a run listens, and what it must know before its
 first datagram (format in ``docs/protocol.md`` section 2).
 
-    {"protocol_version": 1, "run_id": 2917345114,
+    {"protocol_version": 2, "run_id": 2917345114,
      "signing": {"required": false},
      "mocap_to_arena": {"offset_m": [2.5, 2.5], "rotation_rad": 0.0, "flip_y": false},
      "endpoints": [{"role": "sim", "robot_id": null, "host": "127.0.0.1", "port": 40123},

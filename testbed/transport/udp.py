@@ -12,7 +12,8 @@ in this order, and is dropped and counted under the first one it breaks:
     <codec>    the header: magic, length, version, type, flags (``testbed.protocol.ERROR_KINDS``)
     unsigned / signature / replay   the signature trailer, when the run signs (``signing.py``)
     <codec>    the body: length, count, field values, robot indices
-    replay     (run endpoints) a seq not newer than the last one from that address
+    replay     (run endpoints) a seq, or a thesis packet's frame number, that is not fresh
+               from that address (``testbed.protocol.freshness``)
     role       (run endpoints) a message its sender may not send here (``acceptance.py``)
 
 ``accepted`` counts what was returned; a node that then finds an accepted message of no use
@@ -32,6 +33,7 @@ from dataclasses import dataclass
 from testbed.protocol.acceptance import Peer, refusal
 from testbed.protocol.codec import HEADER_SIZE, MAGIC, HelloMsg, Message, MocapPacket, decode_header, decode_mocap, decode_with_header
 from testbed.protocol.errors import ERROR_KINDS, FieldValueError, ProtocolError, RoleError, SeqReplayError
+from testbed.protocol.freshness import FrameRule, SequenceRule
 from testbed.protocol.signing import FLAG_SIGNED, FLAGS_OFFSET, SIGNING_ERROR_KINDS, Signer, Signing, Verifier
 
 Address = tuple[str, int]
@@ -45,7 +47,6 @@ ANY_HOST = "0.0.0.0"  # a peer bound to every interface: its datagrams may come 
 DROP_KINDS: tuple[str, ...] = ("foreign", *ERROR_KINDS, *SIGNING_ERROR_KINDS, "role", "unused")
 # Every endpoint's counters, in the order metrics.json lists them.
 COUNTER_KINDS: tuple[str, ...] = ("received", "accepted", *DROP_KINDS, "sent", "send_errors", "recv_errors")
-_SEQ_HALF = 2**31
 
 
 @dataclass(frozen=True, slots=True)
@@ -131,7 +132,10 @@ class Endpoint:
             else:
                 self._peers[(socket.gethostbyname(h), int(p))] = peer
         self._run_rules = peers is not None
-        self._last_seq: dict[Address, int] = {}
+        self._seqs = SequenceRule()
+        self._frames = FrameRule()
+        #: protocol version -> datagrams of it dropped (kind version): what the run's warning names
+        self.other_versions: dict[int, int] = {}
         self._signer = None if signing is None else Signer(signing.key, me.role, me.wire_index, signing.run_id)
         self._verifier = None if signing is None else Verifier(signing.key, signing.run_id, signing.window_s)
         self._counters: dict[str, int] = dict.fromkeys(COUNTER_KINDS, 0)
@@ -238,6 +242,9 @@ class Endpoint:
             out = self._read(data, addr, now, peer)
         except ProtocolError as e:
             c[e.kind if e.kind in c else "value"] += 1
+            version = getattr(e, "version", None)
+            if version is not None:
+                self.other_versions[version] = self.other_versions.get(version, 0) + 1
             return None
         except Exception:  # noqa: BLE001 - a bug in a codec path must not kill a receiver
             c["value"] += 1
@@ -267,23 +274,19 @@ class Endpoint:
         else:
             h, msg = decode_with_header(data, n_robots=self._n_robots)
             seq = h.seq
-            if self._run_rules:
-                self._check_seq(addr, seq, type(msg) is HelloMsg)
         if self._run_rules:
+            if seq is None:
+                rule, verdict = self._frames, self._frames.judge(addr, msg.frame)
+            else:
+                rule, verdict = self._seqs, self._seqs.judge(addr, seq, msg.session if type(msg) is HelloMsg else None)
+            if verdict is None:
+                raise SeqReplayError(f"{'mocap frame ' + str(msg.frame) if seq is None else 'seq ' + str(seq)} "
+                                     f"from {addr} is not fresh")
             why = refusal(self._me, sender, msg, fusion_index=self._fusion_index, sender_port=addr[1])
             if why is not None:
                 raise RoleError(why)
+            rule.take(verdict)  # only a datagram taken moves its sender's count
         return Datagram(msg, addr, seq, now, sender)
-
-    def _check_seq(self, addr: Address, seq: int, hello: bool) -> None:
-        """Each sender's seq must move forward (modulo 2**32, by less than half the range): a
-        datagram replayed from earlier in the run, or arriving after a newer one, is dropped. A
-        HELLO is exempt and starts the count afresh: it is what a restarted sender, whose seq
-        starts again at 0, sends first."""
-        last = self._last_seq.get(addr)
-        if not hello and last is not None and not 0 < (seq - last) % 2**32 < _SEQ_HALF:
-            raise SeqReplayError(f"seq {seq} from {addr} is not newer than {last}")
-        self._last_seq[addr] = seq
 
     def recv_all(self, max_batch: int = MAX_BATCH) -> list[Datagram]:
         """Every valid datagram queued now (at most ``max_batch`` read), without blocking."""

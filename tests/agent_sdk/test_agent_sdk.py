@@ -29,7 +29,7 @@ from testbed.agent_sdk import AgentCore, CoreConfig, MocapToArena, parse_run_inf
 from testbed.agent_sdk.plugins import build, robot_index
 from testbed.agent_sdk.run_info import Signing
 from testbed.plugin import Command, Controller, Estimator, PluginError, Pose
-from testbed.protocol import (NO_ROBOT, ClockMode, CommandMsg, FaultMsg, FaultPart, GoalMsg, HaltReason, HelloMsg,
+from testbed.protocol import (NO_ROBOT, PROTOCOL_VERSION, ClockMode, CommandMsg, FaultMsg, FaultPart, GoalMsg, HaltReason, HelloMsg,
                               Role, SensorMsg, ShutdownMsg, ShutdownReason, StartMsg, StateMsg, TelemetryMsg, ValueKind,
                               ValuesMsg, decode, decode_with_header)
 from testbed.protocol.signing import Signer, Verifier
@@ -61,7 +61,8 @@ def command_of(out) -> CommandMsg:
 def test_hello_until_a_start_of_this_run_and_no_sensor_is_answered_before_it():
     c = core()
     data, addr = c.hello()
-    assert decode(data) == HelloMsg(Role.AGENT, 0, agent_addr(0)[1]) and addr == SIM
+    assert decode(data) == HelloMsg(Role.AGENT, 0, agent_addr(0)[1], c.session) and addr == SIM
+    assert decode(c.hello()[0]).session == c.session  # one session for the program's life (4.11)
     sim = Source(SIM)
     assert c.on_datagram(*sim(sensor(0))) == [] and c.unused == 1
     assert c.on_datagram(*sim(StartMsg(RUN_ID + 1, ClockMode.LOCKSTEP, 2, 0, 0.0, 100.0, 1000.0, 100.0, 0.5))) == []
@@ -322,7 +323,7 @@ def test_malformed_foreign_late_and_misdirected_datagrams_are_counted_and_droppe
     good = sim(sensor(0))[0]
     bad = [
         (b"", SIM, "mocap"), (b"TB", SIM, "mocap"), (b"TBED" + b"\0" * 4, SIM, "length"),
-        (good[:4] + struct.pack("<H", 2) + good[6:], SIM, "version"),
+        (good[:4] + struct.pack("<H", PROTOCOL_VERSION - 1) + good[6:], SIM, "version"),
         (good[:6] + b"\x63" + good[7:], SIM, "type"),
         (good[:7] + b"\x01" + good[8:], SIM, "value"),          # the signed flag in a run that does not sign
         (good[:-1], SIM, "length"),
@@ -380,7 +381,7 @@ def test_a_signing_run_gets_signed_datagrams_and_only_signed_ones_from_the_right
 
 
 def test_endpoints_json_as_section_2_writes_it(tmp_path):
-    doc = {"protocol_version": 1, "run_id": 2917345114, "signing": {"required": True, "key_file": "signing.key",
+    doc = {"protocol_version": PROTOCOL_VERSION, "run_id": 2917345114, "signing": {"required": True, "key_file": "signing.key",
                                                                        "window_s": 30.0},
            "mocap_to_arena": {"offset_m": [2.5, 2.5], "rotation_rad": 0.0, "flip_y": False},
            "endpoints": [{"role": "sim", "robot_id": None, "host": "127.0.0.1", "port": 40123},
@@ -391,7 +392,7 @@ def test_endpoints_json_as_section_2_writes_it(tmp_path):
     assert info.sender(("10.0.0.7", 40125)).robot_index == 0 and info.sender(("10.0.0.7", 40123)) is None
     assert info.mocap_to_arena.to_arena(1.0, -0.5, math.pi / 2) == pytest.approx((3.5, 2.0, math.pi / 2))
     with pytest.raises(ValueError, match="protocol_version"):
-        parse_run_info({**doc, "protocol_version": 2}, tmp_path)
+        parse_run_info({**doc, "protocol_version": PROTOCOL_VERSION + 1}, tmp_path)
     with pytest.raises(TimeoutError, match="did not appear"):
         wait_for_run_info(tmp_path / "endpoints.json", 0.1)
 

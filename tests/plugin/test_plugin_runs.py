@@ -101,13 +101,16 @@ def test_recorded_values_reach_the_recording_metrics_and_expectations(tmp_path, 
 
 
 def test_a_controller_slower_than_a_tick_is_waited_for_in_lockstep_and_reported(tmp_path):
-    # Lockstep waits up to tick_timeout_s for each COMMAND: a step of 0.3 s every 100th tick is
-    # a deadline miss each time with a 0.1 s timeout, counted and warned about; the run goes on.
-    robots = [_robot(0, {"controller": "lab_plugins:Slow", "params": {"sleep_s": 0.3, "every": 100}})]
-    p, m, _ = _run(tmp_path, robots, "udp", duration=3.0, runtime={"tick_timeout_s": 0.1})
-    assert p.returncode == 0
+    # Lockstep waits up to tick_timeout_s for each COMMAND: a step of 2.5 s against a 1 s timeout
+    # misses its own tick and the next one or two (the agent is still in it when their SENSORs
+    # come), counted and warned about; then the run goes on in step. child_nice 0 and a timeout
+    # far above a tick, so that a busy machine adds no misses of its own.
+    robots = [_robot(0, {"controller": "lab_plugins:Slow", "params": {"sleep_s": 2.5, "every": 120}})]
+    p, m, _ = _run(tmp_path, robots, "udp", duration=3.0, runtime={"tick_timeout_s": 1.0, "child_nice": 0})
+    assert p.returncode == 0, p.stderr
+    slow = m["robots"]["r0"]["values"]["slow_steps"]["last"]
     misses = m["robots"]["r0"]["agent"]["deadline_misses"]
-    assert 1 <= misses <= 6
+    assert slow >= 1 and 2 * slow <= misses <= 3 * slow + 2, (slow, misses)
     assert any("deadline misses" in w for w in m["warnings"])
 
 

@@ -266,7 +266,9 @@ def test_a_datagram_breaking_two_rules_is_counted_under_the_first_in_section_5s_
                 (tx, sign(CommandMsg(1, 5, 0.1, 0.0).encode(2)[:-1] + b"\x09", project=True), "value"),  # 11
                 (tx, sign(StateMsg(1, 1.0, 0, 0, 0, COV).encode(3), project=True), "role"),            # 14
                 (other, sign(CommandMsg(1, 5, 0.1, 0.0).encode(4), project=True), "role"),  # signed as A1, sent by A2
-                (tx, sign(CommandMsg(1, 5, 0.1, 0.0).encode(3), project=True), "replay"),   # 13: seq 3 again
+                # seq 3 again: the role-refused one above moved no count (5.2), so this one is taken...
+                (tx, sign(CommandMsg(1, 5, 0.1, 0.0).encode(3), project=True), "accepted"),
+                (tx, sign(CommandMsg(1, 5, 0.1, 0.0).encode(3), project=True), "replay"),   # 13: ...and this replays it
             ]
             for i, (src, data, kind) in enumerate(cases):
                 assert _first_kind(rx, src, data) == kind, (i, kind)

@@ -10,6 +10,7 @@ import pytest
 
 from testbed.control.base import Command, Pose
 from testbed.protocol import (
+    PROTOCOL_VERSION,
     ERROR_KINDS,
     MAX_BEACONS,
     MAX_PLAN_STEPS,
@@ -161,9 +162,9 @@ def test_reject_short_header():
 
 
 def test_reject_version():
-    with pytest.raises(VersionError, match="protocol version 2, this codec speaks 1") as e:
-        decode(_with(GOOD, 4, "H", 2))
-    assert e.value.kind == "version"
+    with pytest.raises(VersionError, match=f"protocol version 1, this codec speaks {PROTOCOL_VERSION}") as e:
+        decode(_with(GOOD, 4, "H", 1))
+    assert e.value.kind == "version" and e.value.version == 1  # what a run's warning names
 
 
 def test_reject_type():
@@ -178,7 +179,7 @@ def test_reject_reserved_byte():
 
 def test_header_alone():
     h = decode_header(GOOD)
-    assert (h.version, h.msg_type, h.reserved, h.seq) == (1, 3, 0, 5)
+    assert (h.version, h.msg_type, h.reserved, h.seq) == (PROTOCOL_VERSION, 3, 0, 5)
 
 
 # ------------------------------------------------------------------ length and count rejections

@@ -76,7 +76,7 @@ EXAMPLES = {
                         items=((ValueKind.SCALAR, "cost", 0.5), (ValueKind.POINTS, "goal", ((1.0, 2.0),)))),
     "FAULT": FaultMsg(robot_index=1, tick=250, time_s=2.5, part=FaultPart.CONTROLLER,
                       text="ZeroDivisionError: x (law.py:12)"),
-    "HELLO": HelloMsg(role=Role.AGENT, robot_index=1, listen_port=40125),
+    "HELLO": HelloMsg(role=Role.AGENT, robot_index=1, listen_port=40125, session=0x5EED1234),
     "START": StartMsg(run_id=7, mode=ClockMode.LOCKSTEP, n_robots=3, first_tick=0, t0_s=0.0,
                       control_hz=100.0, physics_hz=1000.0, mocap_hz=100.0, tick_timeout_s=0.5),
     "TICK_DONE": TickDoneMsg(role=Role.MOCAP, robot_index=NO_ROBOT, tick=250),

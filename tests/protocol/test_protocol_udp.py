@@ -22,7 +22,7 @@ from testbed.protocol import (
     encode_mocap,
 )
 from testbed.transport import Endpoint, EndpointInfo, read_endpoints, write_endpoints
-from testbed.protocol import Role
+from testbed.protocol import PROTOCOL_VERSION, Role
 
 COV = (0.01, 0.0, 0.0, 0.01, 0.0, 0.001)
 
@@ -105,7 +105,7 @@ def test_endpoints_json_round_trip(tmp_path):
     assert read_endpoints(tmp_path / "endpoints.json") == infos
     with pytest.raises(ValueError, match="robot_id must be set for agents only"):
         EndpointInfo(Role.AGENT, None, "127.0.0.1", 1)
-    (tmp_path / "bad.json").write_text('{"protocol_version": 1, "endpoints": [{"role": "x"}]}')
+    (tmp_path / "bad.json").write_text(f'{{"protocol_version": {PROTOCOL_VERSION}, "endpoints": [{{"role": "x"}}]}}')
     with pytest.raises(ValueError, match=r"endpoints\[0\]"):
         read_endpoints(tmp_path / "bad.json")
 

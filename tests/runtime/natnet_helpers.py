@@ -18,8 +18,8 @@ def natnet_where(run_dir) -> dict:
 
 
 def wait_for_server(host: str, command_port: int, timeout_s: float = 60.0) -> bytes:
-    """Send NAT_CONNECT until a NAT_SERVERINFO comes back (the mocap process binds its ports a
-    while after endpoints.json is written); returns its payload. Says NAT_DISCONNECT after, so
+    """Send NAT_CONNECT until a NAT_SERVERINFO comes back (the mocap process answers once it
+    runs, a while after endpoints.json is written); returns its payload. Says NAT_DISCONNECT after, so
     the probe is not left among the server's clients."""
     deadline = time.monotonic() + timeout_s
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:

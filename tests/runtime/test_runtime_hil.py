@@ -19,9 +19,10 @@ import numpy as np
 from runtime_helpers import SCENARIOS, SimClock, free_port, processes_mentioning, wait_for
 
 HEADER = struct.Struct("<4sHBBI")          # magic, version, type, reserved, seq
+VERSION = 2                                # docs/protocol.md's title and section 9
 SENSOR = struct.Struct("<HQdqqH")          # robot, tick, time_s, left, right, n gyro
 COMMAND = struct.Struct("<HQddBB")         # robot, tick, v, omega, flags, halt reason
-HELLO = struct.Struct("<BHH")              # role, robot, listen port
+HELLO = struct.Struct("<BHHI")             # role, robot, listen port, session
 T_SENSOR, T_COMMAND, T_HELLO, T_START, T_SHUTDOWN = 1, 3, 16, 17, 19
 ROLE_AGENT = 2
 
@@ -59,6 +60,7 @@ class OutsideAgent:
         self.sock.bind(self.me)
         self.sock.settimeout(0.2)
         self.seq = 0
+        self.session = random.getrandbits(32)  # drawn once, in every HELLO (section 4.11)
 
     def sign(self, data, project=True, key=None):
         if project:
@@ -76,7 +78,7 @@ class OutsideAgent:
         return data[:7] + bytes([data[7] & ~1]) + data[8:] if data[:4] == b"TBED" else data
 
     def send(self, mtype, body, addr, sign=True):
-        data = HEADER.pack(b"TBED", 1, mtype, 0, self.seq) + body
+        data = HEADER.pack(b"TBED", VERSION, mtype, 0, self.seq) + body
         self.sock.sendto(self.sign(data) if self.key and sign else data, addr)
         self.seq += 1
 
@@ -90,7 +92,7 @@ class OutsideAgent:
         try:
             while time.time() < deadline:
                 if not started:
-                    self.send(T_HELLO, HELLO.pack(ROLE_AGENT, self.robot, self.me[1]), self.sim)
+                    self.send(T_HELLO, HELLO.pack(ROLE_AGENT, self.robot, self.me[1], self.session), self.sim)
                 try:
                     data, addr = self.sock.recvfrom(65536)
                 except socket.timeout:
@@ -104,7 +106,7 @@ class OutsideAgent:
                     yield None, data, addr
                     continue
                 _, version, mtype, _, _ = HEADER.unpack_from(data)
-                assert version == 1
+                assert version == VERSION
                 if mtype == T_SHUTDOWN:
                     return
                 started = started or mtype in (T_START, T_SENSOR)
@@ -182,12 +184,12 @@ def test_a_signing_outside_agent_drives_its_robot_and_forgeries_from_its_own_add
                     v = 0.2 if abs(err) < 0.6 else 0.0
             away = COMMAND.pack(0, tick, -0.5, 1.5, 0, 0)
             agent.send(T_COMMAND, away, agent.sim, sign=False)
-            wrong = agent.sign(HEADER.pack(b"TBED", 1, T_COMMAND, 0, agent.seq) + away, key=b"\x01" * 32)
+            wrong = agent.sign(HEADER.pack(b"TBED", VERSION, T_COMMAND, 0, agent.seq) + away, key=b"\x01" * 32)
             agent.sock.sendto(wrong, agent.sim)
             agent.seq += 1
             if last is not None:
                 agent.sock.sendto(last, agent.sim)
-            last = agent.sign(HEADER.pack(b"TBED", 1, T_COMMAND, 0, agent.seq) + COMMAND.pack(0, tick, v, w, 0, 0))
+            last = agent.sign(HEADER.pack(b"TBED", VERSION, T_COMMAND, 0, agent.seq) + COMMAND.pack(0, tick, v, w, 0, 0))
             agent.sock.sendto(last, agent.sim)
             agent.seq += 1
             commands += 1
@@ -291,13 +293,13 @@ def test_hostile_datagrams_at_every_port_are_dropped(launch):
     clock.wait_past(0.5)  # every process has bound its socket and the run is under way
     targets = list(read_endpoints(out).values())
     rng = random.Random(1)
-    valid_cmd = HEADER.pack(b"TBED", 1, T_COMMAND, 0, 0) + COMMAND.pack(0, 5, 9.0, 9.0, 0, 0)
+    valid_cmd = HEADER.pack(b"TBED", VERSION, T_COMMAND, 0, 0) + COMMAND.pack(0, 5, 9.0, 9.0, 0, 0)
     samples = [
         lambda: bytes(rng.getrandbits(8) for _ in range(rng.randrange(0, 200))),
         lambda: valid_cmd[: rng.randrange(0, len(valid_cmd))],                        # truncated
         lambda: b"TBEX" + valid_cmd[4:],                                                # wrong magic
         lambda: valid_cmd[:4] + struct.pack("<H", 9) + valid_cmd[6:],                  # wrong version
-        lambda: HEADER.pack(b"TBED", 1, T_COMMAND, 0, 0) + COMMAND.pack(0, 5, float("nan"), 0.0, 0, 0),
+        lambda: HEADER.pack(b"TBED", VERSION, T_COMMAND, 0, 0) + COMMAND.pack(0, 5, float("nan"), 0.0, 0, 0),
         lambda: struct.pack("<11f", *([float("inf")] * 11)),                             # mocap-sized junk
         lambda: valid_cmd,                                                               # well formed, foreign sender
     ]
@@ -444,7 +446,7 @@ def _wait_type(agent, mtype, timeout_s, hello=False):
     deadline = time.time() + timeout_s
     while time.time() < deadline:
         if hello:
-            agent.send(T_HELLO, HELLO.pack(ROLE_AGENT, 0, agent.me[1]), agent.sim)
+            agent.send(T_HELLO, HELLO.pack(ROLE_AGENT, 0, agent.me[1], agent.session), agent.sim)
         try:
             data, _ = agent.sock.recvfrom(65536)
         except socket.timeout:
@@ -458,7 +460,7 @@ def test_the_simulator_sends_start_again_if_a_hello_arrives_after_it(launch):
     proc, out, clock, agent = _outside_robot_run(launch, "--set", "robots.r1.drive=idle")
     _wait_type(agent, T_START, 120, hello=True)
     # As if that START had been lost: HELLO again, and START comes again.
-    agent.send(T_HELLO, HELLO.pack(ROLE_AGENT, 0, agent.me[1]), agent.sim)
+    agent.send(T_HELLO, HELLO.pack(ROLE_AGENT, 0, agent.me[1], agent.session), agent.sim)
     _wait_type(agent, T_START, 30)
     agent.send(T_SHUTDOWN, SHUTDOWN.pack(2, 0), agent.sim)
     proc.wait(timeout=120)

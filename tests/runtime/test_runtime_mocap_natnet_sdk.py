@@ -84,6 +84,22 @@ def test_natnet_sample_client_reads_model_defs_and_frames_matching_the_truth(lau
     assert {f"datagram_counters.natnet.{k}" for k in counters} <= paths
 
 
+def test_a_client_that_connects_the_moment_endpoints_json_names_the_port_is_answered(launch):
+    """The sample client sends NAT_CONNECT once, never again. Sent as soon as endpoints.json
+    exists (the mocap process not yet started), it must still be answered, and before the first
+    frame: the client then reads the stream from frame 0."""
+    proc, out = launch(SCENARIOS / "natnet.yaml", "--duration", "2")
+    wait_for(lambda: (out / "endpoints.json").exists() or proc.poll() is not None, 60, "endpoints.json")
+    where = natnet_where(out)
+    with SdkClient(where["host"], where["command_port"]) as client:
+        wait_for(lambda: client.client.connected() or proc.poll() is not None, 60,
+                 "the answer to the one NAT_CONNECT")
+        assert client.client.connected(), "the run ended and the first NAT_CONNECT was never answered"
+        assert proc.wait(timeout=120) == 0, proc.stderr.read().decode()[-3000:]
+        frames = list(client.frames)
+    assert frames and frames[0][0] == 0, frames[:1]
+
+
 class ServedInThread:
     """A NatNetServer (the mocap process's) on its own thread: it answers requests and publishes
     the frames given to ``frame`` at about 100 Hz until closed."""

@@ -31,6 +31,26 @@ def test_a_reserved_port_stays_bound_until_the_child_has_it():
     assert _bindable(port)
 
 
+def test_a_shared_reserved_port_lets_a_multicast_reader_bind_it_too():
+    """NatNet's data port with a group: a client on this machine binds it (SO_REUSEADDR) to read
+    the group while the launcher holds it; an unshared port stays the run's alone."""
+    taken, held = set(), {}
+    shared = reserve("127.0.0.1", 0, taken, held, shared=True)
+    alone = reserve("127.0.0.1", 0, taken, held)
+    try:
+        for port, bindable in ((shared, True), (alone, False)):
+            with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as reader:
+                reader.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+                if bindable:
+                    reader.bind(("127.0.0.1", port))
+                else:
+                    with pytest.raises(OSError):
+                        reader.bind(("127.0.0.1", port))
+    finally:
+        for s in held.values():
+            s.close()
+
+
 def test_the_child_receives_on_the_socket_it_was_handed():
     taken, held = set(), {}
     port = reserve("127.0.0.1", 0, taken, held)

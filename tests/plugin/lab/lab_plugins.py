@@ -49,17 +49,21 @@ class SlowParams(BaseModel):
 
 
 class Slow(Controller):
-    """Takes `sleep_s` of wall time on every `every`-th step: a controller slower than a tick."""
+    """Takes `sleep_s` of wall time on every `every`-th step: a controller slower than a tick.
+    Records how many slow steps it took (`slow_steps`)."""
 
     Params = SlowParams
+    scalars = ("slow_steps",)
 
     def __init__(self, params: SlowParams, setup: Setup) -> None:
-        self.p, self.n = params, 0
+        self.p, self.n, self.slow = params, 0, 0
 
     def step(self, obs: Observation, out: Outputs) -> Command:
         self.n += 1
         if self.n % self.p.every == 0:
             time.sleep(self.p.sleep_s)  # noqa: the point of this plug-in
+            self.slow += 1
+        out.scalar("slow_steps", self.slow)
         return Command(0.1, 0.0)
 
 
