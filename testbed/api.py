@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from . import exit_codes
-from .expectations.evaluate import FAIL, Outcome
+from .expectations.evaluate import FAIL, Outcome, flatten_metrics, measured_value
 from .scenario import Scenario, ScenarioError, load_scenario, validate_scenario
 from .scenario.loader import apply_override
 
@@ -47,7 +47,17 @@ class RunResult:
         return [o for o in self.expectations if o.status == FAIL]
 
     def metric(self, path: str) -> Any:
-        """One value of metrics.json by its dotted path (`robots.r1.peak_speed_mps`)."""
+        """The value of a metrics.json path (`robots.r1.peak_speed_mps`, a vector's entry
+        `final_poses.r1.0`) as an expectation on that path compares it and a sweep tabulates
+        it: a list by its length (`robots.r1.contacts`: how many contacts), any other value as
+        stored. The stored value itself (the contact events, a whole vector) is in `metrics`.
+
+        Raises KeyError, with the closest names, for a path that is not such a value.
+        """
+        flat = flatten_metrics(self.metrics)
+        if path in flat:
+            return measured_value(flat[path])
+        # Not a value an expectation could name: say what is there instead, segment by segment.
         node: Any = self.metrics
         for i, part in enumerate(path.split(".")):
             if isinstance(node, dict) and part in node:
@@ -60,7 +70,10 @@ class RunResult:
                 close = difflib.get_close_matches(part, keys, n=3)
                 raise KeyError(f"metrics.json has no {path!r}: no {part!r} in {here}"
                                + (f" (did you mean {', '.join(close)}?)" if close else ""))
-        return node
+        what = (f"a mapping ({', '.join(node) or 'empty'})" if isinstance(node, dict)
+                else "in a list that is not a vector of numbers")
+        raise KeyError(f"{path!r} is {what}, not a value an expectation compares (`testbed metrics SCENARIO` "
+                       "lists those; `metrics` holds metrics.json as it is)")
 
     def series(self, name: str):
         """(t [s], values) of a time series the scenario's expectations kept (DIR/series.npz)."""

@@ -47,6 +47,7 @@ class Job:
     wall_s: float = 0.0
     proc: subprocess.Popen | None = field(default=None, repr=False)
     _log_file: object = field(default=None, repr=False)
+    _started: float = field(default=0.0, repr=False)  # time.perf_counter() at its start
 
 
 def testbed_run_argv(scenario: Path, out: Path, extra: list[str]) -> list[str]:
@@ -58,12 +59,13 @@ def testbed_run_argv(scenario: Path, out: Path, extra: list[str]) -> list[str]:
 def run_jobs(jobs: list[Job], budget: float, on_start=None, on_done=None, poll_s: float = 0.05) -> None:
     """Run every job, at most `budget` cores' worth at once, in the order given. Ctrl-C (or
     SIGTERM) is passed on to the running children, which end cleanly and write their outputs;
-    then KeyboardInterrupt is raised with the jobs not started left with returncode None."""
+    then KeyboardInterrupt is raised, the jobs that were running ended (returncode and wall_s
+    set, on_done not called) and those not started left with returncode None."""
     pending, running = list(jobs), []
     try:
         while pending or running:
             for j in [j for j in running if j.proc.poll() is not None]:
-                j.returncode, j.wall_s = j.proc.returncode, time.perf_counter() - j.wall_s
+                j.returncode, j.wall_s = j.proc.returncode, time.perf_counter() - j._started
                 j._log_file.close()
                 running.remove(j)
                 if on_done:
@@ -71,7 +73,7 @@ def run_jobs(jobs: list[Job], budget: float, on_start=None, on_done=None, poll_s
             while pending and (not running or sum(j.cost for j in running) + pending[0].cost <= budget + 1e-9):
                 j = pending.pop(0)
                 j.log.parent.mkdir(parents=True, exist_ok=True)
-                j.wall_s = time.perf_counter()
+                j._started = time.perf_counter()
                 j._log_file = open(j.log, "wb")
                 j.proc = subprocess.Popen(j.argv, stdout=j._log_file, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
                 running.append(j)
@@ -88,4 +90,6 @@ def run_jobs(jobs: list[Job], budget: float, on_start=None, on_done=None, poll_s
             except subprocess.TimeoutExpired:
                 j.proc.kill()
                 j.returncode = j.proc.wait()
+            j.wall_s = time.perf_counter() - j._started
+            j._log_file.close()
         raise

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from . import exit_codes
 from .scenario import ScenarioError, load_scenario
+from .scenario.loader import Override, SweepFileError
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -87,7 +88,20 @@ def main(argv: list[str] | None = None) -> int:
                      help="override a value in every run, after the sweep's own `set` (e.g. --set duration_s=60)")
     swp.add_argument("--no-progress", action="store_true", help="no progress bar")
 
+    rcv = sub.add_parser("recover", help="rewrite the recording of a run that was killed outright so that every Rerun tool reads it")
+    rcv.add_argument("run", type=Path, help="the run folder (or its recording.rrd)")
+
     args = ap.parse_args(argv)
+    if args.cmd == "recover":
+        from .recording.recover import RecoveryError, recover_run, report
+        try:
+            recovery = recover_run(args.run)
+        except RecoveryError as exc:
+            print(f"testbed recover: {exc}", file=sys.stderr)
+            return exit_codes.BAD_INPUT
+        print(json.dumps(recovery.brief(), indent=2))
+        report(recovery)
+        return exit_codes.OK
     if args.cmd == "mocap-bridge":
         return _mocap_bridge(args)
     if args.cmd == "sweep":
@@ -110,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.cmd == "metrics":
         try:
-            scn = load_scenario(args.scenario, args.overrides)
+            scn = load_scenario(args.scenario, _set_flags(args.overrides))
         except ScenarioError as exc:
             print(exc, file=sys.stderr)
             return exit_codes.BAD_INPUT
@@ -126,7 +140,10 @@ def main(argv: list[str] | None = None) -> int:
         bad = 0
         for f in args.files:
             try:
-                scn = load_scenario(f, args.overrides)
+                scn = load_scenario(f, _set_flags(args.overrides))
+            except SweepFileError:
+                bad += _validate_sweep(f, args.overrides)
+                continue
             except ScenarioError as exc:
                 print(exc, file=sys.stderr)
                 bad += 1
@@ -143,11 +160,11 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"{f}: warning: {a}", file=sys.stderr)
         return exit_codes.BAD_INPUT if bad else exit_codes.OK
 
-    overrides = list(args.overrides)
+    overrides = _set_flags(args.overrides)
     if args.duration is not None:
-        overrides.append(f"duration_s={args.duration}")
+        overrides.append(Override(f"duration_s={args.duration}", f"--duration {args.duration:g}"))
     if args.seed is not None:
-        overrides.append(f"seed={args.seed}")
+        overrides.append(Override(f"seed={args.seed}", f"--seed {args.seed}"))
     try:
         scn = load_scenario(args.scenario, overrides)
     except ScenarioError as exc:
@@ -205,6 +222,26 @@ def main(argv: list[str] | None = None) -> int:
         from .expectations.evaluate import format_outcomes
         print(format_outcomes(result["expectations"]), file=sys.stderr)
     return exit_codes.of_run(result, args.strict)
+
+
+def _set_flags(texts: list[str]) -> list[Override]:
+    return [Override(t, f"--set {t!r}") for t in texts]
+
+
+def _validate_sweep(f: Path, overrides: list[str]) -> int:
+    """Check a sweep file as `testbed sweep` would before running it: 1 when it is not valid."""
+    from .sweep.plan import check_sweep
+    from .sweep.spec import SweepError
+    try:
+        spec, runs = check_sweep(f, overrides)
+    except SweepError as exc:
+        print(exc, file=sys.stderr)
+        return 1
+    n_seeds = len(spec.seed_list())
+    n_points = len(runs) // n_seeds
+    print(f"{f}: ok (a sweep: {len(runs)} run{'s' * (len(runs) != 1)}, {n_points} point{'s' * (n_points != 1)} "
+          f"x {n_seeds} seed{'s' * (n_seeds != 1)})")
+    return 0
 
 
 def _mocap_bridge(args) -> int:

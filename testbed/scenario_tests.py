@@ -36,6 +36,7 @@ class Case:
     status: str = ""
     detail: str = ""
     metrics: dict | None = None
+    kept: bool = True  # False once its run folder and log are removed (passed, no --keep-passing)
 
 
 def find_scenarios(paths: list[Path]) -> list[tuple[str, Path]]:
@@ -106,6 +107,7 @@ def run_tests(paths: list[Path], out: Path, keywords: list[str], overrides: list
         if case.status == PASSED and not keep_passing:
             shutil.rmtree(case.out, ignore_errors=True)
             job.log.unlink(missing_ok=True)
+            case.kept = False
 
     from ._signals import interrupts_as_keyboard_interrupt
     interrupted = False
@@ -169,7 +171,7 @@ def _table(cases: list[Case], wall: float) -> str:
 def write_junit(path: Path, cases: list[Case], wall: float) -> None:
     """JUnit XML as GitLab, GitHub Actions (test reporters) and Jenkins read it: one testsuite,
     one testcase per scenario; a failed expectation is a <failure>, a run that did not finish
-    an <error>; the run folder and log in <system-out>."""
+    an <error>; the run folder and log in <system-out>, or that they were not kept."""
     suite = ET.Element("testsuite", name="testbed", tests=str(len(cases)),
                        failures=str(sum(c.status == FAILED for c in cases)),
                        errors=str(sum(c.status == ERROR for c in cases)), time=f"{wall:.3f}")
@@ -187,7 +189,10 @@ def write_junit(path: Path, cases: list[Case], wall: float) -> None:
         if exp:
             from .expectations.evaluate import Outcome
             lines = [Outcome(**r).line() for r in exp["results"]]
-            ET.SubElement(tc, "system-out").text = "\n".join(lines) + f"\nrun folder: {c.out}\nlog: {c.job.log}"
+            # A report read later must not send anyone to a folder that is gone.
+            where = (f"run folder: {c.out}\nlog: {c.job.log}" if c.kept else
+                     "run folder and log not kept: the run passed (--keep-passing keeps them)")
+            ET.SubElement(tc, "system-out").text = "\n".join(lines) + "\n" + where
     ET.indent(suite)
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     ET.ElementTree(suite).write(path, encoding="utf-8", xml_declaration=True)

@@ -95,7 +95,7 @@ def _metric(i, e, flat: dict, metrics: dict) -> Outcome:
     if not paths:
         return Outcome(**base, status=FAIL, why="the run's metrics.json has no such value (the run ended early or "
                                                  "produced no estimate)")
-    results = [(p, _measure(flat[p])) for p in paths]
+    results = [(p, measured_value(flat[p])) for p in paths]
     failed = [(p, m) for p, m in results if not _holds(m, e.op, e.value)]
     p, m = failed[0] if failed else _closest(results, e.op)
     return Outcome(**base, status=FAIL if failed else PASS, measured=m, path=p, at_s=_time_of(p, flat))
@@ -144,7 +144,10 @@ def _series(i, e, series, end: float) -> Outcome:
     raise AssertionError("unreachable")
 
 
-def _measure(v):
+def measured_value(v):
+    """What a metric path stands for wherever it is compared or shown (an expectation,
+    RunResult.metric, a sweep's table): a list by its length (contact events, warnings: how
+    many), any other value as stored."""
     return len(v) if isinstance(v, list) else v
 
 

@@ -9,20 +9,49 @@ import numpy as np
 TIMELINE = "sim_time"
 
 
+class IncompleteRecording(ValueError):
+    """Rerun's reader stopped before the end of the file: most often the file ends inside a
+    message, its run killed while writing it."""
+
+
+def _chunks(path: str | Path, store=None):
+    """The chunks of the file's first recording (or of `store`), one at a time."""
+    from rerun.chunk import RrdReader
+    try:
+        yield from RrdReader(str(path)).stream(store=store)
+    except RuntimeError as exc:  # what Rerun's reader raises on a message cut short
+        folder = Path(path).parent
+        raise IncompleteRecording(f"{path}: {exc}. If its run was killed, `testbed recover {folder}` rewrites "
+                                  "it with every whole message") from exc
+
+
+def sim_time_range(path: str | Path) -> tuple[float, float] | None:
+    """(first, last) sim time [s] of everything logged on the timeline; None when nothing is."""
+    import pyarrow.compute as pc
+    lo = hi = None
+    for chunk in _chunks(path):
+        if TIMELINE not in chunk.timeline_names or chunk.is_empty:
+            continue
+        batch = chunk.to_record_batch()
+        span = pc.min_max(batch.column(batch.schema.names.index(TIMELINE)).cast("int64"))
+        a, b = span["min"].as_py(), span["max"].as_py()
+        if a is not None:
+            lo, hi = (a, b) if lo is None else (min(lo, a), max(hi, b))
+    return None if lo is None else (lo / 1e9, hi / 1e9)
+
+
 def entity_rows(path: str | Path) -> dict[str, int]:
     """Entity path -> number of logged rows."""
-    from rerun.chunk import RrdReader
     rows: dict[str, int] = {}
-    for chunk in RrdReader(str(path)).stream():
+    for chunk in _chunks(path):
         rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
     return rows
 
 
 def scalar_series(path: str | Path, entity: str) -> tuple[np.ndarray, np.ndarray]:
     """(sim time [s], value) of a Scalars entity such as '/plots/speed/r0', sorted by time."""
-    from rerun.chunk import RrdReader
     ts, vs = [], []
-    for chunk in RrdReader(str(path)).stream():
+    for chunk in _chunks(path):
         if chunk.entity_path != entity:
             continue
         batch = chunk.to_record_batch()
@@ -47,11 +76,10 @@ def heatmaps(path: str | Path, entity: str) -> tuple[np.ndarray, list[np.ndarray
     Reads GridMap entities (8-bit cells, first row at the top, their format logged once, static)
     and, from older recordings, 8-bit grey PNGs (EncodedImage, row 0 at the top)."""
     import cv2
-    from rerun.chunk import RrdReader
     found: list[tuple[float, np.ndarray]] = []
     shape = None
     grids: list[tuple[np.ndarray, list[np.ndarray]]] = []
-    for chunk in RrdReader(str(path)).stream():
+    for chunk in _chunks(path):
         if chunk.entity_path != entity:
             continue
         batch = chunk.to_record_batch()
@@ -91,7 +119,7 @@ def blueprint(path: str | Path) -> dict[str, dict]:
     out: dict[str, dict] = {}
     if not stores:
         return out
-    for chunk in reader.stream(store=stores[-1]):
+    for chunk in _chunks(path, store=stores[-1]):
         batch = chunk.to_record_batch()
         ent = out.setdefault(chunk.entity_path, {})
         for k, name in enumerate(batch.schema.names):
@@ -107,9 +135,8 @@ def blueprint(path: str | Path) -> dict[str, dict]:
 def static_components(path: str | Path, entity: str | None = None) -> dict:
     """The static components of an entity (e.g. its colours and names), {component: value};
     without an entity, those of every entity, {entity: {component: value}}."""
-    from rerun.chunk import RrdReader
     out: dict[str, dict] = {}
-    for chunk in RrdReader(str(path)).stream():
+    for chunk in _chunks(path):
         if entity is not None and chunk.entity_path != entity:
             continue
         batch = chunk.to_record_batch()
@@ -126,9 +153,8 @@ def static_components(path: str | Path, entity: str | None = None) -> dict:
 def transforms(path: str | Path, entity: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(sim time [s], translation (T, 3), quaternion (T, 4) xyzw) of a Transform3D entity such as
     '/world/robots/r0' (the truth of a robot), sorted by time."""
-    from rerun.chunk import RrdReader
     ts, xyz, quat = [], [], []
-    for chunk in RrdReader(str(path)).stream():
+    for chunk in _chunks(path):
         if chunk.entity_path != entity:
             continue
         batch = chunk.to_record_batch()

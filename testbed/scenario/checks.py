@@ -67,7 +67,31 @@ def advisories(scn) -> list[str]:
     if scn.coverage.enabled and not any(r.agent.kind == "coverage" and r.drive == "agent" for r in scn.robots):
         out.append("coverage.enabled is true but no robot runs the coverage controller: the coverage "
                    "figures score robots that do not try to cover")
+    out.extend(_waypoints_outside(scn))
     return out
+
+
+def _waypoints_outside(scn):
+    """Waypoints (or a region of random ones) beyond the arena: valid, as an arena may be drawn
+    smaller than the floor, but a robot driving out of the covered area is seldom what was meant."""
+    from ..control.waypoint import WaypointParams
+    w, h = scn.arena.size_m
+    arena = f"the arena [0, {w:g}] x [0, {h:g}] m"
+    for k, r in enumerate(scn.robots):
+        params = r.agent.controller_params
+        # A robot not driven by its agent block never starts that controller.
+        if r.drive not in ("agent", "external") or not isinstance(params, WaypointParams):
+            continue
+        where = f"robots[{k}].agent.params"
+        for i, (x, y) in enumerate(params.waypoints or ()):
+            if not (0 <= x <= w and 0 <= y <= h):
+                yield (f"{where}.waypoints[{i}] is ({x:g}, {y:g}), outside {arena}: "
+                       f"robot {r.id!r} drives out of the arena to reach it")
+        if params.region is not None:
+            x0, x1, y0, y1 = params.region
+            if x0 < 0 or x1 > w or y0 < 0 or y1 > h:
+                yield (f"{where}.region [{x0:g}, {x1:g}, {y0:g}, {y1:g}] reaches outside {arena}: "
+                       f"robot {r.id!r} drives out of the arena to the random waypoints drawn there")
 
 
 # ---------------------------------------------------------------- the checks

@@ -8,6 +8,8 @@ which is how the thesis experiments share one base file and differ in a few valu
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -22,17 +24,46 @@ MAX_INCLUDE_DEPTH = 8
 
 
 class ScenarioError(ValueError):
-    """A scenario file or override is invalid; the message names the file, field and problem."""
+    """A scenario file or override is invalid; the message names the file, field and problem.
+
+    ``partial``: when the file read but did not validate, the scenario as far as what decides
+    which metrics its runs have validated (see `_catalogue_scenario`), else None; a sweep judges
+    its `metrics` against it when no run of a point validates.
+    """
+
+    def __init__(self, message: str, partial: Scenario | None = None):
+        super().__init__(message)
+        self.partial = partial
 
 
-def load_scenario(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Scenario:
-    """Read, merge includes, apply `a.b=v` overrides, and validate a scenario file."""
+class SweepFileError(ScenarioError):
+    """The file is a sweep file, not a scenario (`testbed validate` checks it as a sweep)."""
+
+
+@dataclass(frozen=True)
+class Override:
+    """An `a.b=v` override and the command-line flag that gave it (`--duration -3`), so that a
+    problem with its value blames the flag, not the scenario file."""
+
+    text: str
+    flag: str
+
+
+def load_scenario(path: str | Path, overrides: Sequence[str | Override] = ()) -> Scenario:
+    """Read, merge includes, apply `a.b=v` overrides, and validate a scenario file.
+
+    A plain text override blames nothing in particular when its value is bad (a sweep's own
+    values); an `Override` names its flag in front of each problem it caused."""
     path = Path(path)
     data = _read_with_includes(path, depth=0, chain=())
-    for text in overrides:
-        data = apply_override(data, text)
+    given = []
+    for o in overrides:
+        data, loc = _apply(data, o.text if isinstance(o, Override) else o)
+        if isinstance(o, Override):
+            given.append((loc, o.flag))
     folder = path.resolve().parent
-    return validate_scenario(with_command_dirs(with_python_path(data, folder), folder), source=str(path))
+    return validate_scenario(with_command_dirs(with_python_path(data, folder), folder), source=str(path),
+                             given=given)
 
 
 def with_command_dirs(data: Any, folder: Path) -> Any:
@@ -70,27 +101,58 @@ def with_python_path(data: Any, folder: Path) -> Any:
     return data  # not a list of folders: the schema says what is wrong
 
 
-def validate_scenario(data: Any, source: str = "<scenario>") -> Scenario:
+def validate_scenario(data: Any, source: str = "<scenario>", given: Sequence[tuple[str, str]] = ()) -> Scenario:
     """Validate plain data (as loaded from YAML) into a frozen Scenario; on failure raise one
-    ScenarioError that lists every problem, each under its path in the scenario."""
+    ScenarioError that lists every problem, each under its path in the scenario.
+
+    `given`: (path, flag) of each value a command-line flag set; a problem at or below that
+    path, or one whose message names it, is put down to the flag."""
     if not isinstance(data, dict):
         raise ScenarioError(f"{source}: expected a mapping at the top level, got {type(data).__name__}")
     from ..plugin.loading import search_path
     folders = data.get("python_path")
-    try:
-        with search_path(folders if isinstance(folders, list) and all(isinstance(d, str) for d in folders) else ()):
+    # The fallback checks below build plug-ins by import path too: inside the same search path.
+    with search_path(folders if isinstance(folders, list) and all(isinstance(d, str) for d in folders) else ()):
+        try:
             return Scenario.model_validate(data)
-    except ValidationError as exc:
-        found = _problems(exc)
-        if not any(e["type"] == "problems" and not e["loc"] for e in exc.errors()):
-            # Field errors stopped pydantic before the cross-field checks: run those on the
-            # sections that are valid on their own, so one pass reports everything.
+        except ValidationError as exc:
+            found = _problems(exc)
+            parts = _valid_parts(data)
+            if not any(e["type"] == "problems" and not e["loc"] for e in exc.errors()):
+                # Field errors stopped pydantic before the cross-field checks: run those on the
+                # sections that are valid on their own, so one pass reports everything.
+                seen = set(found)
+                found += [pr for pr in problems(parts) if pr not in seen]
+            # The scenario's own checks name a missing metric only when nothing else is wrong;
+            # which metrics a run has depends on a few sections only, so judge it on those.
+            partial = _catalogue_scenario(parts)
             seen = set(found)
-            found += [pr for pr in problems(_valid_parts(data)) if pr not in seen]
-            found += _expectation_paths(data)
-        lines = [f"{loc}: {msg}" if loc else msg for loc, msg in found]
-        raise ScenarioError(f"{source}: invalid scenario ({len(lines)} problem{'s' * (len(lines) != 1)})\n  "
-                            + "\n  ".join(lines)) from None
+            found += [pr for pr in _expectation_paths(data, partial) if pr not in seen]
+    raise ScenarioError(_report(source, found, given), partial) from None
+
+
+def _report(source: str, found: list[tuple[str, str]], given: Sequence[tuple[str, str]]) -> str:
+    lines, flagged = [], 0
+    for loc, msg in found:
+        line = f"{loc}: {msg}" if loc else msg
+        flag = next((flag for path, flag in reversed(given) if _caused_by(path, loc, msg)), None)
+        if flag is not None:
+            line, flagged = f"{flag}: {line}", flagged + 1
+        lines.append(line)
+    n = f"{len(lines)} problem{'s' * (len(lines) != 1)}"
+    if flagged == len(lines):
+        head = f"invalid command line for {source} ({n})"
+    else:
+        head = f"{source}: invalid scenario ({n}{f', {flagged} from the command line' if flagged else ''})"
+    return head + "\n  " + "\n  ".join(lines)
+
+
+def _caused_by(path: str, loc: str, msg: str) -> bool:
+    """Whether a problem (loc, msg) is about the value an override set at `path`: at it, below
+    it, or naming it (`physics.hz (1000) must be a multiple of physics.control_hz (300)`)."""
+    if loc == path or loc.startswith((path + ".", path + "[")):
+        return True
+    return re.search(rf"(?<![\w.\[\]]){re.escape(path)}(?![\w\[])", msg) is not None
 
 
 def _problems(exc: ValidationError) -> list[tuple[str, str]]:
@@ -121,24 +183,40 @@ def _valid_parts(data: dict) -> Parts:
     d = data.get("duration_s", Scenario.model_fields["duration_s"].default)
     parts.duration_s = float(d) if isinstance(d, (int, float)) and not isinstance(d, bool) and d > 0 else None
     for key, model in (("robots", Robot), ("obstacles", Obstacle)):
-        items = data.get(key, [])
-        items = items if isinstance(items, list) else []
+        # `robots` has no default: without it nothing is known of the robots, and the checks
+        # over the whole list (at least one robot, a sensor for tracking) have nothing to say.
+        given = data.get(key, [] if key == "obstacles" else None)
+        items = given if isinstance(given, list) else []
         ok = {k: v for k, v in ((k, valid(model, item)) for k, item in enumerate(items)) if v is not None}
         setattr(parts, key, ok)
-        setattr(parts, f"all_{key}", isinstance(data.get(key, []), list) and len(ok) == len(items))
+        setattr(parts, f"all_{key}", isinstance(given, list) and len(ok) == len(items))
     return parts
 
 
-def _expectation_paths(data: dict) -> list[tuple[str, str]]:
-    """The metric paths of the expectations that validated, when the rest of the scenario did
-    (which metrics a run has depends on all of it)."""
+#: Besides the robots and obstacles, what decides which metrics and series a run has: all that
+#: expectations.catalogue reads.
+_CATALOGUE_SECTIONS = ("runtime", "mocap", "coverage", "tracking", "slam")
+
+
+def _catalogue_scenario(parts: Parts) -> Scenario | None:
+    """A Scenario built, unchecked, from the sections that validated alone, when all of those
+    the metric catalogue reads did (every robot and obstacle among them), else None. The checks
+    across sections do not change what a run measures, so its metrics are the real ones."""
+    if not (parts.all_robots and parts.robots and parts.all_obstacles) or any(
+            getattr(parts, s) is None for s in _CATALOGUE_SECTIONS):
+        return None
+    given = {s: getattr(parts, s) for s in (*_CATALOGUE_SECTIONS, "physics", "arena", "outputs")}
+    return Scenario.model_construct(robots=tuple(parts.robots[k] for k in sorted(parts.robots)),
+                                    obstacles=tuple(parts.obstacles[k] for k in sorted(parts.obstacles)),
+                                    **{k: v for k, v in given.items() if v is not None})
+
+
+def _expectation_paths(data: dict, partial: Scenario | None) -> list[tuple[str, str]]:
+    """The metric paths of the expectations that validated, judged on `partial` (None: what
+    decides the metrics did not validate, so no metric is called absent)."""
     from ..expectations.catalogue import expectation_problems
     entries = data.get("expect")
-    if not isinstance(entries, list):
-        return []
-    try:
-        rest = Scenario.model_validate({**data, "expect": []})
-    except ValidationError:
+    if not isinstance(entries, list) or partial is None:
         return []
     good = []
     for k, e in enumerate(entries):
@@ -146,7 +224,7 @@ def _expectation_paths(data: dict) -> list[tuple[str, str]]:
             good.append((k, Expectation.model_validate(e)))
         except ValidationError:
             continue
-    return expectation_problems(rest, good)
+    return expectation_problems(partial, good)
 
 
 def dump_scenario(scn: Scenario) -> str:
@@ -166,7 +244,9 @@ def format_loc(loc: tuple) -> str:
     return out
 
 
-def _read_with_includes(path: Path, depth: int, chain: tuple[Path, ...]) -> dict:
+def _read_with_includes(path: Path, depth: int, chain: tuple[Path, ...], via: tuple[str, str] | None = None) -> dict:
+    """`via`: for an included file, where it was named (`exp.yaml: include[1]`) and as what
+    (`base.yaml`), which a file that cannot be read is put down to: the typo is there."""
     if depth > MAX_INCLUDE_DEPTH:
         raise ScenarioError(f"{path}: includes nested deeper than {MAX_INCLUDE_DEPTH}")
     resolved = path.resolve()
@@ -175,6 +255,10 @@ def _read_with_includes(path: Path, depth: int, chain: tuple[Path, ...]) -> dict
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
+        if via is not None:
+            where, named = via
+            looked = f" (looked for {path})" if str(path) != named else ""
+            raise ScenarioError(f"{where}: {named}: cannot read scenario file: {exc.strerror}{looked}") from None
         raise ScenarioError(f"{path}: cannot read scenario file: {exc.strerror}") from None
     except UnicodeDecodeError as exc:
         raise ScenarioError(f"{path}: not a scenario file: not UTF-8 text (byte {exc.start})") from None
@@ -186,15 +270,27 @@ def _read_with_includes(path: Path, depth: int, chain: tuple[Path, ...]) -> dict
         data = {}
     if not isinstance(data, dict):
         raise ScenarioError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
+    if depth == 0 and is_sweep_data(data):
+        raise SweepFileError(f"{path}: a sweep file, not a scenario: `testbed sweep {path}` runs it, "
+                             f"`testbed validate {path}` checks it")
     includes = data.pop("include", [])
-    if isinstance(includes, str):
+    single = isinstance(includes, str)
+    if single:
         includes = [includes]
     if not isinstance(includes, list) or not all(isinstance(i, str) for i in includes):
         raise ScenarioError(f"{path}: include: expected a file name or a list of file names")
+    keys = ["include"] if single else [f"include[{k}]" for k in range(len(includes))]
     merged: dict = {}
-    for inc in includes:
-        merged = deep_merge(merged, _read_with_includes(path.parent / inc, depth + 1, (*chain, resolved)))
+    for inc, key in zip(includes, keys):
+        merged = deep_merge(merged, _read_with_includes(path.parent / inc, depth + 1, (*chain, resolved),
+                                                        via=(f"{path}: {key}", inc)))
     return deep_merge(merged, data)
+
+
+def is_sweep_data(data: dict) -> bool:
+    """A sweep file's mapping: it names its base scenario (`scenario`, `scenarios`: keys no
+    scenario has) and neither has robots nor includes a file that has them."""
+    return ("scenario" in data or "scenarios" in data) and "robots" not in data and "include" not in data
 
 
 def _parse_yaml(text: str):
@@ -226,6 +322,12 @@ def apply_override(data: dict, text: str) -> dict:
 
     A list element can also be addressed by its id: `robots.r1.pose=[1, 2, 0]`.
     """
+    return _apply(data, text)[0]
+
+
+def _apply(data: dict, text: str) -> tuple[dict, str]:
+    """`apply_override`, and the path it set as problems name it (list items by index:
+    `robots[1].pose` for `robots.r1.pose`)."""
     if "=" not in text:
         raise ScenarioError(f"--set {text!r}: expected PATH=VALUE, e.g. physics.hz=500")
     key, _, raw = text.partition("=")
@@ -238,11 +340,13 @@ def apply_override(data: dict, text: str) -> dict:
         raise ScenarioError(f"--set {text!r}: empty path")
     data = _copy(data)
     node: Any = data
+    resolved: list = []
     for k, step in enumerate(steps):
         last = k == len(steps) - 1
         where = format_loc(tuple(steps[: k + 1]))
         if isinstance(node, list):
             idx = _list_index(node, step, where, text)
+            resolved.append(idx)
             if last:
                 node[idx] = value
             else:
@@ -250,13 +354,14 @@ def apply_override(data: dict, text: str) -> dict:
         elif isinstance(node, dict):
             if isinstance(step, int):
                 raise ScenarioError(f"--set {text!r}: {where}: not a list")
+            resolved.append(step)
             if last:
                 node[step] = value
             else:
                 node = node.setdefault(step, {})
         else:
             raise ScenarioError(f"--set {text!r}: {where}: cannot descend into a {type(node).__name__}")
-    return data
+    return data, format_loc(tuple(resolved))
 
 
 def _list_index(node: list, step, where: str, text: str) -> int:

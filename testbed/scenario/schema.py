@@ -598,7 +598,7 @@ class Outputs(_Frozen):
 
     recording: bool = Field(True, description="Write recording.rrd (Rerun).")
     record_hz: float = Field(50.0, gt=0, le=1000, allow_inf_nan=False, description="Rate [Hz] at which poses and time series are logged; at most physics.control_hz.")
-    flush_every_s: PositiveFloat = Field(5.0, le=60.0, description="Sim time [s] between batched writes to the recording: each Rerun call and each chunk it makes has a fixed cost, so bigger batches make smaller files and faster runs; Ctrl-C still writes everything, a hard crash loses at most this much.")
+    flush_every_s: PositiveFloat = Field(5.0, le=60.0, description="Sim time [s] between batched writes to the recording: each Rerun call and each chunk it makes has a fixed cost, so bigger batches make smaller files and faster runs; Ctrl-C still writes everything, a hard crash loses at most this much (`testbed recover DIR` then makes the file whole).")
 
 
 class Expectation(_Frozen):

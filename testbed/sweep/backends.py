@@ -26,8 +26,9 @@ from typing import Callable
 from ..batch import Job, run_jobs, testbed_run_argv
 from .plan import PlannedRun
 
-# on_done(run, returncode or None when it never ended, wall_s, log text, where it ran)
-OnDone = Callable[[PlannedRun, "int | None", float, str, str], None]
+# on_done(run, returncode or None when it never ended, wall_s or None when unknown, log text, where it ran,
+# stopped: the sweep's Ctrl-C ended it); wall_s is the `testbed run` child's own wall time, start to exit.
+OnDone = Callable[[PlannedRun, "int | None", "float | None", str, str, bool], None]
 
 
 def scenario_path(out: Path, run: PlannedRun) -> Path:
@@ -37,7 +38,7 @@ def scenario_path(out: Path, run: PlannedRun) -> Path:
 
 def run_local(runs: list[PlannedRun], out: Path, budget: float, on_done: OnDone) -> None:
     """Run on this machine, at most `budget` cores' worth at once (batch.run_jobs). Ctrl-C ends
-    the running children cleanly and raises KeyboardInterrupt."""
+    the running children cleanly, reports each of them, and raises KeyboardInterrupt."""
     by_job = {}
     jobs = []
     for r in runs:
@@ -46,11 +47,22 @@ def run_local(runs: list[PlannedRun], out: Path, budget: float, on_done: OnDone)
         by_job[id(job)] = r
         jobs.append(job)
 
-    def done(job: Job) -> None:
-        log = job.log.read_text(errors="replace") if job.log.exists() else ""
-        on_done(by_job[id(job)], job.returncode, job.wall_s, log, "local")
+    reported = set()
 
-    run_jobs(jobs, budget, on_done=done)
+    def done(job: Job, stopped: bool = False) -> None:
+        reported.add(id(job))
+        log = job.log.read_text(errors="replace") if job.log.exists() else ""
+        on_done(by_job[id(job)], job.returncode, job.wall_s, log, "local", stopped)
+
+    try:
+        run_jobs(jobs, budget, on_done=done)
+    except KeyboardInterrupt:
+        # The runs under way ended on the interrupt and wrote their folders: they are
+        # interrupted runs, not runs that never started.
+        for job in jobs:
+            if job.returncode is not None and id(job) not in reported:
+                done(job, stopped=True)
+        raise
 
 
 def _ray_run(scenario_text: str, run_id: str, shared_out: str | None) -> dict:
@@ -128,7 +140,7 @@ def run_ray(runs: list[PlannedRun], out: Path, address: str | None, shared: bool
                 try:
                     res = ray.get(ready[0])
                 except Exception as exc:  # noqa: BLE001  the task itself failed: that run's error, not the sweep's
-                    on_done(r, None, 0.0, f"ray task failed: {exc}", "ray")
+                    on_done(r, None, None, f"ray task failed: {exc}", "ray", False)
                     continue
                 if res["archive"] is not None:
                     dest = out / "runs" / r.run_id
@@ -137,7 +149,7 @@ def run_ray(runs: list[PlannedRun], out: Path, address: str | None, shared: bool
                     dest.mkdir(parents=True)
                     with tarfile.open(fileobj=io.BytesIO(res["archive"])) as tar:
                         tar.extractall(dest, filter="data")
-                on_done(r, res["returncode"], res["wall_s"], res["log"], address_of.get(res["node_id"], res["node_id"]))
+                on_done(r, res["returncode"], res["wall_s"], res["log"], address_of.get(res["node_id"], res["node_id"]), False)
         except KeyboardInterrupt:
             for ref in pending:
                 ray.cancel(ref)

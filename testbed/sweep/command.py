@@ -7,7 +7,8 @@ The output folder:
   scenarios/<id>.yaml   each run's resolved scenario (`testbed run` it to redo that run alone)
   runs/<id>/            each run's ordinary run folder
   logs/<id>.log         each run's output
-  results.csv           one row per run, rewritten as runs finish (an interrupted sweep keeps its table)
+  results.csv           one row per run, rewritten as runs finish (an interrupted sweep keeps its table);
+                        wall_s is the run's `testbed run` process, start to exit
   summary.json          per point: the spread over seeds of every numeric metric
   summary.png           the chosen metrics against the varied parameter
   summary.md            the summary as a Markdown table (mean ± sd over seeds, and the range)
@@ -26,8 +27,8 @@ from .. import exit_codes
 from ..scenario import ScenarioError, dump_scenario, load_scenario
 from ..batch import cores
 from .backends import run_local, run_ray, scenario_path
-from .plan import PlannedRun, plan, points
-from .spec import SweepError, SweepSpec, load_sweep
+from .plan import PlannedRun, check_sweep, points
+from .spec import SweepError, SweepSpec
 from .tables import (EXPECTATIONS_FAILED, MEASURED, OK, WARNINGS, RunRow, choose, markdown_table, summarise,
                      write_results_csv)
 
@@ -43,7 +44,24 @@ def status_of(returncode: int | None) -> str:
 
 def finished(out: Path, run: PlannedRun) -> dict | None:
     """The metrics of a run whose folder is complete for this very scenario (metrics written,
-    not interrupted, measured, and the same content hash of the resolved scenario), else None.
+    not interrupted, measured, and the same content hash of the resolved scenario), else None."""
+    metrics = folder_metrics(out, run)
+    if metrics is None or metrics.get("interrupted") or metrics.get("error"):
+        return None
+    return metrics
+
+
+def interrupted_run(out: Path, run: PlannedRun) -> dict | None:
+    """The metrics of a run whose folder is this very scenario's run, interrupted part way
+    (metrics.json says so), else None: such a run is labelled `interrupted` and --resume runs
+    it again."""
+    metrics = folder_metrics(out, run)
+    return metrics if metrics is not None and metrics.get("interrupted") else None
+
+
+def folder_metrics(out: Path, run: PlannedRun) -> dict | None:
+    """The metrics.json of the run's folder when that folder is a run of this very scenario
+    (the same content hash of the resolved scenario), finished or not; else None.
 
     The run's scenario is resolved again under today's schema before it is hashed: a key added
     since, with its default, is what that run ran too, so it does not make hours of finished
@@ -57,8 +75,6 @@ def finished(out: Path, run: PlannedRun) -> dict | None:
         return None
     if hashlib.sha256(resolved.encode()).hexdigest() != run.scenario_hash:
         return None
-    if metrics.get("interrupted") or metrics.get("error"):
-        return None
     return metrics
 
 
@@ -67,8 +83,7 @@ def run_sweep(sweep_file: Path, out: Path, workers: float | None = None, backend
               overrides: list[str] = (), stream=sys.stderr) -> int:
     """The `testbed sweep` command; returns its exit code."""
     try:
-        spec = load_sweep(sweep_file)
-        runs = plan(spec, sweep_file, overrides)
+        spec, runs = check_sweep(sweep_file, overrides)
         _prepare(out, sweep_file, resume)
     except SweepError as exc:
         print(exc, file=stream)
@@ -79,12 +94,14 @@ def run_sweep(sweep_file: Path, out: Path, workers: float | None = None, backend
 
     rows: dict[str, RunRow] = {}
     todo = []
-    earlier = _earlier_nodes(out) if resume else {}
+    earlier = _earlier_rows(out) if resume else {}
     for r in runs:
         metrics = finished(out, r) if resume else None
         if metrics is not None:
-            rows[r.run_id] = _row(spec, r, metrics, metrics.get("wall_time_s"), exit_codes.of_run(metrics),
-                                  earlier.get(r.run_id, ""))
+            # The wall time its own sweep measured, as for every other row (metrics.json's
+            # wall_time_s is the run's loop alone, without its start-up: another quantity).
+            node, wall_s = earlier.get(r.run_id, ("", None))
+            rows[r.run_id] = _row(spec, r, metrics, wall_s, exit_codes.of_run(metrics), node)
         else:
             rows[r.run_id] = RunRow(r.run_id, r.point.index, r.point.params, r.seed, "not_run", None, {})
             todo.append(r)
@@ -97,7 +114,7 @@ def run_sweep(sweep_file: Path, out: Path, workers: float | None = None, backend
     bar = tqdm(total=len(runs), initial=len(runs) - len(todo), unit="run", file=stream, disable=not progress,
                dynamic_ncols=True)
 
-    def done(r: PlannedRun, returncode: int | None, wall_s: float, log: str, where: str) -> None:
+    def done(r: PlannedRun, returncode: int | None, wall_s: float | None, log: str, where: str, stopped: bool) -> None:
         log_file = out / "logs" / f"{r.run_id}.log"
         if backend != "local":
             log_file.parent.mkdir(parents=True, exist_ok=True)
@@ -107,6 +124,10 @@ def run_sweep(sweep_file: Path, out: Path, workers: float | None = None, backend
         except (OSError, ValueError):
             metrics = {}
         row = _row(spec, r, metrics, wall_s, returncode, where)
+        if stopped and row.status not in MEASURED:
+            # However it ended (130 from its own handler, or a fatal error when Ctrl-C reached
+            # it while Python was still starting), the sweep stopped it: --resume runs it again.
+            row.status = "interrupted"
         if row.status not in MEASURED:
             tail = " | ".join(log.strip().splitlines()[-3:])
             row.error = f"exit {returncode} on {where}: {tail} (log {log_file})"
@@ -126,6 +147,7 @@ def run_sweep(sweep_file: Path, out: Path, workers: float | None = None, backend
                 run_local(todo, out, budget, done)
     except KeyboardInterrupt:
         interrupted = True
+        _label_interrupted(out, spec, todo, rows, earlier)
     except RuntimeError as exc:  # the backend could not start (Ray missing, cluster unreachable)
         bar.close()
         print(f"sweep: {exc}", file=stream)
@@ -144,14 +166,34 @@ def run_sweep(sweep_file: Path, out: Path, workers: float | None = None, backend
     return exit_codes.of_batch([r.exit_code for r in table], interrupted, expectations_fail=False)
 
 
-def _earlier_nodes(out: Path) -> dict[str, str]:
-    """Where each run of an earlier sweep in `out` ran, from its results.csv."""
+def _earlier_rows(out: Path) -> dict[str, tuple[str, float | None]]:
+    """(where it ran, wall_s) of each run of an earlier sweep in `out`, from its results.csv."""
     import csv
     try:
         with open(out / "results.csv", newline="") as f:
-            return {row["run_id"]: row.get("node", "") for row in csv.DictReader(f)}
+            return {row["run_id"]: (row.get("node") or "", _seconds(row.get("wall_s"))) for row in csv.DictReader(f)}
     except (OSError, KeyError, csv.Error):
         return {}
+
+
+def _seconds(cell: str | None) -> float | None:
+    try:
+        return float(cell) if cell else None
+    except ValueError:
+        return None
+
+
+def _label_interrupted(out: Path, spec: SweepSpec, todo: list[PlannedRun], rows: dict[str, RunRow],
+                       earlier: dict[str, tuple[str, float | None]]) -> None:
+    """Rows still `not_run` whose folder says the run was interrupted (a backend that could not
+    report it: a cancelled Ray task) become `interrupted`, with what that folder measured."""
+    for r in todo:
+        if rows[r.run_id].status != "not_run":
+            continue
+        metrics = interrupted_run(out, r)
+        if metrics is not None:
+            node, wall_s = earlier.get(r.run_id, ("", None))
+            rows[r.run_id] = _row(spec, r, metrics, wall_s, exit_codes.of_run(metrics), node)
 
 
 def _row(spec: SweepSpec, r: PlannedRun, metrics: dict, wall_s: float | None, exit_code: int | None, node: str) -> RunRow:

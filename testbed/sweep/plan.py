@@ -18,8 +18,8 @@ import numpy as np
 from ..batch import run_cost
 from ..expectations.catalogue import metric_problem
 from ..scenario import ScenarioError, load_scenario
-from ..scenario.loader import dump_scenario
-from .spec import SweepError, SweepSpec, scenario_files
+from ..scenario.loader import Override, dump_scenario
+from .spec import SweepError, SweepSpec, read_sweep, scenario_files
 
 
 @dataclass(frozen=True)
@@ -98,9 +98,39 @@ def plan(spec: SweepSpec, sweep_file: Path, extra: list[str] = ()) -> list[Plann
     """Every run of the sweep, validated; SweepError lists every run that is not a valid
     scenario, with its parameters and the scenario's problems. `extra`: `--set` texts applied
     to every run after the sweep's own `set` (a shorter duration for a quick look)."""
+    runs, problems = _plan(spec, sweep_file, extra)
+    if problems:
+        raise problems_error(sweep_file, problems)
+    return runs
+
+
+def check_sweep(sweep_file: Path, extra: list[str] = ()) -> tuple[SweepSpec, list[PlannedRun]]:
+    """Read, validate and plan a sweep file, every problem of the file and of its runs in one
+    SweepError. The runs are planned despite the file's own problems when those leave the runs
+    as they are (an unknown key, `metrics`, `recording`: see `read_sweep`)."""
+    spec, found = read_sweep(sweep_file)
+    problems = [f"{loc}: {msg}" for loc, msg in found]
+    runs = []
+    if spec is not None:
+        runs, more = _plan(spec, sweep_file, extra)
+        problems += more
+    if problems:
+        raise problems_error(sweep_file, problems)
+    return spec, runs
+
+
+def problems_error(sweep_file: Path, problems: list[str]) -> SweepError:
+    shown = problems[:20] + ([f"... and {len(problems) - 20} more"] if len(problems) > 20 else [])
+    # A run's problem spans its scenario's lines: indented as a whole, it stays one item.
+    body = "\n".join("  " + p.replace("\n", "\n  ") for p in shown)
+    return SweepError(f"{sweep_file}: {len(problems)} problem(s), nothing was run\n{body}")
+
+
+def _plan(spec: SweepSpec, sweep_file: Path, extra: list[str]) -> tuple[list[PlannedRun], list[str]]:
     pts = points(spec, sweep_file)
     per_scenario = len(pts) // len(scenario_files(spec, sweep_file))
     fixed = [override(p, v) for p, v in spec.set.items()] + list(extra)
+    flags = set(extra)
     if not spec.recording:
         fixed.append(override("outputs.recording", False))
     runs, problems = [], []
@@ -111,21 +141,23 @@ def plan(spec: SweepSpec, sweep_file: Path, extra: list[str] = ()) -> list[Plann
             rid = run_id(spec, pt, seed, per_scenario)
             ovs = tuple(fixed + varied + [override("seed", seed)])
             try:
-                scn = load_scenario(pt.scenario, list(ovs))
+                # A value the command line gave every run is blamed on its flag, not on the sweep.
+                scn = load_scenario(pt.scenario, [Override(o, f"--set {o!r}") if o in flags else o for o in ovs])
             except ScenarioError as exc:
                 problems.append(f"run {rid} ({_describe(pt.params)}): {exc}")
-                continue
-            if seed == spec.seed_list()[0]:  # what metrics a run has depends on its point, not its seed
+                # What a run measures is known when the sections that decide it validated:
+                # its metrics are judged now, not after the run's own problem is mended.
+                scn = exc.partial
+            else:
+                text = dump_scenario(scn)
+                runs.append(PlannedRun(rid, pt, seed, ovs, text, hashlib.sha256(text.encode()).hexdigest(),
+                                       run_cost(scn)))
+            if scn is not None and seed == spec.seed_list()[0]:  # a run's metrics depend on its point, not its seed
                 for i, m in enumerate(spec.metrics or []):
                     if missing.get(i, "") is not None:
                         missing[i] = metric_problem(scn, m)
-            text = dump_scenario(scn)
-            runs.append(PlannedRun(rid, pt, seed, ovs, text, hashlib.sha256(text.encode()).hexdigest(), run_cost(scn)))
     problems += [f"metrics[{i}]: {why}" for i, why in sorted(missing.items()) if why is not None]
-    if problems:
-        shown = problems[:20] + ([f"... and {len(problems) - 20} more"] if len(problems) > 20 else [])
-        raise SweepError(f"{sweep_file}: {len(problems)} problem(s), nothing was run\n" + "\n".join(shown))
-    return runs
+    return runs, problems
 
 
 def _describe(params: dict[str, Any]) -> str:

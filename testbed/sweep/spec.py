@@ -111,6 +111,24 @@ class SweepSpec(_Frozen):
 
 def load_sweep(path: str | Path) -> SweepSpec:
     """Read and validate a sweep file; SweepError lists every problem by its path."""
+    spec, problems = read_sweep(path)
+    if problems:
+        lines = [f"  {loc}: {msg}" for loc, msg in problems]
+        raise SweepError(f"{path}: {len(lines)} problem(s)\n" + "\n".join(lines))
+    return spec
+
+
+#: Keys whose problems leave a sweep's runs as they are: with them left out, the runs can still
+#: be planned and checked, so one pass reports their problems too. (A bad `scenario`, `set`,
+#: `seeds`, grid, zip or draw would change which runs there are.)
+_ASIDE = frozenset({"metrics", "recording"})
+
+
+def read_sweep(path: str | Path) -> tuple[SweepSpec | None, list[tuple[str, str]]]:
+    """The sweep file's spec and its problems as (path, message). With problems, the spec is
+    the file validated without the keys that have them when all of those are keys that leave
+    the runs as they are (unknown keys, `metrics`, `recording`), else None. SweepError when
+    the file cannot be read as a mapping at all."""
     path = Path(path)
     try:
         data = yaml.safe_load(path.read_text())
@@ -121,10 +139,17 @@ def load_sweep(path: str | Path) -> SweepSpec:
     if not isinstance(data, dict):
         raise SweepError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
     try:
-        return SweepSpec.model_validate(data)
+        return SweepSpec.model_validate(data), []
     except ValidationError as exc:
-        lines = [f"  {format_loc(e['loc']) or '(top level)'}: {describe_error(e)}" for e in exc.errors()]
-        raise SweepError(f"{path}: {len(lines)} problem(s)\n" + "\n".join(lines)) from None
+        errors = exc.errors()
+    problems = [(format_loc(e["loc"]) or "(top level)", describe_error(e)) for e in errors]
+    keys = {e["loc"][0] if e["loc"] else None for e in errors}
+    if not all(k in _ASIDE or k is not None and k not in SweepSpec.model_fields for k in keys):
+        return None, problems
+    try:
+        return SweepSpec.model_validate({k: v for k, v in data.items() if k not in keys}), problems
+    except ValidationError:
+        return None, problems
 
 
 def scenario_files(spec: SweepSpec, sweep_file: Path) -> list[Path]:

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..expectations.evaluate import flatten_metrics
+from ..expectations.evaluate import flatten_metrics, measured_value
 
 # The statuses a run can end with; metrics are tabulated for the first two (a failed
 # expectation is still a measurement).
@@ -29,7 +29,7 @@ class RunRow:
     params: dict[str, Any]
     seed: int
     status: str                 # ok, ok_with_warnings, expectations_failed, run_failed, crashed, interrupted, not_run
-    wall_s: float | None
+    wall_s: float | None        # its `testbed run` process, start to exit [s]; None: never ran, or not known
     metrics: dict[str, Any]     # the chosen scalar metrics
     error: str = ""
     node: str = ""              # where it ran: "local", or the Ray node's address
@@ -48,7 +48,7 @@ def choose(metrics: dict, wanted: list[str] | None) -> dict[str, Any]:
     if wanted is None:
         return scalars(metrics)
     # A list named on its own is tabulated by its length, as an expectation compares it.
-    flat = {k: len(v) if isinstance(v, list) else v for k, v in flatten_metrics(metrics).items() if not isinstance(v, dict)}
+    flat = {k: measured_value(v) for k, v in flatten_metrics(metrics).items() if not isinstance(v, dict)}
     out = {}
     for pattern in wanted:
         if "*" not in pattern:
@@ -60,8 +60,9 @@ def choose(metrics: dict, wanted: list[str] | None) -> dict[str, Any]:
 
 
 def write_results_csv(path: Path, rows: list[RunRow], varied: list[str]) -> None:
-    """results.csv: run id, point, the varied parameters, seed, status, wall time, where it
-    ran, the metrics, the error (if any)."""
+    """results.csv: run id, point, the varied parameters, seed, status, wall_s (RunRow.wall_s:
+    the same quantity for a run kept by --resume as for one run now), where it ran, the metrics,
+    the error (if any)."""
     metric_cols = list(dict.fromkeys(k for r in rows for k in r.metrics))
     with open(path, "w", newline="") as f:
         w = csv.writer(f)

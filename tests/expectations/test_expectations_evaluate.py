@@ -57,6 +57,38 @@ def test_a_list_compares_by_its_length_and_an_event_list_says_when():
     assert one(ex("warnings", "==", 0)).passed
 
 
+@pytest.mark.parametrize("path", [
+    "robots.r0.contacts", "robots.r1.contacts", "contact_events", "warnings", "final_poses.r0", "final_poses.r0.1",
+    "robots.r0.peak_speed_mps", "interrupted", "error", "coverage.time_to_satisfactory_s",
+    "robots.r1.agent.halt_reason_at_end",
+])
+def test_a_path_means_one_value_in_expect_in_the_python_api_and_in_a_sweep_table(path):
+    # What `expect:` compares is what RunResult.metric returns and what a sweep tabulates: the
+    # same number for a list (its length), the stored value for anything else.
+    from pathlib import Path
+
+    from testbed.api import RunResult
+    from testbed.sweep.tables import choose
+    measured = one(ex(path, "!=", "not a value any run has")).measured
+    assert RunResult(Path("."), METRICS).metric(path) == measured
+    assert choose(METRICS, [path])[path] == measured
+
+
+def test_the_python_api_counts_a_list_as_expect_does_and_refuses_what_expect_cannot_name():
+    from pathlib import Path
+
+    from testbed.api import RunResult
+    result = RunResult(Path("."), METRICS)
+    assert result.metric("robots.r0.contacts") == 1 and result.metric("robots.r1.contacts") == 0
+    assert result.metrics["robots"]["r0"]["contacts"] == [{"t_s": 2.5}], "the stored list is still there as it is"
+    for path in ("robots.r0", "robots.r0.contacts.0.t_s"):
+        assert one(ex(path, "==", 0)).why.startswith("the run's metrics.json has no such value")
+        with pytest.raises(KeyError, match="not a value an expectation compares"):
+            result.metric(path)
+    with pytest.raises(KeyError, match=r"no 'peak_speed' in robots\.r0 \(did you mean peak_speed_mps\?\)"):
+        result.metric("robots.r0.peak_speed")
+
+
 def test_list_entries_by_index_and_the_time_of_a_closest_approach():
     assert one(ex("final_poses.r1.0", ">", 2.5)).passed
     assert not one(ex("final_poses.*.1", ">", 3.0)).passed

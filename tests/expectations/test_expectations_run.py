@@ -86,6 +86,13 @@ def test_testbed_test_runs_what_has_expectations_and_writes_junit(tmp_path):
     m = json.loads((out / "cases" / "fails" / "metrics.json").read_text())
     assert m["sim_time_s"] == pytest.approx(1.2)
     assert not (out / "cases" / "passes").exists()
+    # The report names only what is still there: the failing run's folder and log, and says that
+    # the passing one's were removed instead of naming them.
+    failing_out, passing_out = by_name["fails"].find("system-out").text, by_name["passes"].find("system-out").text
+    assert f"run folder: {out / 'cases' / 'fails'}\n" in failing_out and (out / "cases" / "fails.log").exists()
+    assert f"log: {out / 'cases' / 'fails.log'}" in failing_out
+    assert "run folder and log not kept" in passing_out and "--keep-passing" in passing_out
+    assert str(out / "cases" / "passes") not in passing_out and not (out / "cases" / "passes.log").exists()
     # -k selects by name.
     proc = subprocess.run([sys.executable, "-m", "testbed", "test", str(cases), "--out", str(out), "-k", "pass"],
                           capture_output=True, text=True, timeout=600)

@@ -56,6 +56,7 @@ def test_interrupt_resume_change_resume_loses_no_finished_run(tmp_path):
     assert 1 <= len(done) < 4, before
     assert {r["status"] for i, r in before.items() if i not in done} <= {"not_run", "interrupted"}
     stamps = _mtimes(out, done)
+    walls = {i: before[i]["wall_s"] for i in done}
 
     again = _sweep(f, "--out", out)
     _, err = again.communicate(timeout=120)
@@ -70,11 +71,16 @@ def test_interrupt_resume_change_resume_loses_no_finished_run(tmp_path):
     rows = _rows(out)
     assert [r["run_id"] for r in rows] == ["p000-s1", "p000-s2", "p001-s1", "p001-s2"]
     assert all(r["status"] == "ok" for r in rows)
+    # wall_s means one thing in every row: the run's process as its sweep timed it, so a run kept
+    # by --resume keeps the value its own sweep wrote (not metrics.json's wall_time_s).
+    assert {r["run_id"]: r["wall_s"] for r in rows if r["run_id"] in walls} == walls
 
     # The table is the run folders' metrics, and the summary their spread.
     for r in rows:
         m = json.loads((out / "runs" / r["run_id"] / "metrics.json").read_text())
         assert float(r["robots.r0.distance_travelled_m"]) == m["robots"]["r0"]["distance_travelled_m"]
+        # The process: its start-up (imports, the world's set-up) besides the loop that wall_time_s times.
+        assert float(r["wall_s"]) > m["wall_time_s"] + 0.05, (r["wall_s"], m["wall_time_s"])
         assert (out / "scenarios" / f"{r['run_id']}.yaml").exists() and not (out / "runs" / r["run_id"] / "recording.rrd").exists()
     summary = json.loads((out / "summary.json").read_text())
     slow, fast = (p["metrics"]["robots.r0.distance_travelled_m"] for p in summary["points"])
@@ -98,6 +104,75 @@ def test_interrupt_resume_change_resume_loses_no_finished_run(tmp_path):
     now = _mtimes(out, stamps)
     assert [i for i in stamps if now[i] != stamps[i]] == ["p001-s1", "p001-s2"]
     assert "2 already complete" in err
+    kept = {r["run_id"]: r["wall_s"] for r in rows if r["run_id"] in ("p000-s1", "p000-s2")}
+    assert {r["run_id"]: r["wall_s"] for r in _rows(out) if r["run_id"] in kept} == kept, "resumed twice, still the same"
+
+
+# `testbed sweep` whose runs are real `testbed run`s that leave a mark once their tick loop is under
+# way, so a test can interrupt a run mid-flight on that event rather than after a guessed time.
+_SWEEP_WITH_MARKS = """
+import sys
+import testbed.sweep.backends as backends
+from testbed.cli import main
+child, marks = sys.argv[1], sys.argv[2]
+plain = backends.testbed_run_argv
+backends.testbed_run_argv = lambda scenario, out, extra: [sys.executable, child, marks, *plain(scenario, out, extra)[3:]]
+sys.exit(main(sys.argv[3:]))
+"""
+_RUN_WITH_MARK = """
+import sys
+from pathlib import Path
+import testbed.runner as runner
+from testbed.cli import main
+marks = Path(sys.argv.pop(1))
+mark = marks / Path(sys.argv[sys.argv.index("--out") + 1]).name
+plain = runner.run_ticks
+
+class Marking:
+    def __init__(self, clock):
+        self.clock = clock
+    def __getattr__(self, name):
+        return getattr(self.clock, name)
+    def end(self, k):
+        self.clock.end(k)
+        if k == 10:
+            mark.touch()
+
+runner.run_ticks = lambda sim, n, clock, participants, bar=None: plain(sim, n, Marking(clock), participants, bar)
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def test_a_run_under_way_when_the_sweep_is_interrupted_is_labelled_interrupted_and_resume_reruns_it(tmp_path):
+    f = tmp_path / "s.yaml"
+    f.write_text(yaml.safe_dump({"scenario": str(CALIBRATION), "set": {"duration_s": 30.0, "expect": []},
+                                 "seeds": [1, 2], "recording": False, "metrics": METRICS}))
+    out, marks = tmp_path / "out", tmp_path / "marks"
+    marks.mkdir()
+    (tmp_path / "sweep.py").write_text(_SWEEP_WITH_MARKS)
+    (tmp_path / "run.py").write_text(_RUN_WITH_MARK)
+    proc = subprocess.Popen([sys.executable, str(tmp_path / "sweep.py"), str(tmp_path / "run.py"), str(marks), "sweep",
+                             str(f), "--out", str(out), "--workers", "1", "--no-progress"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+    wait_for(lambda: (marks / "s1").exists() or proc.poll() is not None, 180, "the first run's tenth tick")
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    m = json.loads((out / "runs" / "s1" / "metrics.json").read_text())
+    assert m["interrupted"] is True and 0.1 <= m["sim_time_s"] < 30.0, m
+    rows = {r["run_id"]: r for r in _rows(out)}
+    assert rows["s1"]["status"] == "interrupted", rows["s1"]
+    assert "exit 130" in rows["s1"]["error"] and float(rows["s1"]["wall_s"]) > m["wall_time_s"]
+    assert rows["s2"]["status"] == "not_run" and rows["s2"]["wall_s"] == "" and not (out / "runs" / "s2").exists()
+    assert "1 interrupted, 1 not_run" in err
+
+    resumed = _sweep(f, "--out", out, "--resume")
+    _, err = resumed.communicate(timeout=600)
+    assert resumed.returncode == 0, err
+    assert "0 already complete" in err, "the interrupted run was kept as if it had finished"
+    m = json.loads((out / "runs" / "s1" / "metrics.json").read_text())
+    assert m["interrupted"] is False and abs(m["sim_time_s"] - 30.0) < 1e-6
+    assert [r["status"] for r in _rows(out)] == ["ok", "ok"]
 
 
 def test_a_failing_run_is_recorded_and_the_sweep_goes_on(tmp_path):
@@ -142,3 +217,46 @@ def test_resume_reads_a_finished_run_under_todays_schema(tmp_path):
     assert finished(tmp_path, run) is not None, "a key added since, at its default, made a finished run stale"
     resolved.write_text(text.replace("duration_s: 0.3", "duration_s: 0.4"))
     assert finished(tmp_path, run) is None, "a run of another scenario was taken as finished"
+
+
+def test_a_folder_that_says_interrupted_labels_its_run_when_the_backend_could_not(tmp_path, monkeypatch):
+    # A backend that is stopped before it reports a run (a cancelled Ray task) leaves that run's
+    # folder as the only witness: a run of this scenario, interrupted part way.
+    import io
+
+    import testbed.runner as runner
+    import testbed.sweep.command as command
+    from testbed.scenario import load_scenario
+    from testbed.sweep.plan import plan
+    from testbed.sweep.spec import load_sweep
+
+    f = tmp_path / "s.yaml"
+    f.write_text(yaml.safe_dump({"scenario": str(CALIBRATION), "set": {"duration_s": 0.4, "expect": []}, "seeds": [1],
+                                 "recording": False, "metrics": METRICS}))
+    (run,) = plan(load_sweep(f), f)
+    out = tmp_path / "out"
+    plain = runner.run_ticks
+
+    def stopped_half_way(sim, n_ticks, clock, participants, bar=None):
+        plain(sim, n_ticks // 2, clock, participants, bar)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(runner, "run_ticks", stopped_half_way)
+    runner.run_scenario(load_scenario(CALIBRATION, list(run.overrides)), out / "runs" / run.run_id, progress=False)
+    monkeypatch.setattr(runner, "run_ticks", plain)
+    assert command.finished(out, run) is None
+    assert command.interrupted_run(out, run)["sim_time_s"] < 0.4
+
+    def interrupted_before_reporting(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    (out / "plan.json").write_text("{}")
+    monkeypatch.setattr(command, "run_local", interrupted_before_reporting)
+    assert command.run_sweep(f, out, resume=True, progress=False, stream=io.StringIO()) == 130
+    [row] = _rows(out)
+    assert row["status"] == "interrupted" and float(row["robots.r0.distance_travelled_m"]) > 0, row
+
+    # The folder of another scenario says nothing about this run.
+    resolved = out / "runs" / run.run_id / "scenario.resolved.yaml"
+    resolved.write_text(resolved.read_text().replace("duration_s: 0.4", "duration_s: 0.5"))
+    assert command.interrupted_run(out, run) is None

@@ -121,3 +121,35 @@ def test_the_readme_sweep_example_plans(tmp_path):
     assert spec.seed_list() == [1, 2, 3]
     runs = plan(spec.model_copy(update={"seeds": [1]}), f)  # every point is valid; its seeds change nothing of that
     assert len(runs) == 4 * 2 * 8
+
+
+def test_an_unknown_metric_is_named_when_every_run_is_invalid_too(tmp_path):
+    # No run validates, but what decides a run's metrics does: the metric is judged all the same.
+    f = _write(tmp_path, {"scenario": str(CALIBRATION), "set": {"physics.hz": -5},
+                          "metrics": ["robots.r0.distance_travelld_m"]})
+    with pytest.raises(SweepError) as e:
+        plan(load_sweep(f), f)
+    text = str(e.value)
+    assert text.startswith(f"{f}: 2 problem(s), nothing was run\n"), text
+    assert "\n  run s1 (the base scenario): " in text and "physics.hz" in text
+    assert "\n  metrics[0]: no run of this scenario has the metric 'robots.r0.distance_travelld_m'" in text
+
+
+def test_check_sweep_reports_the_file_and_its_runs_problems_in_one_pass(tmp_path):
+    from testbed.sweep.plan import check_sweep
+    f = _write(tmp_path, {"scenario": str(CALIBRATION), "recordings": False, "set": {"physics.hz": -5},
+                          "metrics": ["robots.r0.distance_travelld_m"]})
+    with pytest.raises(SweepError) as e:
+        check_sweep(f)
+    lines = str(e.value).splitlines()
+    assert lines[0] == f"{f}: 3 problem(s), nothing was run"
+    assert lines[1] == "  recordings: unknown key"
+    assert any(ln.startswith("  run s1 (the base scenario): ") for ln in lines)
+    assert any(ln.startswith("  metrics[0]: ") for ln in lines)
+    # A problem that changes which runs there are stops there: the runs are not guessed at.
+    g = _write(tmp_path, {"scenario": str(CALIBRATION), "seeds": [1, 1], "metrics": ["nope"]}, "g.yaml")
+    with pytest.raises(SweepError) as e:
+        check_sweep(g)
+    assert str(e.value).splitlines() == [f"{g}: 1 problem(s), nothing was run", "  (top level): seeds: repeated ([1, 1])"]
+    spec, runs = check_sweep(ROOT / "sweeps" / "mocap_latency.yaml", ["duration_s=2"])
+    assert len(runs) == 12 and all(yaml.safe_load(r.scenario_text)["duration_s"] == 2 for r in runs)
