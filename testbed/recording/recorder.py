@@ -1,8 +1,10 @@
 """Write a run to a Rerun .rrd file, headless, in batches.
 
 Each Rerun call costs far more than appending to a numpy buffer, so ticks are buffered and
-sent as columns (`send_columns`) once per `outputs.flush_every_s` of sim time. The file sink
-writes as it goes: an interrupted run keeps everything up to its last flush.
+sent as columns (`send_columns`) once per `outputs.flush_every_s` of sim time, and each flush
+waits until its batch is in the file: a run killed outright keeps everything up to its last
+flush. Its file lacks the footer that `close` writes; `testbed recover DIR` (recording.recover)
+rewrites it into one that every Rerun tool reads.
 
 The blueprint (the layout the viewer opens) has tabs: the run's figures first ("Coverage", the
 thesis's five; "Tracking", the paper's; or "Arena"), then "Robots" (speed, yaw rate, wheels,
@@ -78,6 +80,8 @@ from pathlib import Path
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
+
+from .recover import hold_while_writing
 
 TIMELINE = "sim_time"
 PATH_MAX_POINTS = 5000
@@ -175,6 +179,7 @@ class Recorder:
             self.rec.save(str(path))
         else:
             self.rec.set_sinks(*live_sinks(path, viewer))
+        self._writing = hold_while_writing(path)
         self.every = max(1, round(scn.physics.control_hz / scn.outputs.record_hz))
         self.flush_ticks = max(1, round(scn.outputs.flush_every_s * scn.physics.control_hz))
         self.seg_rows = max(1, round(TRAIL_SEGMENT_S * scn.physics.control_hz / self.every))
@@ -693,12 +698,19 @@ class Recorder:
                             columns=rr.Scalars.columns(scalars=np.array([c[3][k] for c in cov])))
 
     def flush(self) -> None:
-        """Send everything buffered as one column batch per entity."""
+        """Send everything buffered as one column batch per entity, and have it written."""
         self._pending = 0
         self._flush_telemetry()
         self._flush_maps()
         if self.coverage is not None:
             self._flush_coverage()
+        self._flush_ticks()
+        # The SDK batches and writes on threads of its own: until they are done, a kill would
+        # lose this batch too. A live viewer must not pace the run, so with one the write is
+        # started, not awaited.
+        self.rec.flush(timeout_sec=0.0) if self.viewer else self.rec.flush()
+
+    def _flush_ticks(self) -> None:
         if not self._buf:
             return
         rec = self.rec
@@ -765,3 +777,5 @@ class Recorder:
         # A live viewer that went away must not hold the run's end: its share is bounded.
         self.rec.flush(timeout_sec=VIEWER_FLUSH_S) if self.viewer else self.rec.flush()
         self.rec.disconnect()
+        if self._writing is not None:
+            self._writing.close()
