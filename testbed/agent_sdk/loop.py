@@ -40,7 +40,8 @@ def run(run_dir: str | Path, robot: int | str, controller: Controller | type[Con
         the outside program runs with, as for a spawned agent).
     estimator: an Estimator subclass (no parameters) or instance; None: ``thesis_kalman``, tuned
         by the robot's agent block (``settle_s``, ``kalman``, ``mocap_gate``, ...).
-    seed: the plug-ins' Generator (``Setup.rng``); None: from the scenario's seed and the index.
+    seed: the plug-ins' Generator (``Setup.rng``); None: the stream the run's own agent of that
+        robot would give them (the scenario's seed and the robot's index).
     scenario: the run's scenario file; None: ``run_dir/scenario.resolved.yaml``.
     timeout_s: how long to wait for endpoints.json and then for START (TimeoutError after).
     """

@@ -14,6 +14,7 @@ import numpy as np
 
 from ..plugin import API_VERSION, Estimator, PluginError, Setup
 from ..plugin.loading import construct, validate_params
+from ..scenario.seeds import agent_rng
 
 
 def robot_index(scn, robot: int | str) -> int:
@@ -37,9 +38,10 @@ def robot_index(scn, robot: int | str) -> int:
 
 
 def default_rng(scn, index: int) -> np.random.Generator:
-    """The Generator a robot's plug-ins get when the caller names no seed: from the scenario's
-    seed and the robot's index, so each robot has its own stream and a rerun the same one."""
-    return np.random.default_rng([int(scn.seed), index])
+    """The Generator a robot's plug-ins get when the caller names no seed: the stream the run's
+    own agent of that robot would give them (testbed.scenario.seeds), so a class hosted here
+    draws what it draws when the run spawns its agent."""
+    return agent_rng(scn, index)
 
 
 def build(kind: type, plugin: object, setup: Setup, params: Mapping | None) -> object:

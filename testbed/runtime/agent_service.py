@@ -23,6 +23,7 @@ from ..protocol.errors import ProtocolError
 from ..protocol.codec import (BeaconsMsg, CommandMsg, FaultMsg, GoalMsg, HaltReason, HelloMsg, MeasurementMsg, Role,
                               SensorMsg, ShutdownMsg, StartMsg, StateMsg)
 from ..scenario.plugins import setup_for
+from ..scenario.seeds import agent_rng
 from .agent_core import AgentCore, SlamAgentCore
 from .config import controller_params, mocap_transform, seeds, share_targets
 
@@ -47,7 +48,7 @@ class AgentService:
         self.recorder = next(e for e in eps if e.role == Role.RECORDER).address
         self.agents = {e.robot_id: e.address for e in eps if e.role == Role.AGENT}
         self.peers = [self.agents[j] for j in share_targets(scn, index) if j in self.agents]
-        rng = np.random.default_rng(seeds(scn)[f"agent{index}"])
+        rng = agent_rng(scn, index)
         fc = None
         if scn.tracking.enabled and index == scn.fusion_index:
             from .tracking_link import fusion_centre

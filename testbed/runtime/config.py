@@ -7,6 +7,7 @@ import os
 import numpy as np
 
 from ..mocap.frames import MocapTransform
+from ..scenario.seeds import seed_streams
 
 # The thesis's Q and R share one correlation pattern: 0.1 between each position axis and yaw.
 _CORRELATION = np.array([[1.0, 0.0, 0.1], [0.0, 1.0, 0.1], [0.1, 0.1, 1.0]])
@@ -94,12 +95,8 @@ def handshake_wait_s(scn) -> float:
 
 
 def seeds(scn) -> dict[str, np.random.SeedSequence]:
-    """Independent seed streams per process, all derived from the scenario seed."""
-    root = np.random.SeedSequence(scn.seed)
-    # Appending a stream keeps the earlier ones: spawn's children depend only on their index.
-    sim, mocap, *agents, tracking, slam = root.spawn(4 + len(scn.robots))
-    return {"sim": sim, "mocap": mocap, **{f"agent{i}": s for i, s in enumerate(agents)}, "tracking": tracking,
-            "slam": slam}
+    """Independent seed streams per process, all derived from the scenario seed (scenario.seeds)."""
+    return seed_streams(scn)
 
 
 def coverage_grid(scn):

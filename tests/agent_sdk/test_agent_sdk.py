@@ -607,3 +607,13 @@ def test_the_example_script_started_by_the_run_drives_its_robot(tmp_path, spawn)
     m = json.loads((out / "metrics.json").read_text())
     assert m["robots"]["r0"]["agent"]["commands_received"] > 0
     assert math.dist(m["final_poses"]["r0"][:2], goal) < math.dist((1.0, 1.0), goal) - 0.3
+
+
+def test_the_default_generator_is_the_one_the_runs_own_agent_gives_its_plugins():
+    # The same class draws the same numbers hosted here as in a spawned agent of that robot.
+    from testbed.agent_sdk.plugins import default_rng
+    from testbed.runtime.config import seeds
+    from testbed.scenario import load_scenario
+    scn = load_scenario(ROOT / "scenarios" / "drive_demo.yaml")
+    for i in range(len(scn.robots)):
+        assert default_rng(scn, i).random(4).tolist() == np.random.default_rng(seeds(scn)[f"agent{i}"]).random(4).tolist()
