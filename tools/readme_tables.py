@@ -236,6 +236,48 @@ def _closing_short(work: Path) -> str:
     return _closing_md(work)
 
 
+def _tracking_mc_md(out: Path) -> str:
+    """The §VI Monte-Carlo results: per method, each setup's final and time-averaged tr(P_pp)
+    and time-averaged RMS error, from reproduce_tracking.py's tracking_mc.json."""
+    mc = json.loads((out / "tracking_mc.json").read_text())
+    setups = [("a", mc["a_two_sensors"]), ("b", mc["b_three_sensors"])]
+    runs = setups[0][1]["runs"]
+    head = "| method | " + " | ".join(f"({k}) final tr(P) | ({k}) mean tr(P) | ({k}) mean RMS error" for k, _ in setups) + " |"
+    lines = [head, "| --- |" + " --- |" * (3 * len(setups))]
+    for m in setups[0][1]["methods"]:
+        cells = []
+        for _, block in setups:
+            r = block["methods"][m]
+            cells += [f"{r['final_mean_trace_m2']:.3f} m²", f"{r['time_averaged_trace_m2']:.3f} m²",
+                      f"{r['time_averaged_rms_error_m']:.3f} m"]
+        lines.append(f"| {m.upper()} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + f"\n\nMeans over {runs} seeded runs per method and setup (the same runs for every method).\n"
+
+
+def _tracking_mc_short(work: Path) -> str:
+    subprocess.run([sys.executable, "tools/reproduce_tracking.py", "--out", str(work), "--runs", "2", "--skip-closing",
+                    "--skip-timing"], check=True, cwd=ROOT, capture_output=True, text=True)
+    return _tracking_mc_md(work)
+
+
+def _table_i_md(out: Path) -> str:
+    """Table I: CPU ms per planning step and per filter update against M, the paper's planning
+    times beside ours, from reproduce_tracking.py's tracking_timing.json."""
+    t = json.loads((out / "tracking_timing.json").read_text())
+    ms = lambda v: "" if v is None else f"{v * 1e3:.3g}" if v < 1.0 else f"{v * 1e3:.0f}"  # noqa: E731
+    lines = ["| M | GSR | GSR, paper | filter update | GDC | GDC, paper | RM | RM, paper | GBES | GBES, paper |",
+             "| --- |" + " --- |" * 9]
+    for m, row in t["rows"].items():
+        ref = t["paper_table_i"].get(m, {})
+        ours = lambda k: ms(row[k]["median_s"]) if row[k] else ""  # noqa: E731
+        lines.append(f"| {m} | {ours('gsr')} | {ms(ref.get('gsr'))} | {ms(row['update']['median_s'])} | {ours('gdc')} | "
+                     f"{ms(ref.get('gdc'))} | {ours('rm')} | {ms(ref.get('rm'))} | {ours('gbes')} | {ms(ref.get('gbes'))} |")
+    load = t["load_average_1min"]
+    return ("\n".join(lines) + f"\n\nMilliseconds of CPU time per call, the median over {t['repeats']} interleaved repeats of "
+            f"{t['steps_per_size']} steps; the paper's in MATLAB on its 2011 PC. Measured on {t['machine']}, the load "
+            f"average over the last minute {load[0]} at the start and {load[-1]} at the end.\n")
+
+
 def _x(v: float | None) -> str:
     return "" if v is None else f"{v:.2f}x"
 
@@ -328,6 +370,11 @@ TABLES = {t.name: t for t in (
           None, _performance_md),
     Table("tracking_closing", ("python tools/reproduce_tracking.py --out runs/tracking_paper --skip-mc --skip-timing",),
           _closing_short, _closing_md),
+    Table("tracking_mc", ("python tools/reproduce_tracking.py --out runs/tracking_paper --skip-closing --skip-timing",),
+          _tracking_mc_short, _tracking_mc_md),
+    # Timings: no short version.
+    Table("tracking_table_i", ("python tools/reproduce_tracking.py --out runs/tracking_paper --skip-mc --skip-closing",),
+          None, _table_i_md),
 )}
 
 _BLOCK = re.compile(r"<!-- table: (?P<name>[\w-]+) -->\n(?P<body>.*?)<!-- /table -->", re.S)

@@ -70,6 +70,28 @@ def scalar_series(path: str | Path, entity: str) -> tuple[np.ndarray, np.ndarray
     return t[order], v[order]
 
 
+def component_rows(path: str | Path, entity: str, component: str) -> tuple[np.ndarray, list[list]]:
+    """(sim time [s], values) of one component of an entity on the timeline, sorted by time, such
+    as ('/world/estimates/r1/ellipse', 'Ellipsoids3D:half_sizes'): a row's value is its list of
+    instances, empty where the row logged none (the viewer then draws nothing of it)."""
+    ts, vs = [], []
+    for chunk in _chunks(path):
+        if chunk.entity_path != entity:
+            continue
+        batch = chunk.to_record_batch()
+        names = batch.schema.names
+        if TIMELINE not in names or component not in names:
+            continue
+        t = batch.column(names.index(TIMELINE)).to_numpy(zero_copy_only=False)
+        ts.append(t.astype("timedelta64[ns]").astype(np.int64) / 1e9)
+        vs += [v or [] for v in batch.column(names.index(component)).to_pylist()]
+    if not ts:
+        raise KeyError(f"{entity}: no {component} on the timeline in {path}")
+    t = np.concatenate(ts)
+    order = np.argsort(t, kind="stable")
+    return t[order], [vs[k] for k in order]
+
+
 def heatmaps(path: str | Path, entity: str) -> tuple[np.ndarray, list[np.ndarray]]:
     """(sim time [s], maps) of a heat-map entity such as '/coverage/global': each map a uint8
     (rows, cols) array with row 0 at y = 0, as the recorder was given it, sorted by time.

@@ -9,7 +9,8 @@ rewrites it into one that every Rerun tool reads.
 The blueprint (the layout the viewer opens) has tabs: the run's figures first ("Coverage", the
 thesis's five; "Tracking", the paper's; or "Arena"), then "Robots" (speed, yaw rate, wheels,
 torques, commands, estimation error) and, with coverage, "Maps" (global and own maps). The arena
-is seen from straight above; every plot spans the whole run (0 to duration_s); the time panel
+is seen from straight above; every plot spans the whole run (0 to duration_s, and a margin for
+the last tick's label); the time panel
 opens "following", i.e. at the end of the run. The viewer has no log axis, no colour-bar widget
 and no orthographic camera (Rerun 0.41): log10 series, a colour scale drawn as a grid map with
 labels, and a perspective eye fitted to the arena stand in for them.
@@ -17,22 +18,29 @@ labels, and a perspective eye fitted to the arena stand in for them.
 What stays on screen is budgeted: the arena view shows every entity at the time cursor only
 (latest-at: one pose, one estimate, one 3-sigma ellipse), except the paths, which are drawn
 with their history from segments of `TRAIL_SEGMENT_S` (about a thousand rows per robot for a
-500 s run, not one point per tick). One colour per robot (`robot_color`) is used everywhere.
+500 s run, not one point per tick). One colour per robot (`robot_color`) is used everywhere,
+and the same colours in summary.png: both take them from `palette`. A 3-sigma ellipse wider than
+`ELLIPSE_MAX_ARENA_FRACTION` of the arena's shorter side is not drawn; the robot's name (or a
+note at the estimate) gives its size instead.
 
 Entity layout (timeline `sim_time`, seconds):
   world/arena                      arena outline (static); world/axes its metre ticks (static)
   world/obstacles                  cylinders (static)
   world/robots/<id>                Transform3D: true pose; children body (footprint box) and heading
+  world/labels/<id>                the robot's name, below it (a label on the body took its colour)
   world/trajectories/<id>          LineStrips3D: the path, one segment per TRAIL_SEGMENT_S (each
                                    starts where the previous one ended; the view shows all past ones)
   world/trajectories/<id>/path     LineStrips3D of the whole path, logged at the end (not in views)
-  world/markers/{start,end}        trajectory start (circle, static) and end (cross, at the end)
+  world/markers/{start,end}        trajectory start (circle, static) and end (cross on a dark
+                                   outline, wider than a robot, at the end)
   plots/speed/<id>                 forward speed [m/s]
   plots/yaw_rate/<id>              yaw rate [rad/s]
   plots/wheel_speed/<id>/{left,right}   side wheel speed [rad/s]
   plots/torque/<id>/{left,right}        side motor torque [N m]
 With agents (the full stack), from their TELEMETRY:
   world/estimates/<id>             Kalman estimate (point) and its 3-sigma covariance ellipse
+                                   (/ellipse: an empty row where it is beyond the arena's scale)
+  world/notes/ellipses             what the rings are: the thesis filter's own covariance (static)
   world/mocap/<id>                 the pose the mocap reported and the agent accepted
   plots/command/<id>/{v,omega}     the command the agent sent [m/s, rad/s]
   plots/est_error/<id>             |estimate - truth| [m]
@@ -49,8 +57,9 @@ With coverage enabled:
   plots/obstacle_distances/<a>-<o> robot-obstacle distance, with level_{r,R}
 With tracking enabled, from the fusion centre's TRACK and GOAL datagrams (once per period):
   world/tracking/estimate          target estimate, with /ellipse its 3-sigma position ellipse
+                                   (and /ellipse/note its size where it is not drawn)
   world/tracking/estimate_trail    the estimates so far, joined (one segment per estimate)
-  world/tracking/goals/<id>        each sensor's planned next sensing location
+  world/tracking/goals/<id>        each sensor's planned next sensing location (a ring, above the bodies)
   plots/tracking/error             |estimate - true target position| [m]
   plots/tracking/trace             tr(P_pp) of the estimate [m^2], with /planned the plan's prediction
   plots/tracking/trace_log10       their decimal logarithms (the viewer has no log axis)
@@ -59,9 +68,9 @@ With tracking enabled, from the fusion centre's TRACK and GOAL datagrams (once p
   plots/tracking/distance/<id>     true sensor-target distance [m]; /rho (or /rho_<id>) the minimum
 With slam enabled, from the SLAM robot's SLAM_ESTIMATE datagrams (once per mission step):
   world/slam/beacons               the true beacons: posts (static), labelled
-  world/slam/estimate/beacons      the estimated beacons, with /ellipses their 3-sigma ellipses
+  world/slam/estimate/beacons      the estimated beacons, with /ellipses their 3-sigma ellipses (/note: sizes not drawn)
   world/slam/estimate_trail        the estimated robot path (one segment per step)
-  world/slam/dead_reckoning_trail  the same odometry's dead-reckoning path
+  world/slam/dead_reckoning_trail  the same odometry's dead-reckoning path, dashed (`dashed`)
   world/slam/plan                  the planned horizon: the path the plan's turn rates lead to
   plots/slam/trace_per_state       tr(P)/M, with /planned the plan's prediction at its horizon's end
   plots/slam/trace_log10           their decimal logarithms
@@ -81,24 +90,37 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from . import palette
 from .recover import hold_while_writing
 
 TIMELINE = "sim_time"
 PATH_MAX_POINTS = 5000
 TRAIL_SEGMENT_S = 0.5      # sim time per path segment in the arena view
 REF_MARKS = 25             # markers along a reference line over the run
-_PALETTE = np.array([[31, 119, 180], [255, 127, 14], [44, 160, 44], [214, 39, 40], [148, 103, 189],
-                     [140, 86, 75], [227, 119, 194], [127, 127, 127], [188, 189, 34], [23, 190, 207]], dtype=np.uint8)
-_PAIR_PALETTE = np.array([[255, 215, 0], [0, 206, 209], [255, 105, 180], [173, 255, 47], [160, 82, 45],
-                          [135, 206, 250], [255, 160, 122], [186, 85, 211], [154, 205, 50], [70, 130, 180]], dtype=np.uint8)
-ESTIMATE_COLOR = [255, 0, 255]          # the tracking estimate: its point, ellipse, error, trace
-PLANNED_COLOR = [255, 200, 0]           # the planner's predicted trace
-OBSTACLE_COLOR = [150, 150, 150]
-BEACON_COLOR = [255, 215, 0]            # SLAM beacons (the posts)
+# Plots run this much past the end of the run, so that the label of the last time tick is whole.
+TIME_AXIS_MARGIN = 0.05
+# A 3-sigma ellipse wider than this share of the arena's shorter side says nothing a glance can
+# read (r3 of thesis experiment 1, out of the camera's view, reaches 17 m): it is not drawn, and
+# the robot's name (or a note at the estimate) gives its size instead.
+ELLIPSE_MAX_ARENA_FRACTION = 0.5
+# A robot's name hangs below this point, this far below its centre (the viewer draws a label
+# under its point): off its body and off the estimate drawn on it.
+ROBOT_LABEL_OFFSET_M = 0.16
+DASH_M = (0.12, 0.08)        # SLAM's dead reckoning: drawn and left out along the path [m]
+NOTE_ROOM_M = 0.65           # above the arena, for the two lines of the note on the rings
+GOAL_RING_M = 0.06           # a tracking sensor's goal: a ring of this radius
+END_CROSS_M = 0.16           # half the arm of the end cross: wider than a robot, which ends on it
+_RING = np.linspace(0.0, 2.0 * np.pi, 25)
+ESTIMATE_COLOR = palette.ESTIMATE
+PLANNED_COLOR = palette.PLANNED
+OBSTACLE_COLOR = palette.OBSTACLE
+BEACON_COLOR = palette.BEACON
+DEAD_RECKONING_COLOR = palette.DEAD_RECKONING
+robot_color, shade, pair_color = palette.robot_color, palette.shade, palette.pair_color
 #                 name: (colour, width, marker, what it is)
-LEVELS = {"r": ([255, 255, 255], 2.0, "cross", "safety"),
-          "R": ([190, 190, 190], 1.5, "diamond", "detection"),
-          "R_hat": ([120, 120, 120], 1.5, "square", "proximity")}
+LEVELS = {"r": (palette.LEVELS["r"], 2.0, "cross", "safety"),
+          "R": (palette.LEVELS["R"], 1.5, "diamond", "detection"),
+          "R_hat": (palette.LEVELS["R_hat"], 1.5, "square", "proximity")}
 LEVEL_SYMBOL = {"r": "r", "R": "R", "R_hat": "R\u0302"}
 NEES_BAND = (0.0506, 7.378)             # chi-square, 2 dof: 2.5 % and 97.5 % points
 COLORMAP = "viridis"
@@ -115,21 +137,21 @@ def sigma3_ellipsoids(cov_xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return half, np.column_stack([np.zeros(k), np.zeros(k), np.sin(ang), np.cos(ang)])
 
 
-def robot_color(i: int) -> np.ndarray:
-    return _PALETTE[i % len(_PALETTE)]
-
-
-def shade(c, f: float) -> list[int]:
-    """A colour scaled towards black (f < 1) or towards white (f > 1)."""
-    c = np.asarray(c, dtype=float)
-    out = c * f if f <= 1 else c + (255 - c) * (f - 1)
-    return [int(v) for v in np.clip(np.rint(out), 0, 255)]
-
-
-def pair_color(k: int) -> list[int]:
-    """The line colour of the k-th robot pair: a palette of its own, apart from the robots'
-    (a pair belongs to two robots; mixing their colours gives look-alike browns)."""
-    return [int(v) for v in _PAIR_PALETTE[k % len(_PAIR_PALETTE)]]
+def dashed(a: np.ndarray, b: np.ndarray, phase_m: float, pattern=DASH_M) -> tuple[list[np.ndarray], float]:
+    """The dashes of the segment a-b (points (3,)) of a dashed line whose pattern (drawn, left
+    out) [m] stands at phase_m where a is: the dashes as 2-point strips, and the phase at b. A
+    path drawn segment by segment keeps its pattern across segments."""
+    on, off = pattern
+    period = on + off
+    length = float(np.linalg.norm(b[:2] - a[:2]))
+    out, s = [], 0.0
+    while s < length:
+        p = (phase_m + s) % period
+        step = min((on - p) if p < on else (period - p), length - s)
+        if p < on and step > 1e-9:
+            out.append(np.array([a + (b - a) * (s / length), a + (b - a) * ((s + step) / length)]))
+        s += max(step, 1e-9)
+    return out, (phase_m + length) % period
 
 
 def _topdown(x0: float, x1: float, y0: float, y1: float, aspect: float = 1.0) -> rrb.EyeControls3D:
@@ -196,17 +218,41 @@ class Recorder:
         self._ref_step = max(scn.duration_s / REF_MARKS, 1e-3)
         self._ref_next = 0.0
         self._refs: dict[str, float] = {}   # reference line entity -> value
+        self.ellipse_max_m = ELLIPSE_MAX_ARENA_FRACTION * min(scn.arena.size_m)
+        self._dash_phase = 0.0              # where the dead reckoning's dash pattern stands [m]
+        self._noted: dict[str, bool] = {}   # robot (or "tracking", "slam") -> its last row was a note, not an ellipse
         self._static(geometry)
         self.rec.send_blueprint(self.blueprint())
+
+    @staticmethod
+    def _label_xyz(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Where robots at (x, y) have their names: below them, above everything else."""
+        return np.column_stack([x, y - ROBOT_LABEL_OFFSET_M, np.full(len(x), 0.3)])
+
+    def _shown(self, half: np.ndarray) -> np.ndarray:
+        """Which 3-sigma ellipses (half sizes (K, 3)) are drawn: those within the arena's scale."""
+        return half[:, 0] <= self.ellipse_max_m
+
+    @staticmethod
+    def _note(half: np.ndarray, who: str = "") -> list[str]:
+        """The text that stands for ellipses not drawn (half sizes (K, 3)): short, since three
+        robots starting a metre apart all have one until the mocap's first fixes."""
+        return [f"{who} (3\u03c3 {a:.1f} m)" if who else f"3\u03c3 {a:.1f} m, not drawn" for a in half[:, 0]]
 
     # ------------------------------------------------------------------ layout
     def _has_agents(self) -> bool:
         return any(r.drive in ("agent", "external") for r in self.scn.robots)
 
+    def _notes_ellipses(self) -> bool:
+        """The arena view shows the robots' own 3-sigma rings (tracking and SLAM leave them out)."""
+        return self._has_agents() and not (self.scn.tracking.enabled or self.scn.slam.enabled)
+
     def _plot(self, origin: str, name: str, contents=None, y_range=None, legend="RightTop") -> rrb.TimeSeriesView:
-        """A time series over the whole run (0 to duration_s), legend in a corner away from the start."""
+        """A time series over the whole run (0 to duration_s, and a margin), legend in a corner
+        away from the start."""
+        end_s = float(self.scn.duration_s) * (1 + TIME_AXIS_MARGIN)
         axis_x = rrb.TimeAxis(view_range=rr.TimeRange(start=rrb.TimeRangeBoundary.absolute(seconds=0.0),
-                                                      end=rrb.TimeRangeBoundary.absolute(seconds=float(self.scn.duration_s))),
+                                                      end=rrb.TimeRangeBoundary.absolute(seconds=end_s)),
                               link="Independent")
         kw = {} if contents is None else {"contents": contents}
         return rrb.TimeSeriesView(origin=origin, name=name, axis_x=axis_x,
@@ -228,7 +274,9 @@ class Recorder:
             contents=["+ $origin/**", *[f"- /world/trajectories/{rid}/path" for rid in self.ids],
                       *[f"- {e}" for e in exclude]],
             overrides={e: trail for e in trails},
-            eye_controls=_topdown(-0.45, w + 0.75, -0.6, h + 0.45, aspect),
+            # Room above the arena for the note on the rings, where there is one.
+            eye_controls=_topdown(-0.45, w + 0.75, -0.6, h + 0.45 + (NOTE_ROOM_M if self._notes_ellipses() else 0.0),
+                                  aspect),
             line_grid=rrb.LineGrid3D(visible=True, spacing=1.0, color=[70, 70, 70, 255], stroke_width=1.0),
         )
 
@@ -282,27 +330,33 @@ class Recorder:
         elif self.scn.tracking.enabled:
             # The robots' own pose ellipses are left out: the ellipse here is the target's.
             main = rrb.Horizontal(
-                self._arena_view("Target (path), estimate (3-sigma), sensors and their goals",
-                                 exclude=[f"/world/estimates/{rid}/ellipse" for rid in self.ids]),
+                self._arena_view("Target (path), estimate (magenta, 3-sigma), sensors and their goals (rings)",
+                                 exclude=[f"/world/estimates/{rid}/ellipse/**" for rid in self.ids]),
+                # The NEES plot spans up to 8 (the band ends at 7.4) and is taller than the rest:
+                # the viewer labels its unit ticks only where they stand far enough apart.
                 rrb.Vertical(
                     self._plot("plots/tracking/error", "Tracking error [m]"),
                     self._plot("plots/tracking/trace_log10", "log10 tr(P_pp) [m^2]: estimate and plan"),
-                    self._plot("plots/tracking/nees", "NEES (2 dof): expected 2, 95 % band", y_range=[0.0, 10.0]),
+                    self._plot("plots/tracking/nees", "NEES (2 dof): expected 2, 95 % band", y_range=[0.0, 8.0]),
                     self._plot("plots/tracking/distance", "Sensor-target distance [m] and \u03c1"),
+                    row_shares=[1.0, 1.0, 1.5, 1.0],
                 ),
                 column_shares=[3, 2], name="Tracking",
             )
         elif self.scn.slam.enabled:
             # The robots' own 3-sigma pose ellipses are left out: the ellipses here are the beacons'.
             main = rrb.Horizontal(
-                self._arena_view("True path, SLAM estimate (dashed: dead reckoning), beacons (3-sigma), plan",
-                                 exclude=[f"/world/estimates/{rid}/ellipse" for rid in self.ids]),
+                self._arena_view("True path, SLAM estimate (magenta), dead reckoning (grey, dashed), beacons (3-sigma), plan",
+                                 exclude=[f"/world/estimates/{rid}/ellipse/**" for rid in self.ids]),
+                # The viewer labels a tick only where ticks stand far enough apart: the error
+                # plot, whose dead reckoning spans most of a metre, gets the height for them.
                 rrb.Vertical(
                     self._plot("plots/slam/trace_log10", "log10 tr(P)/M: estimate and plan"),
                     self._plot("plots/slam/error", "Robot position error [m]: SLAM and dead reckoning"),
                     self._plot("plots/slam/beacon_rms_error", "Beacon RMS error [m]"),
                     self._plot("plots/slam/nees_per_state", "NEES / M (expected 1)", y_range=[0.0, 4.0]),
                     self._plot("plots/slam/plan_time_ms", "Planning time per step [ms]"),
+                    row_shares=[1.0, 2.0, 1.0, 1.0, 1.0],
                 ),
                 column_shares=[3, 2], name="SLAM",
             )
@@ -356,10 +410,17 @@ class Recorder:
             x, y, yaw = r.pose
             rec.log(f"world/robots/{r.id}", rr.Transform3D(translation=[x, y, 0.0],
                                                           quaternion=[0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)]))
+            # The name is logged on the timeline, not static: a static one would hide the notes
+            # that stand in it for an ellipse not drawn.
+            rec.log(f"world/labels/{r.id}", rr.Points3D(self._label_xyz(np.array([x]), np.array([y])), labels=[r.id]))
         for i, rid in enumerate(self.ids):
             c = robot_color(i)
             rec.log(f"world/robots/{rid}/body", rr.Boxes3D(half_sizes=[[length / 2, width / 2, 0.0625]],
-                    centers=[[0, 0, 0.0625]], colors=[[*c, 200]], labels=[rid], fill_mode="solid"), static=True)
+                    centers=[[0, 0, 0.0625]], colors=[[*c, 200]], fill_mode="solid"), static=True)
+            # A label's text takes its entity's colour: on the body it was blue on blue. Its own
+            # entity, in a light shade, beside the body (and apart from the estimate drawn on it).
+            rec.log(f"world/labels/{rid}", rr.Points3D.from_fields(colors=[shade(c, 1.6)], radii=[0.001], show_labels=True),
+                    static=True)
             rec.log(f"world/robots/{rid}/heading", rr.Arrows3D(origins=[[0, 0, 0.13]], vectors=[[0.25, 0, 0]],
                     colors=[shade(c, 1.5)], radii=0.012), static=True)
             rec.log(f"world/trajectories/{rid}", rr.LineStrips3D.from_fields(colors=[c], radii=[0.008]), static=True)
@@ -377,6 +438,13 @@ class Recorder:
                 for name in ("v", "omega"):
                     rec.log(f"plots/command/{rid}/{name}", rr.SeriesLines(colors=[c], names=[rid]), static=True)
                 rec.log(f"plots/est_error/{rid}", rr.SeriesLines(colors=[c], names=[rid]), static=True)
+        if self._notes_ellipses():
+            # The rings are the filter's belief, not its error: the thesis's tuning (mocap noise
+            # 1 m^2) keeps them at half a metre while the estimate is within centimetres.
+            rec.log("world/notes/ellipses", rr.Points3D(
+                [[w / 2, h + 0.4 + NOTE_ROOM_M, 0.0]], radii=0.001, colors=[[200, 200, 200]], show_labels=True,
+                labels=[f"rings: 3\u03c3 of the thesis filter's own covariance (not its error)\n"
+                        f"wider than {self.ellipse_max_m:g} m: not drawn, its size beside the robot's name"]), static=True)
         if self.coverage is not None:
             self._static_coverage()
         if self.scn.tracking.enabled:
@@ -400,20 +468,21 @@ class Recorder:
         for k, name in enumerate(m.obstacle_names()):
             n_obst = max(1, len(m.obstacle_ids))
             rid, oid = m.ids[k // n_obst], m.obstacle_ids[k % n_obst]
-            f = (1.0, 0.55, 1.4, 0.35)[(k % n_obst) % 4]
             rec.log(f"plots/obstacle_distances/{name}", rr.SeriesLines(
-                colors=[shade(robot_color(self._index[rid]), f)], names=[f"{rid}-{oid}"], widths=[1.5]), static=True)
+                colors=[palette.obstacle_line_color(self._index[rid], k % n_obst)], names=[f"{rid}-{oid}"], widths=[1.5]),
+                static=True)
         for plot, names in (("robot_distances", ("r", "R", "R_hat")), ("obstacle_distances", ("r", "R"))):
             for name in names:
                 color, width, marker, what = LEVELS[name]
                 value = {"r": m.r, "R": m.R, "R_hat": m.R_hat}[name]
                 self._reference(f"plots/{plot}/level_{name}", value, color,
                                 f"{LEVEL_SYMBOL[name]} = {value:g} m ({what})", width, marker)
-        rec.log("plots/coverage_error", rr.SeriesLines(colors=[[230, 230, 230]], names=["error"], widths=[2.0]), static=True)
-        rec.log("plots/coverage_error_log10", rr.SeriesLines(colors=[[230, 230, 230]], names=["log10 error"], widths=[2.0]),
+        rec.log("plots/coverage_error", rr.SeriesLines(colors=[palette.COVERAGE_ERROR], names=["error"], widths=[2.0]),
                 static=True)
+        rec.log("plots/coverage_error_log10", rr.SeriesLines(colors=[palette.COVERAGE_ERROR], names=["log10 error"],
+                                                             widths=[2.0]), static=True)
         sat = float(m.satisfactory)
-        self._reference("plots/coverage_error_log10/satisfactory", math.log10(sat), [255, 200, 0],
+        self._reference("plots/coverage_error_log10/satisfactory", math.log10(sat), palette.SATISFACTORY,
                         f"satisfactory = {sat:g}")
         # The colour scale: a bar right of the arena, 0 at the bottom, C* at the top.
         bar = np.repeat(np.arange(255, -1, -1, dtype=np.uint8)[:, None], 8, axis=1)  # first row on top
@@ -433,6 +502,8 @@ class Recorder:
         rec.log("world/tracking/estimate", rr.Points3D.from_fields(colors=[ESTIMATE_COLOR], radii=[0.03]), static=True)
         rec.log("world/tracking/estimate/ellipse", rr.Ellipsoids3D.from_fields(
             colors=[ESTIMATE_COLOR], fill_mode="majorwireframe", line_radii=[0.005]), static=True)
+        rec.log("world/tracking/estimate/ellipse/note", rr.Points3D.from_fields(colors=[ESTIMATE_COLOR], radii=[0.001],
+                                                                          show_labels=True), static=True)
         rec.log("world/tracking/estimate_trail", rr.LineStrips3D.from_fields(colors=[shade(ESTIMATE_COLOR, 0.7)],
                                                                             radii=[0.004]), static=True)
         rec.log("plots/tracking/error", rr.SeriesLines(colors=[ESTIMATE_COLOR], names=["error"], widths=[1.5]), static=True)
@@ -448,16 +519,16 @@ class Recorder:
                 rr.SeriesPoints(colors=[PLANNED_COLOR], names=["log10 planned"], markers=["circle"], marker_sizes=[2.0]),
                 static=True)
         rec.log("plots/tracking/nees", rr.SeriesLines(colors=[ESTIMATE_COLOR], names=["NEES"], widths=[1.5]), static=True)
-        self._reference("plots/tracking/nees/expected", 2.0, [255, 255, 255], "expected = 2", 2.0, "cross")
-        self._reference("plots/tracking/nees/band_low", NEES_BAND[0], [150, 150, 150], f"95 % band {NEES_BAND[0]:g}", 1.0,
+        self._reference("plots/tracking/nees/expected", 2.0, palette.REFERENCE, "expected = 2", 2.0, "cross")
+        self._reference("plots/tracking/nees/band_low", NEES_BAND[0], palette.BAND, f"95 % band {NEES_BAND[0]:g}", 1.0,
                         "square")
-        self._reference("plots/tracking/nees/band_high", NEES_BAND[1], [150, 150, 150], f"95 % band {NEES_BAND[1]:g}", 1.0,
+        self._reference("plots/tracking/nees/band_high", NEES_BAND[1], palette.BAND, f"95 % band {NEES_BAND[1]:g}", 1.0,
                         "square")
         sensors = [(i, r) for i, r in enumerate(self.scn.robots) if r.role == "sensor"]
         rhos = {r.tracking.rho_m for _, r in sensors}
         for i, r in sensors:
             c = robot_color(i)
-            rec.log(f"world/tracking/goals/{r.id}", rr.Points3D.from_fields(colors=[shade(c, 1.4)], radii=[0.025]),
+            rec.log(f"world/tracking/goals/{r.id}", rr.LineStrips3D.from_fields(colors=[shade(c, 1.6)], radii=[0.008]),
                     static=True)
             rec.log(f"plots/tracking/distance/{r.id}", rr.SeriesLines(colors=[c], names=[r.id], widths=[1.5]), static=True)
             if len(rhos) > 1:
@@ -465,7 +536,7 @@ class Recorder:
                                 f"\u03c1 {r.id} = {r.tracking.rho_m:g} m", 1.5, "cross")
         if len(rhos) == 1:
             rho = rhos.pop()
-            self._reference("plots/tracking/distance/rho", rho, [255, 255, 255], f"\u03c1 = {rho:g} m", 1.5, "cross")
+            self._reference("plots/tracking/distance/rho", rho, palette.REFERENCE, f"\u03c1 = {rho:g} m", 1.5, "cross")
 
     def _static_slam(self) -> None:
         rec, sl = self.rec, self.scn.slam
@@ -477,20 +548,22 @@ class Recorder:
         rec.log("world/slam/estimate/beacons", rr.Points3D.from_fields(colors=[ESTIMATE_COLOR], radii=[0.035]), static=True)
         rec.log("world/slam/estimate/beacons/ellipses", rr.Ellipsoids3D.from_fields(
             colors=[ESTIMATE_COLOR], fill_mode="majorwireframe", line_radii=[0.005]), static=True)
+        rec.log("world/slam/estimate/beacons/ellipses/note", rr.Points3D.from_fields(colors=[ESTIMATE_COLOR], radii=[0.001],
+                                                                               show_labels=True), static=True)
         rec.log("world/slam/estimate_trail", rr.LineStrips3D.from_fields(colors=[ESTIMATE_COLOR], radii=[0.006]), static=True)
-        rec.log("world/slam/dead_reckoning_trail", rr.LineStrips3D.from_fields(colors=[[150, 150, 150]], radii=[0.004]),
-                static=True)
+        rec.log("world/slam/dead_reckoning_trail", rr.LineStrips3D.from_fields(colors=[DEAD_RECKONING_COLOR],
+                                                                              radii=[0.005]), static=True)
         rec.log("world/slam/plan", rr.LineStrips3D.from_fields(colors=[PLANNED_COLOR], radii=[0.01]), static=True)
         for name, color, label in (("trace_per_state", ESTIMATE_COLOR, "tr(P)/M"), ("trace_log10", ESTIMATE_COLOR, "log10 tr(P)/M"),
-                                   ("error/slam", ESTIMATE_COLOR, "SLAM"), ("error/dead_reckoning", [150, 150, 150], "dead reckoning"),
-                                   ("beacon_rms_error", ESTIMATE_COLOR, "beacons"), ("nees_per_state", ESTIMATE_COLOR, "NEES / M"),
+                                   ("error/slam", ESTIMATE_COLOR, "SLAM"), ("error/dead_reckoning", DEAD_RECKONING_COLOR, "dead reckoning"),
+                                   ("beacon_rms_error", BEACON_COLOR, "beacons"), ("nees_per_state", ESTIMATE_COLOR, "NEES / M"),
                                    ("plan_time_ms", PLANNED_COLOR, "planning")):
             rec.log(f"plots/slam/{name}", rr.SeriesLines(colors=[color], names=[label], widths=[1.5]), static=True)
         for name in ("trace_per_state/planned", "trace_log10/planned"):
             rec.log(f"plots/slam/{name}", rr.SeriesLines(colors=[PLANNED_COLOR], names=["planned"], widths=[1.0]),
                     rr.SeriesPoints(colors=[PLANNED_COLOR], names=["planned"], markers=["circle"], marker_sizes=[2.0]),
                     static=True)
-        self._reference("plots/slam/nees_per_state/expected", 1.0, [255, 255, 255], "expected = 1", 2.0, "cross")
+        self._reference("plots/slam/nees_per_state/expected", 1.0, palette.REFERENCE, "expected = 1", 2.0, "cross")
 
     def _log_refs(self, t_s: float, force: bool = False) -> None:
         """The reference lines at t_s, every _ref_step of sim time (and at the end)."""
@@ -534,8 +607,17 @@ class Recorder:
             half, quat = sigma3_ellipsoids(cov[:, :2, :2])
             rr.send_columns(f"world/estimates/{rid}", indexes=idx, recording=rec,
                             columns=rr.Points3D.columns(positions=xyz))
+            # A row whose ellipse is beyond the arena's scale is empty (it hides what an earlier
+            # row drew), and the robot's name says the ellipse's size until one is drawn again.
+            shown = self._shown(half)
             rr.send_columns(f"world/estimates/{rid}/ellipse", indexes=idx, recording=rec,
-                            columns=rr.Ellipsoids3D.columns(centers=xyz, half_sizes=half, quaternions=quat))
+                            columns=rr.Ellipsoids3D.columns(centers=xyz[shown], half_sizes=half[shown],
+                                                            quaternions=quat[shown]).partition(shown.astype(int)))
+            if self._notes_ellipses() and (not shown.all() or self._noted.get(rid)):
+                names = np.where(shown, rid, self._note(half, rid))
+                rr.send_columns(f"world/labels/{rid}", indexes=idx, recording=rec,
+                                columns=rr.Points3D.columns(labels=names))
+                self._noted[rid] = not shown[-1]
             ok = np.all(np.isfinite(mz), axis=1)
             if ok.any():
                 rr.send_columns(f"world/mocap/{rid}", indexes=[rr.TimeColumn(TIMELINE, duration=t[ok])], recording=rec,
@@ -553,7 +635,13 @@ class Recorder:
         xyz = np.array([est_xy[0], est_xy[1], 0.15])
         half, quat = sigma3_ellipsoids(np.asarray(P_pp)[None])
         rec.log("world/tracking/estimate", rr.Points3D([xyz]))
-        rec.log("world/tracking/estimate/ellipse", rr.Ellipsoids3D(centers=[xyz], half_sizes=half, quaternions=quat))
+        shown = self._shown(half)
+        rec.log("world/tracking/estimate/ellipse", rr.Ellipsoids3D(centers=xyz[None][shown], half_sizes=half[shown],
+                                                                   quaternions=quat[shown]))
+        if not shown.all() or self._noted.get("tracking"):
+            rec.log("world/tracking/estimate/ellipse/note", rr.Points3D(xyz[None][~shown] + [0, 0, 0.15],
+                                                                        labels=self._note(half[~shown])))
+            self._noted["tracking"] = not shown.all()
         if self._track_last is not None:
             rec.log("world/tracking/estimate_trail", rr.LineStrips3D([[self._track_last, xyz]]))
         self._track_last = xyz
@@ -578,16 +666,26 @@ class Recorder:
             covs = np.array([P[3 + 2 * k:5 + 2 * k, 3 + 2 * k:5 + 2 * k] for k in range(m)])
             xyz = np.column_stack([xy, np.full(m, 0.02)])
             half, quat = sigma3_ellipsoids(covs)
+            shown = self._shown(half)
             rec.log("world/slam/estimate/beacons", rr.Points3D(xyz))
-            rec.log("world/slam/estimate/beacons/ellipses", rr.Ellipsoids3D(centers=xyz, half_sizes=half, quaternions=quat))
+            rec.log("world/slam/estimate/beacons/ellipses", rr.Ellipsoids3D(centers=xyz[shown], half_sizes=half[shown],
+                                                                            quaternions=quat[shown]))
+            if not shown.all() or self._noted.get("slam"):
+                rec.log("world/slam/estimate/beacons/ellipses/note", rr.Points3D(xyz[~shown] + [0, 0, 0.15],
+                                                                                 labels=self._note(half[~shown])))
+                self._noted["slam"] = not shown.all()
         est = np.array([mean[0], mean[1], 0.15])
         dr = np.array([dead_reckoning[0], dead_reckoning[1], 0.14])
-        for ent, attr, point in (("world/slam/estimate_trail", "_slam_last_est", est),
-                                 ("world/slam/dead_reckoning_trail", "_slam_last_dr", dr)):
-            last = getattr(self, attr, None)
-            if last is not None:
-                rec.log(ent, rr.LineStrips3D([[last, point]]))
-            setattr(self, attr, point)
+        last = getattr(self, "_slam_last_est", None)
+        if last is not None:
+            rec.log("world/slam/estimate_trail", rr.LineStrips3D([[last, est]]))
+        self._slam_last_est = est
+        last = getattr(self, "_slam_last_dr", None)
+        if last is not None:
+            dashes, self._dash_phase = dashed(last, dr, self._dash_phase)
+            # An empty row where a step falls in a gap: the trail's history keeps the earlier ones.
+            rec.log("world/slam/dead_reckoning_trail", rr.LineStrips3D(dashes))
+        self._slam_last_dr = dr
         if len(plan) > 1:
             rec.log("world/slam/plan", rr.LineStrips3D([np.column_stack([plan[:, 0], plan[:, 1], np.full(len(plan), 0.16)])]))
         else:
@@ -636,8 +734,12 @@ class Recorder:
                     cell_size=(x1 - x0) / g.shape[1], translation=[x0, y0, -0.001], colormap=COLORMAP))
 
     def add_goal(self, t_s: float, rid: str, index: int, goal_xy: tuple[float, float]) -> None:
+        """A sensor's next goal: a ring above the bodies (a goal is a few centimetres ahead of its
+        sensor, so a point on the floor hid under it)."""
         self.rec.set_time(TIMELINE, duration=t_s)
-        self.rec.log(f"world/tracking/goals/{rid}", rr.Points3D([[goal_xy[0], goal_xy[1], 0.01]]))
+        ring = np.column_stack([goal_xy[0] + GOAL_RING_M * np.cos(_RING), goal_xy[1] + GOAL_RING_M * np.sin(_RING),
+                                np.full(len(_RING), 0.2)])
+        self.rec.log(f"world/tracking/goals/{rid}", rr.LineStrips3D([ring]))
 
     def add_coverage(self, t_s: float, error: float, d_pairs: np.ndarray, d_obst: np.ndarray) -> None:
         self._cov.append((t_s, error, d_pairs.copy(), d_obst.ravel().copy()))
@@ -732,6 +834,8 @@ class Recorder:
             quat = np.column_stack([np.zeros(len(t)), np.zeros(len(t)), np.sin(half[:, i]), np.cos(half[:, i])])
             rr.send_columns(f"world/robots/{rid}", indexes=idx,
                             columns=rr.Transform3D.columns(translation=xyz, quaternion=quat), recording=rec)
+            rr.send_columns(f"world/labels/{rid}", indexes=idx, recording=rec,
+                            columns=rr.Points3D.columns(positions=self._label_xyz(pose[:, i, 0], pose[:, i, 1])))
             # The path as segments, each joined to the end of the previous one.
             pts = xyz + [0, 0, 0.005]
             strips = []
@@ -763,11 +867,14 @@ class Recorder:
             ends = [self._path[i][-1][-1] + [0, 0, 0.01] for i in have]
             self.rec.log("world/markers/start", rr.Points3D(starts, radii=0.05, colors=[robot_color(i) for i in have]),
                          static=True)
-            # A cross per robot at its end point (no label: the robot's own label is right there).
-            d = 0.07
-            crosses = [s for e in ends for s in ([e - [d, d, 0], e + [d, d, 0]], [e - [d, -d, 0], e + [d, -d, 0]])]
-            self.rec.log("world/markers/end", rr.LineStrips3D(crosses, radii=0.012,
-                                                               colors=[robot_color(i) for i in have for _ in (0, 1)]))
+            # A cross per robot at its end point (no label: the robot's own label is right there),
+            # wider than the robot and above it, since the robot ends on it; light on a dark
+            # outline, so that it stands out on the body and on the paths.
+            d = END_CROSS_M
+            crosses = [s for e in ends for s in ([e + [-d, -d, 0.19], e + [d, d, 0.19]], [e + [-d, d, 0.19], e + [d, -d, 0.19]])]
+            self.rec.log("world/markers/end", rr.LineStrips3D(
+                [np.array(c) - [0, 0, 0.01] for c in crosses] + crosses, radii=[0.02] * len(crosses) + [0.011] * len(crosses),
+                colors=[[20, 20, 20]] * len(crosses) + [shade(robot_color(i), 1.4) for i in have for _ in (0, 1)]))
         for i, rid in enumerate(self.ids):
             if self._path[i]:
                 path = np.concatenate(self._path[i])

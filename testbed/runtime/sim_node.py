@@ -31,6 +31,7 @@ import os
 import secrets
 import subprocess
 import sys
+import threading
 import time
 from functools import partial
 from pathlib import Path
@@ -348,6 +349,15 @@ class _Run:
         # The children first: their imports (about a second of CPU each) overlap the world's
         # and the recorder's set-up here instead of following it.
         self._start_processes()
+        warming = None
+        if scn.tracking.enabled:
+            # The planners' compiled kernels, compiled (a machine's first run: seconds) or loaded
+            # from numba's cache on a thread while the children import and say HELLO, and done
+            # before START: the fusion centre's agent then loads them from the cache, and its
+            # first plan is no deadline miss.
+            from ..tracking.simulation import warm_up
+            warming = threading.Thread(target=warm_up, name="tracking-warm-up", daemon=True)
+            warming.start()
         try:
             # Imported here, after the spawn: PyBullet and the compiled firmware load while the
             # children import, not before they start.
@@ -389,6 +399,8 @@ class _Run:
         try:
             with interrupts_as_keyboard_interrupt():
                 self._await_hellos()
+                if warming is not None:
+                    warming.join()
                 self.start_msg = StartMsg(self.run_id, ClockMode.LOCKSTEP if lockstep else ClockMode.REALTIME,
                                           len(scn.robots), 0, 0.0, float(scn.physics.control_hz), float(scn.physics.hz),
                                           float(scn.physics.control_hz), scn.runtime.tick_timeout_s)
@@ -832,7 +844,8 @@ class _TrackingParticipant(Participant):
         if self.metrics.t:
             from ..recording.tracking_summary import write_tracking_summary
             write_tracking_summary(self.run.out / "summary.png", self.metrics, rho,
-                                   f"{scn.name}: final error {result['tracking']['final_error_m']:.3f} m")
+                                   f"{scn.name}: final error {result['tracking']['final_error_m']:.3f} m",
+                                   [r.id for r in scn.robots], scn.robots[self.target].id)
 
 
 class _SlamBeacons(Participant):

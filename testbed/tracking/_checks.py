@@ -33,7 +33,7 @@ def vector(owner: str, name: str, value, size: int) -> np.ndarray:
         raise TrackingArgumentError(
             f"{owner}: {name} must have shape ({size},), got shape {arr.shape}"
         )
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise TrackingArgumentError(f"{owner}: {name} must be finite, got {arr!r}")
     return arr
 
@@ -43,7 +43,7 @@ def points(owner: str, name: str, value, count: int | None = None) -> np.ndarray
     if arr.ndim != 2 or arr.shape[1] != 2 or (count is not None and arr.shape[0] != count):
         want = f"({count}, 2)" if count is not None else "(M, 2)"
         raise TrackingArgumentError(f"{owner}: {name} must have shape {want}, got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise TrackingArgumentError(f"{owner}: {name} must be finite")
     return arr
 
@@ -53,12 +53,18 @@ def spd2(owner: str, name: str, value) -> np.ndarray:
     arr = np.asarray(value, dtype=float)
     if arr.shape != (2, 2):
         raise TrackingArgumentError(f"{owner}: {name} must have shape (2, 2), got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise TrackingArgumentError(f"{owner}: {name} must be finite, got {arr.tolist()}")
-    if not np.allclose(arr, arr.T, rtol=1e-9, atol=1e-12 * max(1.0, float(np.abs(arr).max()))):
+    # np.allclose(arr, arr.T, rtol=1e-9, atol=1e-12·max(1, max|arr|)) written out for the one
+    # pair it compares: the planners check a prior every step, and allclose costs more than
+    # a whole small plan.
+    a00, a01, a10, a11 = float(arr[0, 0]), float(arr[0, 1]), float(arr[1, 0]), float(arr[1, 1])
+    atol = 1e-12 * max(1.0, abs(a00), abs(a01), abs(a10), abs(a11))
+    gap = abs(a01 - a10)
+    if gap > atol + 1e-9 * abs(a10) or gap > atol + 1e-9 * abs(a01):
         raise TrackingArgumentError(f"{owner}: {name} must be symmetric, got {arr.tolist()}")
     arr = 0.5 * (arr + arr.T)
-    if arr[0, 0] <= 0.0 or np.linalg.det(arr) <= 0.0:
+    if arr[0, 0] <= 0.0 or arr[0, 0] * arr[1, 1] - arr[0, 1] * arr[1, 0] <= 0.0:
         raise TrackingArgumentError(
             f"{owner}: {name} must be positive definite, got {arr.tolist()}"
         )
@@ -67,6 +73,11 @@ def spd2(owner: str, name: str, value) -> np.ndarray:
 
 def per_sensor(owner: str, name: str, value, count: int, positive: bool) -> np.ndarray:
     """A scalar broadcast to ``count`` sensors, or an array of shape (count,)."""
+    if isinstance(value, (float, int)) and not isinstance(value, bool):
+        # The common case (one v_max, one rho for a team) without the array round trip.
+        v = float(value)
+        if math.isfinite(v) and (v > 0.0 if positive else v >= 0.0):
+            return np.full(count, v)
     arr = np.asarray(value, dtype=float)
     if arr.ndim == 0:
         arr = np.full(count, float(arr))
@@ -75,7 +86,7 @@ def per_sensor(owner: str, name: str, value, count: int, positive: bool) -> np.n
             f"{owner}: {name} must be a number or have shape ({count},), got shape {arr.shape}"
         )
     bad = ~np.isfinite(arr) | ((arr <= 0.0) if positive else (arr < 0.0))
-    if np.any(bad):
+    if bad.any():
         rel = "> 0" if positive else ">= 0"
         raise TrackingArgumentError(
             f"{owner}: every {name} must be finite and {rel}, got {arr[bad].tolist()}"

@@ -12,6 +12,11 @@ the predicted target) and return ``(M, 2)`` relative next positions.
 
 A sensor whose feasible set is empty (case IV) moves straight away by ``r`` in every method; one
 with zero weights (cannot see the target) moves towards the prediction.
+
+GBES's search and GDC's iterations run compiled (:mod:`~testbed.tracking._kernels`), in the same
+order and arithmetic as the numpy they replaced: GBES's combination sums and GDC's steps agree
+with it to the last bits. Each public function checks its arguments; the planner, which has
+checked them once, calls the private cores.
 """
 
 from __future__ import annotations
@@ -20,20 +25,11 @@ import math
 
 import numpy as np
 
+from . import _kernels
 from ._checks import finite_positive
 from .errors import TrackingArgumentError
-from .geometry import (
-    FeasibleCase,
-    boundary_grid,
-    case_iv_point,
-    classify,
-    closest_point_to_target,
-    facing_boundary,
-    project_to_feasible,
-    random_boundary_point,
-)
-from .gsr import check_team, sensor_info_2x2
-from .objective import trace_of_inverse
+from .geometry import _facing_boundary, boundary_grid
+from .gsr import check_team
 
 __all__ = ["gbes", "gdc", "random_motion", "GBES_MAX_COMBINATIONS"]
 
@@ -41,27 +37,29 @@ __all__ = ["gbes", "gdc", "random_motion", "GBES_MAX_COMBINATIONS"]
 GBES_MAX_COMBINATIONS = 5_000_000
 
 
-def _fixed_choice(c: np.ndarray, r: float, rho: float, a: float, b: float) -> np.ndarray | None:
-    """The forced move of a sensor that has no choice to make, else ``None``."""
-    n = math.hypot(c[0], c[1])
-    if classify(n, r, rho) is FeasibleCase.IV:
-        return case_iv_point(c, r)
-    if a == 0.0 and b == 0.0:
-        return closest_point_to_target(c, r, rho)
-    return None
+def _fixed_moves(c: np.ndarray, r: np.ndarray, rho: np.ndarray, w: np.ndarray):
+    """The sensors with no choice to make and their forced moves: ``(fixed (M,), moves (M, 2))``.
+
+    Case IV (empty feasible set): straight away by ``r`` (on the prediction itself: stay); a
+    sensor that cannot see: to the feasible point closest to the prediction (Z Remark 2). Rows
+    of sensors that have a choice are left 0.
+    """
+    n = np.hypot(c[:, 0], c[:, 1])
+    empty = rho > n + r  # classify(...) is FeasibleCase.IV
+    blind = ~empty & (w[:, 0] == 0.0) & (w[:, 1] == 0.0)
+    moves = np.zeros_like(c)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        away = np.where(n > 0.0, (n + r) / n, 1.0)
+        closer = np.maximum(n - r, rho) / n
+    moves[empty] = c[empty] * away[empty, None]
+    moves[blind] = c[blind] * closer[blind, None]
+    return empty | blind, moves
 
 
-def _info_stack(pts: np.ndarray, a: float, b: float) -> np.ndarray:
-    """Information of one sensor at each of ``pts`` (K, 2) → (K, 2, 2)."""
-    x, y = pts[:, 0], pts[:, 1]
-    w = x * x + y * y
-    ka = a / w
-    kb = b / (w * w)
-    out = np.empty((pts.shape[0], 2, 2))
-    out[:, 0, 0] = ka * x * x + kb * y * y
-    out[:, 1, 1] = ka * y * y + kb * x * x
-    out[:, 0, 1] = out[:, 1, 0] = (ka - kb) * x * y
-    return out
+def _check_cells(owner: str, n_cells) -> int:
+    if isinstance(n_cells, bool) or not isinstance(n_cells, (int, np.integer)) or n_cells < 1:
+        raise TrackingArgumentError(f"{owner}: n_cells must be an int >= 1, got {n_cells!r}")
+    return int(n_cells)
 
 
 def gbes(prior_info, c, r, rho, weights, n_cells: int = 24) -> np.ndarray:
@@ -77,63 +75,36 @@ def gbes(prior_info, c, r, rho, weights, n_cells: int = 24) -> np.ndarray:
     Returns:
         (M, 2) best combination found, relative to the predicted target, m.
     """
-    owner = "gbes"
-    A, c, r, rho, w = check_team(owner, prior_info, c, r, rho, weights)
-    if isinstance(n_cells, bool) or not isinstance(n_cells, (int, np.integer)) or n_cells < 1:
-        raise TrackingArgumentError(f"{owner}: n_cells must be an int >= 1, got {n_cells!r}")
+    A, c, r, rho, w = check_team("gbes", prior_info, c, r, rho, weights)
+    return _gbes(A, c, r, rho, w, _check_cells("gbes", n_cells))
+
+
+def _gbes(A, c, r, rho, w, n_cells: int) -> np.ndarray:
+    fixed, moves = _fixed_moves(c, r, rho, w)
     grids = []
     for i in range(c.shape[0]):
-        fixed = _fixed_choice(c[i], r[i], rho[i], w[i, 0], w[i, 1])
-        if fixed is not None:
-            grids.append(fixed[None, :])
+        if fixed[i]:
+            grids.append(moves[i][None, :])
         else:
-            grids.append(boundary_grid(facing_boundary(c[i], r[i], rho[i]), int(n_cells)))
-    combos = math.prod(g.shape[0] for g in grids)
+            grids.append(boundary_grid(_facing_boundary(c[i], float(r[i]), float(rho[i])), n_cells))
+    sizes = np.array([g.shape[0] for g in grids])
+    combos = math.prod(sizes.tolist())
     if combos > GBES_MAX_COMBINATIONS:
         raise TrackingArgumentError(
-            f"{owner}: {combos} grid combinations for {c.shape[0]} sensors exceed "
+            f"gbes: {combos} grid combinations for {c.shape[0]} sensors exceed "
             f"GBES_MAX_COMBINATIONS={GBES_MAX_COMBINATIONS}; GBES is exponential in M"
         )
-    total = A.reshape((1, 2, 2))
-    for i, grid in enumerate(grids):
-        info = _info_stack(grid, w[i, 0], w[i, 1]) if np.any(w[i]) else np.zeros((len(grid), 2, 2))
-        # Outer sum: the combination axis grows by a factor len(grid) per sensor.
-        total = (total[:, None] + info[None, :]).reshape((-1, 2, 2))
-    best = int(np.argmin(trace_of_inverse(total)))
-    idx = np.unravel_index(best, [g.shape[0] for g in grids])
+    padded = np.zeros((len(grids), int(sizes.max()), 2))
+    for i, g in enumerate(grids):
+        padded[i, : g.shape[0]] = g
+    idx = np.empty(len(grids), dtype=np.int64)
+    _kernels.exhaustive_search(_entries(A), padded, sizes.astype(np.int64), np.ascontiguousarray(w, dtype=float), idx)
     return np.array([grids[i][k] for i, k in enumerate(idx)])
 
 
-def _objective_gradient(A: np.ndarray, s: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """∂ tr(I⁻¹)/∂s_i for every sensor, (M, 2), m.
-
-    With the other sensors folded into ``A_i = I − info_i``, the objective is the rational
-    function of ``w = sᵀs`` and ``q = sᵀA_i s`` of :func:`single_sensor_trace`, so
-    ``∂f/∂s = 2 f_w s + 2 f_q A_i s``.
-    """
-    infos = np.array([sensor_info_2x2(x, y, a, b) for (x, y), (a, b) in zip(s, w)])
-    total = A + infos.sum(axis=0)
-    grad = np.zeros_like(s)
-    for i in range(s.shape[0]):
-        a, b = w[i]
-        if a == 0.0 and b == 0.0:
-            continue
-        Ai = total - infos[i]
-        T = Ai[0, 0] + Ai[1, 1]
-        D = Ai[0, 0] * Ai[1, 1] - Ai[0, 1] * Ai[1, 0]
-        si = s[i]
-        As = Ai @ si
-        ww = float(si @ si)
-        q = float(si @ As)
-        num = ww * ((T + a) * ww + b)
-        den = ((D + a * T) * ww + a * b - a * q) * ww + b * q
-        num_w = 2.0 * (T + a) * ww + b
-        den_w = 2.0 * (D + a * T) * ww + a * b - a * q
-        den_q = b - a * ww
-        f_w = (num_w * den - num * den_w) / (den * den)
-        f_q = -num * den_q / (den * den)
-        grad[i] = 2.0 * f_w * si + 2.0 * f_q * As
-    return grad
+def _entries(A: np.ndarray) -> np.ndarray:
+    """A symmetric 2×2 matrix as the kernels take it, ``(a00, a01, a11)``."""
+    return np.array([A[0, 0], A[0, 1], A[1, 1]])
 
 
 def gdc(
@@ -148,7 +119,10 @@ def gdc(
     """Projected steepest descent with a constant step (the paper's GDC baseline).
 
     Starts from every sensor staying (projected onto its feasible set) and repeats
-    ``s ← Π(s − step·∇f)`` ``iterations`` times or until no sensor moves more than 1 µm.
+    ``s ← Π(s − step·∇f)`` ``iterations`` times or until no sensor moves more than 1 µm; the
+    gradient of each sensor is that of the objective with the others folded into its prior,
+    ``∂f/∂s = 2 f_w s + 2 f_q A_i s`` of the rational form of
+    :func:`~testbed.tracking.objective.single_sensor_trace`.
 
     Args:
         step: constant step size (m per (m²/m) of gradient; the paper: 50).
@@ -161,21 +135,16 @@ def gdc(
     step = finite_positive(owner, "step", step)
     if isinstance(iterations, bool) or not isinstance(iterations, (int, np.integer)) or iterations < 1:
         raise TrackingArgumentError(f"{owner}: iterations must be an int >= 1, got {iterations!r}")
-    m = c.shape[0]
-    fixed = [_fixed_choice(c[i], r[i], rho[i], w[i, 0], w[i, 1]) for i in range(m)]
-    s = np.array(
-        [fixed[i] if fixed[i] is not None else project_to_feasible(c[i], c[i], r[i], rho[i]) for i in range(m)]
-    )
-    for _ in range(int(iterations)):
-        grad = _objective_gradient(A, s, w)
-        new = s.copy()
-        for i in range(m):
-            if fixed[i] is None:
-                new[i] = project_to_feasible(s[i] - step * grad[i], c[i], r[i], rho[i])
-        moved = float(np.max(np.hypot(*(new - s).T)))
-        s = new
-        if moved < 1e-6:
-            break
+    return _gdc(A, c, r, rho, w, step, int(iterations))
+
+
+def _gdc(A, c, r, rho, w, step: float, iterations: int) -> np.ndarray:
+    c, r, rho, w = (np.ascontiguousarray(v, dtype=float) for v in (c, r, rho, w))
+    fixed, s = _fixed_moves(c, r, rho, w)
+    free = ~fixed
+    for i in np.flatnonzero(free):
+        s[i] = _kernels.project(c[i, 0], c[i, 1], c[i, 0], c[i, 1], r[i], rho[i])
+    _kernels.projected_descent(_entries(A), c, r, rho, w, free, float(step), int(iterations), s)
     return s
 
 
@@ -202,10 +171,17 @@ def random_motion(c, r, rho, rng: np.random.Generator, weights=None) -> np.ndarr
     if weights is None:
         weights = np.ones((m, 2))
     _, c, r, rho, w = check_team(owner, np.eye(2), c, r, rho, weights)
-    out = np.empty_like(c)
-    for i in range(c.shape[0]):
-        fixed = _fixed_choice(c[i], r[i], rho[i], w[i, 0], w[i, 1])
-        out[i] = fixed if fixed is not None else random_boundary_point(
-            facing_boundary(c[i], r[i], rho[i]), rng
-        )
+    return _random_motion(c, r, rho, rng, w)
+
+
+def _random_motion(c, r, rho, rng: np.random.Generator, w) -> np.ndarray:
+    fixed, out = _fixed_moves(c, r, rho, w)
+    free = ~fixed
+    # One uniform draw per sensor that has a choice, in sensor order: rng.random(k) draws what
+    # k calls of rng.uniform(0, length) would, and length·u is that call's value.
+    u = rng.random(int(free.sum()))
+    points = np.empty((u.size, 2))
+    _kernels.boundary_points(np.ascontiguousarray(c[free]), np.ascontiguousarray(r[free]),
+                             np.ascontiguousarray(rho[free]), u, points)
+    out[free] = points
     return out

@@ -1,9 +1,17 @@
 """Extended Kalman filter on the target state (Z §III-A, §III-C).
 
-Built on :class:`filterpy.kalman.ExtendedKalmanFilter`; this module adds what the tracking problem
-needs on top: a constant-velocity model, one update with a *heterogeneous* set of observations
-(distance, bearing or both from each sensor, stacked), and a bearing innovation wrapped to
-(−π, π] so that a target seen across the ±π cut does not produce a 2π residual.
+Built on :class:`filterpy.kalman.ExtendedKalmanFilter` for the prediction; this module adds what
+the tracking problem needs on top: a constant-velocity model, and one update with a
+*heterogeneous* set of observations (distance, bearing or both from each sensor) with a bearing
+innovation wrapped to (−π, π] so that a target seen across the ±π cut does not produce a 2π
+residual.
+
+The update is the stacked EKF update of (Z 19), every measurement linearised at the prediction,
+computed in information form (:func:`information_update`): the measurements are independent and
+only see the position, so the whole stack enters as one 2×2 information matrix and one
+2-vector, sums of one small term per sensor. M sensors cost M small terms and one 2×2 solve
+instead of the 2M × 2M innovation covariance a textbook update inverts; the posterior is the
+same (tests/tracking/test_tracking_landed_reference.py holds them equal to 1e-9).
 
 An agent runs, every δt: ``ekf.predict()``, then plans with ``ekf.position``/``ekf.position_cov``
 (the prediction ``p̂_T(k+1|k)``, ``P_pp(k+1|k)``), moves, and calls ``ekf.update(observations)``.
@@ -19,17 +27,9 @@ from filterpy.kalman import ExtendedKalmanFilter
 
 from ._checks import vector
 from .errors import TrackingArgumentError
-from .models import (
-    STATE_DIM,
-    SensorModel,
-    constant_velocity_model,
-    measure,
-    measurement_jacobian,
-    measurement_noise,
-    wrap_angle,
-)
+from .models import STATE_DIM, SensorModel, constant_velocity_model, wrap_angle
 
-__all__ = ["Observation", "TargetEKF"]
+__all__ = ["Observation", "TargetEKF", "information_update"]
 
 
 @dataclass(frozen=True)
@@ -121,33 +121,81 @@ class TargetEKF:
                 )
         if not observations:
             return
-        z = np.concatenate([obs.z for obs in observations])
-        is_bearing = np.concatenate(
-            [
-                [False] * int(obs.sensor.has_distance) + [True] * int(obs.sensor.has_bearing)
-                for obs in observations
-            ]
+        m = len(observations)
+        poses = np.array([obs.sensor_pose for obs in observations])
+        z_d = np.zeros(m)
+        z_b = np.zeros(m)
+        w_d = np.zeros(m)
+        w_b = np.zeros(m)
+        for i, obs in enumerate(observations):
+            sensor, z = obs.sensor, obs.z
+            if sensor.sigma_d_m is not None:
+                z_d[i] = z[0]
+                w_d[i] = 1.0 / sensor.sigma_d_m**2
+            if sensor.sigma_theta_rad is not None:
+                z_b[i] = z[-1]
+                w_b[i] = 1.0 / sensor.sigma_theta_rad**2
+        self._kf.x, self._kf.P = information_update(
+            self._kf.x, self._kf.P, poses[:, :2], poses[:, 2], z_d, z_b, w_d, w_b
         )
-        blocks = [measurement_noise(obs.sensor) for obs in observations]
-        R = np.zeros((z.size, z.size))
-        start = 0
-        for block in blocks:
-            n = block.shape[0]
-            R[start : start + n, start : start + n] = block
-            start += n
 
-        def hx(x):
-            return np.concatenate([measure(o.sensor, o.sensor_pose, x) for o in observations])
 
-        def jac(x):
-            return np.vstack(
-                [measurement_jacobian(o.sensor, o.sensor_pose, x) for o in observations]
-            )
+def information_update(x, P, sensor_xy, heading_rad, z_d, z_b, w_d, w_b):
+    """One EKF update with M independent distance/bearing measurements, in information form.
 
-        def residual(a, b):
-            y = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
-            y[is_bearing] = wrap_angle(y[is_bearing])
-            return y
+    Every measurement is linearised at ``x`` (the stacked update of Z 19). With ``E = [I₂ 0]``,
+    ``H_i = h_i E`` and the information the stack adds about the position
+    ``Y = Σ_i h_iᵀ R_i⁻¹ h_i`` (2×2) and its innovation ``g = Σ_i h_iᵀ R_i⁻¹ y_i`` (2,),
+    the batch posterior ``(P⁻¹ + EᵀYE)⁻¹`` is, by the matrix inversion lemma,
 
-        self._kf.update(z, jac, hx, R=R, residual=residual)
-        self._kf.P = 0.5 * (self._kf.P + self._kf.P.T)
+        P⁺ Eᵀ = P Eᵀ (I + Y P_pp)⁻¹,   x⁺ = x + P⁺ Eᵀ g,   P⁺ = P − P⁺ Eᵀ Y E P,
+
+    one 2×2 solve whatever M (``Y`` may be singular, e.g. one bearing: nothing is inverted but
+    ``I + Y P_pp``, whose determinant is ``det(P_pp⁻¹ + Y)·det(P_pp) > 0``).
+
+    Args:
+        x: (4,) predicted state. P: (4, 4) its covariance.
+        sensor_xy: (M, 2) sensor positions, m. heading_rad: (M,) sensor headings.
+        z_d: (M,) measured distances, m (any value where ``w_d`` is 0).
+        z_b: (M,) measured bearings, rad (any value where ``w_b`` is 0).
+        w_d: (M,) ``1/σ_d²`` (1/m²), 0 for a sensor without a distance.
+        w_b: (M,) ``1/σ_θ²`` (1/rad²), 0 for a sensor without a bearing.
+
+    Returns:
+        ``(x⁺, P⁺)``, the posterior state (4,) and covariance (4, 4) (symmetrised).
+    """
+    x = np.asarray(x, dtype=float).reshape(STATE_DIM)
+    P = np.asarray(P, dtype=float)
+    rel = x[:2] - np.asarray(sensor_xy, dtype=float)  # p = p_T − p_S
+    rx, ry = rel[:, 0], rel[:, 1]
+    rr = rx * rx + ry * ry
+    if np.any(rr == 0.0):
+        at = np.asarray(sensor_xy)[np.flatnonzero(rr == 0.0)[0]].tolist()
+        raise TrackingArgumentError(
+            f"information_update: the sensor at {at} sits on the target; "
+            "distance and bearing are undefined there"
+        )
+    d = np.sqrt(rr)
+    # Residuals; a measurement a sensor lacks has weight 0, and its residual is set to 0 so
+    # that whatever stands in z for it cannot reach the sums.
+    y_d = np.where(w_d > 0.0, z_d - d, 0.0)
+    predicted_b = wrap_angle(np.arctan2(ry, rx) - heading_rad)
+    y_b = np.where(w_b > 0.0, wrap_angle(z_b - predicted_b), 0.0)
+    # h_d = pᵀ/‖p‖, h_θ = (Jp)ᵀ/(pᵀp): h_d h_dᵀ = ppᵀ/rr and h_θ h_θᵀ = JppᵀJᵀ/rr².
+    wd_rr = w_d / rr
+    wb_rr2 = w_b / (rr * rr)
+    y00 = wd_rr @ (rx * rx) + wb_rr2 @ (ry * ry)
+    y01 = (wd_rr - wb_rr2) @ (rx * ry)
+    y11 = wd_rr @ (ry * ry) + wb_rr2 @ (rx * rx)
+    Y = np.array([[y00, y01], [y01, y11]])
+    gd = w_d * y_d / d
+    gb = w_b * y_b / rr
+    g = np.array([gd @ rx - gb @ ry, gd @ ry + gb @ rx])
+    PE = P[:, :2]
+    # (I + Y P_pp)⁻¹ written out: a 2×2 inverse through LAPACK costs more than the sums above.
+    (m00, m01), (m10, m11) = np.eye(2) + Y @ P[:2, :2]
+    det = m00 * m11 - m01 * m10
+    K = PE @ (np.array([[m11, -m01], [-m10, m00]]) / det)  # = P⁺ Eᵀ
+    x_new = x + K @ g
+    P_new = P - K @ (Y @ PE.T)
+    return x_new, 0.5 * (P_new + P_new.T)

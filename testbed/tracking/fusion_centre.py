@@ -10,6 +10,10 @@ the first fused period is the second; the reported initial error is the prior's)
 sensor that did not detect the target this period is planned as one that will not see it
 (κ = 0): it closes in within its constraints (Z Remark 2). A sensor whose pose is unknown (no
 mocap yet) is neither fused nor planned.
+
+Both halves of a period are linear in the number of sensors M: the update is the EKF's
+information form (one small term per sensor, :func:`~testbed.tracking.ekf.information_update`),
+the plan one compiled GSR call.
 """
 
 from __future__ import annotations

@@ -15,12 +15,14 @@ A-E (C_r), E-G-F (C_ρ), F-B (C_r); IV: ``ρ > ‖c‖ + r``, the set is empty.
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 from enum import IntEnum
 
 import numpy as np
 
+from . import _kernels
 from ._checks import finite_nonnegative, finite_positive, vector
 from .errors import TrackingArgumentError
 
@@ -131,6 +133,11 @@ def facing_boundary(c, r: float, rho: float) -> tuple[Arc, ...]:
         The arcs in chain order A→…→B; empty in case IV.
     """
     c, r, rho = _check_geometry("facing_boundary", c, r, rho)
+    return _facing_boundary(c, r, rho)
+
+
+def _facing_boundary(c: np.ndarray, r: float, rho: float) -> tuple[Arc, ...]:
+    """:func:`facing_boundary` on checked arguments (the baselines call it every step)."""
     n = math.hypot(c[0], c[1])
     case = classify(n, r, rho)
     if case is FeasibleCase.IV:
@@ -188,17 +195,6 @@ def is_feasible(s, c, r: float, rho: float, tol_m: float = 1e-9) -> np.ndarray:
     )
 
 
-def _intersections(c: np.ndarray, n: float, r: float, rho: float) -> list[np.ndarray]:
-    if r == 0.0 or not (abs(n - r) <= rho <= n + r):
-        return []
-    phi_c = math.atan2(c[1], c[0])
-    omega = _clip_acos((rho * rho + n * n - r * r) / (2.0 * rho * n))
-    return [
-        rho * np.array([math.cos(phi_c - omega), math.sin(phi_c - omega)]),
-        rho * np.array([math.cos(phi_c + omega), math.sin(phi_c + omega)]),
-    ]
-
-
 def project_to_feasible(p, c, r: float, rho: float) -> np.ndarray:
     """The feasible point nearest to ``p`` (Euclidean), used by the projected gradient baseline.
 
@@ -208,34 +204,36 @@ def project_to_feasible(p, c, r: float, rho: float) -> np.ndarray:
     """
     p = vector("project_to_feasible", "p", p, 2)
     c, r, rho = _check_geometry("project_to_feasible", c, r, rho)
-    n = math.hypot(c[0], c[1])
-    if classify(n, r, rho) is FeasibleCase.IV:
-        return case_iv_point(c, r)
-    if is_feasible(p, c, r, rho, tol_m=0.0):
-        return p.copy()
-    unit_c = c / n
-    cands = list(_intersections(c, n, r, rho))
-    d = p - c
-    dn = math.hypot(d[0], d[1])
-    cands.append(c + r * (d / dn if dn > 0.0 else unit_c))
-    pn = math.hypot(p[0], p[1])
-    cands.append(rho * (p / pn if pn > 0.0 else unit_c))
-    cands.append(c * (max(n - r, rho) / n))  # always feasible: guarantees a non-empty choice
-    cands = np.array(cands)
-    ok = is_feasible(cands, c, r, rho)
-    cands = cands[ok]
-    return cands[np.argmin(np.linalg.norm(cands - p, axis=1))].copy()
+    return np.array(_kernels.project(float(p[0]), float(p[1]), float(c[0]), float(c[1]), r, rho))
 
 
 def _chain_points(arcs: tuple[Arc, ...], distances: np.ndarray) -> np.ndarray:
     lengths = np.array([arc.length for arc in arcs])
     bounds = np.concatenate([[0.0], np.cumsum(lengths)])
+    idx = np.clip(np.searchsorted(bounds, distances, side="right") - 1, 0, len(arcs) - 1)
     out = np.empty((distances.size, 2))
-    for k, dist in enumerate(distances):
-        i = int(np.clip(np.searchsorted(bounds, dist, side="right") - 1, 0, len(arcs) - 1))
-        frac = 0.0 if lengths[i] == 0.0 else min(1.0, (dist - bounds[i]) / lengths[i])
-        out[k] = arcs[i].point(frac)
+    for i, arc in enumerate(arcs):
+        on = idx == i
+        if not on.any():
+            continue
+        if lengths[i] == 0.0:
+            frac = np.zeros(int(on.sum()))
+        else:
+            frac = np.minimum(1.0, (distances[on] - bounds[i]) / lengths[i])
+        out[on] = arc.point(frac)
     return out
+
+
+def _chain_point(arcs: tuple[Arc, ...], dist: float) -> np.ndarray:
+    """:func:`_chain_points` for one distance, without the arrays (RM draws one per sensor)."""
+    bounds = [0.0]
+    for arc in arcs:
+        bounds.append(bounds[-1] + arc.length)
+    i = min(max(bisect.bisect_right(bounds, dist) - 1, 0), len(arcs) - 1)
+    arc = arcs[i]
+    frac = 0.0 if arc.length == 0.0 else min(1.0, (dist - bounds[i]) / arc.length)
+    alpha = arc.start_rad + frac * arc.sweep_rad
+    return np.array([math.cos(alpha) * arc.radius + arc.center[0], math.sin(alpha) * arc.radius + arc.center[1]])
 
 
 def boundary_grid(arcs: tuple[Arc, ...], n_cells: int) -> np.ndarray:
@@ -260,4 +258,4 @@ def random_boundary_point(arcs: tuple[Arc, ...], rng: np.random.Generator) -> np
     if not arcs:
         raise TrackingArgumentError("random_boundary_point: the boundary is empty (case IV)")
     total = sum(arc.length for arc in arcs)
-    return _chain_points(arcs, np.array([rng.uniform(0.0, total)]))[0]
+    return _chain_point(arcs, rng.uniform(0.0, total))

@@ -7,7 +7,9 @@ information folded into the prior (Z 64)–(Z 65). A sweep visits every sensor o
 until 4 have run or the objective changed by less than 1 % in the last one.
 
 Cost is linear in the number of sensors M: the folded prior of sensor ``i`` is the running total
-minus its own term (O(1)), and each single-sensor solve is a fixed amount of work.
+minus its own term (O(1)), and each single-sensor solve is a fixed amount of work. The sweeps run
+as one compiled call (:func:`testbed.tracking._kernels.gauss_seidel`): the sensors are visited in
+order, each solve seeing the ones before it already moved, exactly as Algorithm 1.
 """
 
 from __future__ import annotations
@@ -17,10 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _kernels
 from ._checks import per_sensor, points, spd2
 from .errors import TrackingArgumentError
-from .objective import trace_of_inverse
-from .single_sensor import _prepare, _solve_prepared
 
 __all__ = ["GSRResult", "gauss_seidel", "sensor_info_2x2"]
 
@@ -112,28 +113,19 @@ def gauss_seidel(
         raise TrackingArgumentError(f"{owner}: max_sweeps must be an int >= 1, got {max_sweeps!r}")
     if not (isinstance(rel_tol, (int, float)) and math.isfinite(rel_tol) and rel_tol >= 0.0):
         raise TrackingArgumentError(f"{owner}: rel_tol must be a finite number >= 0, got {rel_tol!r}")
-    m = c.shape[0]
-    preps = [_prepare(c[i], float(r[i]), float(rho[i])) for i in range(m)]
-    a_list = w[:, 0].tolist()
-    b_list = w[:, 1].tolist()
-    s = c.copy()
-    infos = [sensor_info_2x2(s[i, 0], s[i, 1], a_list[i], b_list[i]) for i in range(m)]
-    f_prev = trace_of_inverse(A + np.sum(infos, axis=0))
-    history = [f_prev]
-    sweeps = 0
-    for sweeps in range(1, int(max_sweeps) + 1):
-        # Re-summed each sweep so that the running total cannot drift.
-        total = A + np.sum(infos, axis=0)
-        for i in range(m):
-            folded = total - infos[i]
-            si, _, _ = _solve_prepared(preps[i], folded, a_list[i], b_list[i])
-            s[i] = si
-            infos[i] = sensor_info_2x2(si[0], si[1], a_list[i], b_list[i])
-            total = folded + infos[i]
-        f_new = trace_of_inverse(A + np.sum(infos, axis=0))
-        history.append(f_new)
-        converged = abs(f_prev - f_new) < rel_tol * abs(f_prev)
-        f_prev = f_new
-        if converged:
-            break
-    return GSRResult(s=s, objective=float(f_prev), sweeps=sweeps, history=tuple(history))
+    return _gauss_seidel(A, c, r, rho, w, int(max_sweeps), float(rel_tol))
+
+
+def _gauss_seidel(A, c, r, rho, w, max_sweeps: int, rel_tol: float) -> GSRResult:
+    """:func:`gauss_seidel` on checked arguments (the planner checks them once)."""
+    # Contiguous float64 throughout: one compiled specialisation serves every caller.
+    c, r, rho, w = (np.ascontiguousarray(v, dtype=float) for v in (c, r, rho, w))
+    s = np.empty_like(c)
+    history = np.empty(int(max_sweeps) + 1)
+    sweeps = _kernels.gauss_seidel(
+        np.array([A[0, 0], A[0, 1], A[1, 1]]), c, r, rho, w, int(max_sweeps), float(rel_tol), s, history
+    )
+    return GSRResult(
+        s=s, objective=float(history[sweeps]), sweeps=int(sweeps),
+        history=tuple(history[: sweeps + 1].tolist()),
+    )

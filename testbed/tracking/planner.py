@@ -18,12 +18,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._checks import finite_positive, per_sensor, points, spd2, vector
-from .baselines import gbes, gdc, random_motion
+from .baselines import _gbes, _gdc, _random_motion
 from .ekf import TargetEKF
 from .errors import TrackingArgumentError
-from .gsr import gauss_seidel
+from .gsr import _gauss_seidel
 from .models import SensorModel
-from .objective import posterior_trace
 
 __all__ = ["METHODS", "PlannerOptions", "TeamPlan", "plan_sensing_locations", "plan_from_ekf"]
 
@@ -137,24 +136,33 @@ def plan_sensing_locations(
     c = p - t
     r = np.minimum(steps, np.hypot(c[:, 0], c[:, 1]))
     w = np.array([s.info_weights for s in sensors]) * vis[:, None]
-    prior_info = np.linalg.inv(P)
+    # P is symmetric positive definite (checked): its inverse written out, as LAPACK's call costs
+    # more than a small team's whole plan.
+    prior_info = np.array([[P[1, 1], -P[0, 1]], [-P[1, 0], P[0, 0]]]) / (P[0, 0] * P[1, 1] - P[0, 1] * P[1, 0])
+    # Every argument is checked by now: the methods' cores skip their own checks.
     if method == "gsr":
-        s = gauss_seidel(
-            prior_info, c, r, rho, w, max_sweeps=options.gsr_max_sweeps, rel_tol=options.gsr_rel_tol
-        ).s
+        s = _gauss_seidel(prior_info, c, r, rho, w, options.gsr_max_sweeps, options.gsr_rel_tol).s
     elif method == "gbes":
-        s = gbes(prior_info, c, r, rho, w, n_cells=options.gbes_cells)
+        s = _gbes(prior_info, c, r, rho, w, options.gbes_cells)
     elif method == "gdc":
-        s = gdc(prior_info, c, r, rho, w, step=options.gdc_step, iterations=options.gdc_iterations)
+        s = _gdc(prior_info, c, r, rho, w, options.gdc_step, options.gdc_iterations)
     else:
         if not isinstance(rng, np.random.Generator):
             raise TrackingArgumentError(
                 f"{owner}: method 'rm' needs rng, a numpy.random.Generator, got {type(rng).__name__}"
             )
-        s = random_motion(c, r, rho, rng, weights=w)
-    seen = np.any(w > 0.0, axis=1) & (np.hypot(s[:, 0], s[:, 1]) > 0.0)
-    if np.any(seen):
-        objective = posterior_trace(P, s[seen], w[seen])
+        s = _random_motion(c, r, rho, rng, w)
+    # (Z 22) at the plan, the visible sensors only; one on the prediction adds nothing.
+    x, y = s[:, 0], s[:, 1]
+    rr = x * x + y * y
+    seen = (w[:, 0] + w[:, 1] > 0.0) & (rr > 0.0)
+    if seen.any():
+        x, y, rr, a, b = x[seen], y[seen], rr[seen], w[seen, 0], w[seen, 1]
+        ka, kb = a / rr, b / (rr * rr)
+        i00 = prior_info[0, 0] + ka @ (x * x) + kb @ (y * y)
+        i01 = prior_info[0, 1] + (ka - kb) @ (x * y)
+        i11 = prior_info[1, 1] + ka @ (y * y) + kb @ (x * x)
+        objective = (i00 + i11) / (i00 * i11 - i01 * i01)
     else:
         objective = float(np.trace(P))
     return TeamPlan(positions=s + t, objective=float(objective), method=method)

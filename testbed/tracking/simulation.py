@@ -24,7 +24,7 @@ import numpy as np
 
 from .ekf import Observation, TargetEKF
 from .errors import TrackingArgumentError
-from .models import SensorModel, constant_velocity_model, simulate_measurement
+from .models import SensorModel, constant_velocity_model, wrap_angle
 from .planner import METHODS, PlannerOptions, plan_sensing_locations
 
 __all__ = [
@@ -102,7 +102,8 @@ class EpisodeResult:
     Attributes:
         trace: (steps+1,) trace of the posterior position covariance, m².
         error: (steps+1,) norm of the position estimation error, m.
-        plan_time_s: (steps,) wall time of each planning call, s.
+        plan_time_s: (steps,) CPU time of each planning call, s.
+        update_time_s: (steps,) CPU time of each filter update, s.
         sensor_paths: (steps+1, M, 2) sensor positions, m.
         target_true: (steps+1, 4) true target states.
         target_est: (steps+1, 4) posterior estimates.
@@ -114,11 +115,51 @@ class EpisodeResult:
     sensor_paths: np.ndarray
     target_true: np.ndarray
     target_est: np.ndarray = field(repr=False)
+    update_time_s: np.ndarray = field(default=None, repr=False)
 
 
 def _streams(seed: int, run: int) -> dict[str, np.random.Generator]:
     names = ("target", "sensors", "measurement", "method")
     return {n: np.random.default_rng([int(seed), int(run), k]) for k, n in enumerate(names)}
+
+
+class _TeamSensing:
+    """A team's measurement models as arrays: a whole time step's measurements in one draw.
+
+    The noise is drawn as :func:`~testbed.tracking.models.simulate_measurement` draws it, sensor
+    after sensor, distance before bearing, in one call: a run sees the same numbers as one that
+    measured sensor by sensor. Every sensor's heading is 0 (the study's choice).
+    """
+
+    def __init__(self, sensors: tuple[SensorModel, ...]) -> None:
+        self.has_d = np.array([s.has_distance for s in sensors])
+        self.has_b = np.array([s.has_bearing for s in sensors])
+        sigma_d = np.array([s.sigma_d_m if s.has_distance else 1.0 for s in sensors])
+        sigma_b = np.array([s.sigma_theta_rad if s.has_bearing else 1.0 for s in sensors])
+        # The noise's scale as measurement_noise and simulate_measurement give it, sqrt(σ²).
+        self.scale_d = np.sqrt(sigma_d**2)[self.has_d]
+        self.scale_b = np.sqrt(sigma_b**2)[self.has_b]
+        self.sensors = sensors
+        stop = np.cumsum(self.has_d.astype(int) + self.has_b)
+        start = stop - self.has_d - self.has_b
+        self.start, self.stop = start.tolist(), stop.tolist()
+        self.draw_d = start[self.has_d]
+        self.draw_b = (start + self.has_d)[self.has_b]
+        self.draws = int(stop[-1])
+
+    def observe(self, sensor_xy: np.ndarray, target_xy: np.ndarray, rng: np.random.Generator) -> list[Observation]:
+        """Every sensor's noisy measurement of the true target, as the fusion centre gets them."""
+        noise = rng.standard_normal(self.draws)
+        rel = target_xy - sensor_xy
+        z = np.empty(self.draws)
+        z[self.draw_d] = np.hypot(rel[self.has_d, 0], rel[self.has_d, 1]) + noise[self.draw_d] * self.scale_d
+        bearing = wrap_angle(np.arctan2(rel[self.has_b, 1], rel[self.has_b, 0]))
+        z[self.draw_b] = wrap_angle(bearing + noise[self.draw_b] * self.scale_b)
+        poses = np.column_stack([sensor_xy, np.zeros(len(self.sensors))])
+        return [
+            Observation(model, pose, z[a:b])
+            for model, pose, a, b in zip(self.sensors, poses, self.start, self.stop)
+        ]
 
 
 def initial_sensor_positions(setup: TrackingSetup, rng: np.random.Generator) -> np.ndarray:
@@ -150,6 +191,8 @@ def run_episode(
     trace = np.empty(steps + 1)
     error = np.empty(steps + 1)
     plan_time = np.empty(steps)
+    update_time = np.empty(steps)
+    team = _TeamSensing(tuple(setup.sensors))
     paths = np.empty((steps + 1, m, 2))
     truth = np.empty((steps + 1, 4))
     est = np.empty((steps + 1, 4))
@@ -158,7 +201,7 @@ def run_episode(
     paths[0], truth[0], est[0] = sensors_xy, x, ekf.x
     for k in range(steps):
         ekf.predict()
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         plan = plan_sensing_locations(
             ekf.position_cov,
             sensors_xy,
@@ -170,19 +213,17 @@ def run_episode(
             rng=rngs["method"],
             options=options,
         )
-        plan_time[k] = time.perf_counter() - t0
+        plan_time[k] = time.process_time() - t0
         sensors_xy = plan.positions
         x = phi @ x + chol_q @ rngs["target"].standard_normal(4)
-        obs = []
-        for i, model in enumerate(setup.sensors):
-            pose = np.array([sensors_xy[i, 0], sensors_xy[i, 1], 0.0])
-            z = simulate_measurement(model, pose, x[:2], rngs["measurement"])
-            obs.append(Observation(model, pose, z))
+        obs = team.observe(sensors_xy, x[:2], rngs["measurement"])
+        t0 = time.process_time()
         ekf.update(obs)
+        update_time[k] = time.process_time() - t0
         trace[k + 1] = np.trace(ekf.position_cov)
         error[k + 1] = np.linalg.norm(ekf.position - x[:2])
         paths[k + 1], truth[k + 1], est[k + 1] = sensors_xy, x, ekf.x
-    return EpisodeResult(trace, error, plan_time, paths, truth, est)
+    return EpisodeResult(trace, error, plan_time, paths, truth, est, update_time)
 
 
 def monte_carlo(
@@ -249,3 +290,13 @@ def closing_in(setup: TrackingSetup, runs: int, seed: int = 0, method: str = "gs
     return {"steps": list(range(setup.steps + 1)), "method": method, "runs": runs,
             "sensors": [{"model": n, "distance_m": d[i].tolist(), "pursuit_m": bound[i].tolist()}
                         for i, n in enumerate(names)]}
+
+
+def warm_up() -> None:
+    """Run every planner and the filter once on a two-step episode, so that the compiled kernels
+    are compiled (or loaded from numba's cache) now: on a machine that has never run them this
+    takes seconds, which inside a lockstep tick would be a deadline miss."""
+    sensors = (SensorModel.distance_bearing(0.1, 0.05), SensorModel.bearing_only(0.05), SensorModel.distance_only(0.1))
+    setup = TrackingSetup("warm-up", sensors, steps=2)
+    for method in METHODS:
+        run_episode(setup, method)

@@ -10,7 +10,8 @@ from rerun.chunk import RrdReader
 
 from testbed.coverage.grid import Grid
 from testbed.recording import recorder as R
-from testbed.recording.readback import blueprint, entity_rows, heatmaps, scalar_series, static_components
+from testbed.recording.readback import (blueprint, component_rows, entity_rows, heatmaps, scalar_series,
+                                         static_components, transforms)
 from testbed.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -66,6 +67,8 @@ def coverage_run(tmp_path_factory):
     def on_record(t, pose):
         for i in range(len(scn.robots)):
             cov = np.diag([0.5 / (1 + t), 0.2 / (1 + t), 0.01])
+            if i == 2:  # r3 out of the camera's view: its filter's sigma grows 0.1 m per second
+                cov = np.diag([(0.1 * t) ** 2, (0.05 * t) ** 2, 0.01])
             rec.add_telemetry(i, t, pose[i], cov, pose[i], (0.1, 0.2), 0.01)
         d = np.array([np.hypot(*(pose[i, :2] - pose[j, :2])) for i, j in mon.pairs])
         rec.add_coverage(t, 1.0 / (1 + t), d, np.ones((len(scn.robots), len(scn.obstacles))))
@@ -203,7 +206,10 @@ def test_plots_span_the_whole_run_with_legends_off_the_start(coverage_run, track
         plots = _views(run.bp, "TimeSeries")
         assert len(plots) >= 10
         for v in plots:
-            assert run.bp[v + "/TimeAxis"]["TimeAxis:view_range"] == {"start": 0, "end": int(DURATION * 1e9)}
+            # A margin past the end, for the label of the last tick.
+            assert run.bp[v + "/TimeAxis"]["TimeAxis:view_range"] == {
+                "start": 0, "end": round(DURATION * (1 + R.TIME_AXIS_MARGIN) * 1e9)}
+            assert 0.02 <= R.TIME_AXIS_MARGIN <= 0.1
             legend = run.bp[v + "/PlotLegend"]
             assert legend["PlotLegend:visible"] is False or legend["PlotLegend:corner"] != 1  # not over the start
     bp = coverage_run.bp
@@ -305,6 +311,13 @@ def test_tracking_plots_have_their_references(tracking_run):
     assert not any(k.startswith(view + "/ViewContents/overrides/world/tracking/estimate/") for k in tracking_run.bp)
     rows = entity_rows(path)
     assert rows["/world/tracking/estimate/ellipse"] == rows["/world/tracking/estimate"]
+    # The NEES plot shows the whole band, and is the tallest: room for a label on each unit tick.
+    bp, nees = tracking_run.bp, _view(tracking_run.bp, "plots/tracking/nees")
+    lo, hi = bp[nees + "/ScalarAxis"]["ScalarAxis:range"]
+    assert lo == 0 and R.NEES_BAND[1] < hi <= 8
+    column = next(v for v in bp.values() if nees[1:] in v.get("ContainerBlueprint:contents", []))
+    shares = column["ContainerBlueprint:row_shares"]
+    assert shares[column["ContainerBlueprint:contents"].index(nees[1:])] == max(shares) > min(shares)
 
 
 def test_robots_stand_at_their_initial_poses_from_t0(tracking_run):
@@ -319,3 +332,132 @@ def test_robots_stand_at_their_initial_poses_from_t0(tracking_run):
                 np.ravel(p)[:2] for ti, p in zip(t.astype("timedelta64[ns]").astype(np.int64), xyz) if ti == 0)
     for r in tracking_run.scn.robots:
         assert any(np.allclose(p, r.pose[:2]) for p in at_zero.get(f"/world/robots/{r.id}", [])), r.id
+
+
+def test_an_ellipse_beyond_the_arenas_scale_is_not_drawn_but_its_size_is_written(coverage_run):
+    # r3's sigma grows 0.1 m/s: its 3-sigma half axis passes half the 5 m arena's side at 8.3 s.
+    path = coverage_run.path
+    limit = R.ELLIPSE_MAX_ARENA_FRACTION * min(coverage_run.scn.arena.size_m)
+    assert limit == 2.5
+    t, halves = component_rows(path, "/world/estimates/r3/ellipse", "Ellipsoids3D:half_sizes")
+    tn, names = component_rows(path, "/world/labels/r3", "Points3D:labels")
+    # The name is logged at t = 0, then with every ellipse row from the first flush that needs a note.
+    assert tn[0] == 0 and names[0] == ["r3"] and set(np.round(tn[1:], 6)) <= set(np.round(t, 6)) and tn[-1] == t[-1]
+    name_at = dict(zip(np.round(tn, 6), names))
+    for ti, half in zip(t, halves):
+        major, name = 3 * 0.1 * ti, name_at.get(round(ti, 6), ["r3"])
+        if major <= limit - 1e-6:
+            assert len(half) == 1 and half[0][0] == pytest.approx(major, rel=1e-4) and name == ["r3"], ti
+        elif major > limit + 1e-6:
+            assert half == [] and name == [f"r3 (3\u03c3 {major:.1f} m)"], ti
+    assert names[-1] == ["r3 (3\u03c3 3.6 m)"]
+    # r1's stays within the arena's scale: drawn throughout, and its name never changes.
+    _, halves = component_rows(path, "/world/estimates/r1/ellipse", "Ellipsoids3D:half_sizes")
+    assert all(len(h) == 1 for h in halves)
+    assert component_rows(path, "/world/labels/r1", "Points3D:labels")[1] == [["r1"]]
+    # The view says what the rings are, and where the limit is.
+    note = _static(path, "/world/notes/ellipses")["Points3D:labels"]
+    assert "thesis filter's own covariance" in note and "wider than 2.5 m: not drawn" in note
+    w, h = coverage_run.scn.arena.size_m
+    eye = coverage_run.bp[_view(coverage_run.bp, "/world") + "/EyeControls3D"]
+    assert eye["EyeControls3D:look_target"][1] > h / 2, "room above the arena for the note"
+
+
+def test_robot_names_are_light_and_beside_the_body(coverage_run, tracking_run):
+    for run in (coverage_run, tracking_run):
+        path = run.path
+        for i, r in enumerate(run.scn.robots):
+            body = _static(path, f"/world/robots/{r.id}/body")
+            assert "Boxes3D:labels" not in body, "a label on the body takes its colour: blue on blue"
+            assert _static(path, f"/world/labels/{r.id}")["Points3D:show_labels"] is True
+            assert component_rows(path, f"/world/labels/{r.id}", "Points3D:labels")[1][0] == [r.id]
+            c, body_c = _color(path, f"/world/labels/{r.id}", "Points3D:colors"), tuple(int(v) for v in R.robot_color(i))
+            assert sum(c) > sum(body_c) + 100, "lighter than the body"
+            # The name follows the robot, below it: off its body and off the estimate drawn on it.
+            t, pts = component_rows(path, f"/world/labels/{r.id}", "Points3D:positions")
+            tt, xyz, _ = transforms(path, f"/world/robots/{r.id}")
+            assert len(t) >= DURATION * run.scn.outputs.record_hz
+            at = {round(a, 6): p for a, p in zip(tt, xyz)}
+            for ti, p in list(zip(t, pts))[1::50]:  # t = 0 has the scenario's pose and the first tick's
+                np.testing.assert_allclose(p[0], at[round(ti, 6)] + [0, -R.ROBOT_LABEL_OFFSET_M, 0.3], atol=1e-6)
+    # The viewer hangs a label below its point: just off the body (half a diagonal, 0.125 m).
+    assert np.hypot(*GEOMETRY.footprint_m) / 2 < R.ROBOT_LABEL_OFFSET_M < 0.25
+
+
+def test_end_markers_stand_out_over_the_robot_that_ends_on_them(coverage_run):
+    strips = _static(coverage_run.path, "/world/markers/end")  # logged at the end, on the timeline
+    t, rows = component_rows(coverage_run.path, "/world/markers/end", "LineStrips3D:strips")
+    assert not strips and t[-1] == pytest.approx(coverage_run.t_end)
+    crosses = np.array(rows[-1])
+    n = len(coverage_run.scn.robots)
+    assert crosses.shape == (4 * n, 2, 3)  # an outline and a cross, two strokes each, per robot
+    arm = np.linalg.norm(crosses[:, 1, :2] - crosses[:, 0, :2], axis=1) / 2
+    assert np.all(arm > np.hypot(*GEOMETRY.footprint_m) / 2), "wider than a robot"
+    assert np.all(crosses[:, :, 2] > 0.125), "above the body (0.125 m high)"
+    _, radii = component_rows(coverage_run.path, "/world/markers/end", "LineStrips3D:radii")
+    assert max(radii[-1]) > min(radii[-1]), "the outline is wider than the cross on it"
+
+
+def test_tracking_goals_are_rings_above_the_sensors(tracking_run):
+    t, rows = component_rows(tracking_run.path, "/world/tracking/goals/s1", "LineStrips3D:strips")
+    ring = np.array(rows[-1][0])
+    np.testing.assert_allclose(np.hypot(ring[:, 0] - 1.0, ring[:, 1] - 2.0), R.GOAL_RING_M, atol=1e-6)
+    assert np.all(ring[:, 2] > 0.125)
+    view = tracking_run.bp[_view(tracking_run.bp, "/world")]
+    assert "goals (rings)" in view["ViewBlueprint:display_name"]
+    query = tracking_run.bp[_view(tracking_run.bp, "/world") + "/ViewContents"]["ViewContents:query"]
+    assert "- /world/estimates/s1/ellipse/**" in query  # the robots' rings: the ellipse here is the target's
+
+
+def test_dashes_keep_their_pattern_across_segments():
+    on, off = R.DASH_M
+    a, b, c = np.zeros(3), np.array([0.25, 0.0, 0.0]), np.array([0.25, 0.3, 0.0])
+    first, phase = R.dashed(a, b, 0.0)
+    np.testing.assert_allclose([d[:, 0] for d in first], [[0, on], [on + off, 0.25]])
+    assert phase == pytest.approx(0.25 - (on + off))
+    second, _ = R.dashed(b, c, phase)
+    # 0.05 m of the dash begun in the first segment, then a gap, then the next dash.
+    np.testing.assert_allclose([d[:, 1] for d in second], [[0, on - phase], [on - phase + off, on - phase + off + on]])
+    assert R.dashed(a, a, 0.03) == ([], 0.03)
+
+
+def test_slam_dead_reckoning_is_dashed_and_its_error_plot_has_room(tmp_path):
+    scn = load_scenario(ROOT / "scenarios/slam/multistep3.yaml", ["duration_s=10"])
+    path = tmp_path / "recording.rrd"
+    rec = R.Recorder(path, scn, GEOMETRY, "test")
+    m = len(scn.slam.beacons)
+    for k in range(9):
+        t = 1.0 + k
+        xy = np.array([4.0 + 0.25 * k, 2.0])
+        mean = np.concatenate([[*xy, 0.0], np.ravel([b.position_m for b in scn.slam.beacons])])
+        row = {"trace_per_state": 0.01, "robot_error_m": 0.05, "dead_reckoning_error_m": 0.1 * k, "nees": 3.0,
+               "dof": 3 + 2 * m, "beacon_rms_error_m": 0.1, "objective": 0.01, "planned_steps": 1, "plan_time_s": 0.01}
+        rec.add_slam(t, mean, 0.01 * np.eye(3 + 2 * m), [b.id for b in scn.slam.beacons], np.array([*(xy + [0, 0.1]), 0.0]),
+                     np.array([[*xy, 0.0], [*(xy + 0.25), 0.0]]), row)
+    rec.close(10.0)
+    _, rows = component_rows(path, "/world/slam/dead_reckoning_trail", "LineStrips3D:strips")
+    dashes = [np.array(d) for r in rows for d in r]
+    lengths = [np.linalg.norm(d[1, :2] - d[0, :2]) for d in dashes]
+    assert len(dashes) > 8 and max(lengths) == pytest.approx(R.DASH_M[0])
+    drawn = sum(lengths) / (0.25 * 8)
+    assert drawn == pytest.approx(R.DASH_M[0] / sum(R.DASH_M), abs=0.1), "drawn and left out in turn"
+    _, est = component_rows(path, "/world/slam/estimate_trail", "LineStrips3D:strips")
+    assert all(len(r) == 1 for r in est), "the estimate stays solid"
+    bp = blueprint(path)
+    assert "dead reckoning (grey, dashed)" in bp[_view(bp, "/world")]["ViewBlueprint:display_name"]
+    column = next(v for v in bp.values() if _view(bp, "plots/slam/error")[1:] in v.get("ContainerBlueprint:contents", []))
+    shares = column["ContainerBlueprint:row_shares"]
+    k = column["ContainerBlueprint:contents"].index(_view(bp, "plots/slam/error")[1:])
+    assert shares[k] == max(shares) > min(shares), "the error plot is the tallest"
+
+
+def test_a_target_estimate_beyond_the_arenas_scale_is_a_note(tmp_path):
+    scn = load_scenario(ROOT / "scenarios/tracking/two_sensors.yaml", ["duration_s=3"])
+    path = tmp_path / "recording.rrd"
+    rec = R.Recorder(path, scn, GEOMETRY, "test")
+    for t, var in ((1.0, 1.0), (2.0, 0.01)):  # 3 sigma 3 m, then 0.3 m
+        rec.add_track(t, np.array([2.0, 2.0]), np.diag([var, var]), 0.1, 2.0, var, {"s1": 1.0, "s2": 1.0})
+    rec.close(3.0)
+    _, halves = component_rows(path, "/world/tracking/estimate/ellipse", "Ellipsoids3D:half_sizes")
+    _, notes = component_rows(path, "/world/tracking/estimate/ellipse/note", "Points3D:labels")
+    assert [len(h) for h in halves] == [0, 1] and notes == [["3\u03c3 3.0 m, not drawn"], []]

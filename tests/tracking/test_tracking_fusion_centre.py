@@ -93,3 +93,25 @@ def test_the_keepout_grows_by_the_predictions_sigma_and_the_robots_lag():
     # The goal honours it: at the enlarged radius from the prediction, or as far out as one step goes.
     d = np.hypot(*(c.goals[0] - wide.ekf.position))
     assert d >= c.keepout_m[0] - 1e-9 or np.hypot(*(c.goals[0] - halfway)) == pytest.approx(0.12 * DT)
+
+
+def test_a_hundred_sensors_fuse_to_the_batch_posterior():
+    # The O(M) information-form update against the stacked 2M x 2M one it replaced, through the
+    # fusion centre's own step: heterogeneous sensors all round the target.
+    import landed_reference as landed
+    from testbed.tracking import Observation
+
+    rng = np.random.default_rng(8)
+    kinds = (SensorModel.distance_bearing(0.05, 0.05), SensorModel.bearing_only(0.05), SensorModel.distance_only(0.05))
+    specs = {i: SensorSpec(kinds[i % 3], 1.0, 0.12) for i in range(100)}
+    x0, P0 = np.array([1.0, 1.0, 0.1, 0.0]), np.diag([0.1, 0.1, 0.01, 0.01])
+    fc = FusionCentre(specs, x0, P0, DT, 1e-3)
+    target = np.array([1.2, 0.9])
+    poses = {i: np.array([*(target + rng.uniform(1.0, 3.0) * np.array([np.cos(a), np.sin(a)])), rng.uniform(-np.pi, np.pi)])
+             for i, a in enumerate(rng.uniform(-np.pi, np.pi, 100))}
+    z = {i: simulate_measurement(specs[i].model, poses[i], target, rng) for i in poses}
+    step = fc.step(0.0, z, poses)
+    assert step.n_observations == 100 and len(step.goals) == 100
+    x_ref, P_ref = landed.ekf_batch_update(x0, P0, [Observation(specs[i].model, poses[i], z[i]) for i in sorted(z)])
+    np.testing.assert_allclose(step.P, P_ref, rtol=1e-9, atol=1e-9 * np.abs(P_ref).max())
+    np.testing.assert_allclose(step.x, x_ref, rtol=1e-9, atol=1e-9)
