@@ -75,17 +75,19 @@ def main(argv: list[str] | None = None) -> int:
     swp.add_argument("sweep", type=Path, help="the sweep file")
     swp.add_argument("--out", type=Path, default=None, help="the sweep's folder (default: runs/sweeps/<sweep name>)")
     swp.add_argument("--workers", type=float, default=None, metavar="CORES",
-                     help="cores the runs may use together (default: all of this machine's; ray: the local cluster's CPUs)")
+                     help="cores the runs may use together (default: all of this machine's; ray: the private Ray's CPUs, "
+                          "not read with --address)")
     swp.add_argument("--backend", choices=("local", "ray"), default="local",
                      help="local: child processes on this machine; ray: Ray tasks (pip install -e '.[ray]')")
     swp.add_argument("--address", default=None, metavar="HOST:PORT",
-                     help="ray: the cluster to join (`ray start --head` prints it); default: a local Ray for this sweep")
+                     help="ray: the cluster to join (`ray start --head` prints it; `auto`: the one running on this machine); "
+                          "default: a private Ray for this sweep, even when a cluster runs here")
     swp.add_argument("--shared", action="store_true",
                      help="ray: --out is on a filesystem every node sees; runs write there instead of sending their folders back")
     swp.add_argument("--resume", action="store_true",
                      help="continue the sweep in --out: runs already complete for the same resolved scenario are kept")
     swp.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
-                     help="override a value in every run, after the sweep's own `set` (e.g. --set duration_s=60)")
+                     help="override a value in every run, over the sweep file's own `set` and `recording` (e.g. --set duration_s=60)")
     swp.add_argument("--no-progress", action="store_true", help="no progress bar")
 
     rcv = sub.add_parser("recover", help="rewrite the recording of a run that was killed outright so that every Rerun tool reads it")

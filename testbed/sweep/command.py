@@ -26,7 +26,7 @@ from pathlib import Path
 from .. import exit_codes
 from ..scenario import ScenarioError, dump_scenario, load_scenario
 from ..batch import cores
-from .backends import run_local, run_ray, scenario_path
+from .backends import BackendError, connect_ray, run_local, run_ray, scenario_path
 from .plan import PlannedRun, check_sweep, points
 from .spec import SweepError, SweepSpec
 from .tables import (EXPECTATIONS_FAILED, MEASURED, OK, WARNINGS, RunRow, choose, markdown_table, summarise,
@@ -84,13 +84,12 @@ def run_sweep(sweep_file: Path, out: Path, workers: float | None = None, backend
     """The `testbed sweep` command; returns its exit code."""
     try:
         spec, runs = check_sweep(sweep_file, overrides)
-        _prepare(out, sweep_file, resume)
+        _check_out(out, resume)
     except SweepError as exc:
         print(exc, file=stream)
         return exit_codes.BAD_INPUT
     pts = [p.params for p in points(spec, sweep_file)]
     varied = spec.varied()
-    _write_plan(out, sweep_file, runs)
 
     rows: dict[str, RunRow] = {}
     todo = []
@@ -105,65 +104,87 @@ def run_sweep(sweep_file: Path, out: Path, workers: float | None = None, backend
         else:
             rows[r.run_id] = RunRow(r.run_id, r.point.index, r.point.params, r.seed, "not_run", None, {})
             todo.append(r)
-    budget = float(workers) if workers else float(cores())
-    print(f"sweep {sweep_file}: {len(runs)} runs ({len(pts)} points x {len(spec.seed_list())} seeds), "
-          f"{len(runs) - len(todo)} already complete, {backend} backend"
-          + (f", {budget:g} cores" if backend == "local" else ""), file=stream, flush=True)
-
-    from tqdm import tqdm
-    bar = tqdm(total=len(runs), initial=len(runs) - len(todo), unit="run", file=stream, disable=not progress,
-               dynamic_ncols=True)
-
-    def done(r: PlannedRun, returncode: int | None, wall_s: float | None, log: str, where: str, stopped: bool) -> None:
-        log_file = out / "logs" / f"{r.run_id}.log"
-        if backend != "local":
-            log_file.parent.mkdir(parents=True, exist_ok=True)
-            log_file.write_text(log)
-        try:
-            metrics = json.loads((out / "runs" / r.run_id / "metrics.json").read_text())
-        except (OSError, ValueError):
-            metrics = {}
-        row = _row(spec, r, metrics, wall_s, returncode, where)
-        if stopped and row.status not in MEASURED:
-            # However it ended (130 from its own handler, or a fatal error when Ctrl-C reached
-            # it while Python was still starting), the sweep stopped it: --resume runs it again.
-            row.status = "interrupted"
-        if row.status not in MEASURED:
-            tail = " | ".join(log.strip().splitlines()[-3:])
-            row.error = f"exit {returncode} on {where}: {tail} (log {log_file})"
-            bar.write(f"run {r.run_id} {row.status}: {row.error}", file=stream)
-        rows[r.run_id] = row
-        write_results_csv(out / "results.csv", list(rows.values()), varied)
-        bar.update(1)
 
     from .._signals import interrupts_as_keyboard_interrupt
-    interrupted = False
-    t0 = time.perf_counter()
+    session = None
+    if backend == "ray" and todo:
+        # Before anything is written: a sweep that cannot start (no Ray, a refused token) leaves
+        # --out as it found it, so the same command, mended, is not refused as a second sweep.
+        try:
+            with interrupts_as_keyboard_interrupt():
+                session = connect_ray(address, workers)
+        except BackendError as exc:
+            print(f"sweep: {exc}", file=stream)
+            return exit_codes.RUN_FAILED
+        except KeyboardInterrupt:
+            print("sweep: interrupted while Ray started; no run started and nothing was written", file=stream)
+            return exit_codes.INTERRUPTED
     try:
-        with interrupts_as_keyboard_interrupt():
-            if backend == "ray":
-                run_ray(todo, out, address, shared, done, budget=workers)
-            else:
-                run_local(todo, out, budget, done)
-    except KeyboardInterrupt:
-        interrupted = True
-        _label_interrupted(out, spec, todo, rows, earlier)
-    except RuntimeError as exc:  # the backend could not start (Ray missing, cluster unreachable)
-        bar.close()
-        print(f"sweep: {exc}", file=stream)
-        return exit_codes.RUN_FAILED
+        out.mkdir(parents=True, exist_ok=True)
+        _write_plan(out, sweep_file, runs)
+        budget = float(workers) if workers else float(cores())
+        print(f"sweep {sweep_file}: {len(runs)} runs ({len(pts)} points x {len(spec.seed_list())} seeds), "
+              f"{len(runs) - len(todo)} already complete, {backend} backend"
+              + (f", {budget:g} cores" if backend == "local" else f": {session.what}" if session else ""),
+              file=stream, flush=True)
+
+        from tqdm import tqdm
+        bar = tqdm(total=len(runs), initial=len(runs) - len(todo), unit="run", file=stream, disable=not progress,
+                   dynamic_ncols=True)
+
+        def done(r: PlannedRun, returncode: int | None, wall_s: float | None, log: str, where: str, stopped: bool,
+                 lost: str | None = None) -> None:
+            log_file = out / "logs" / f"{r.run_id}.log"
+            if backend != "local":
+                log_file.parent.mkdir(parents=True, exist_ok=True)
+                log_file.write_text(log)
+            try:
+                metrics = json.loads((out / "runs" / r.run_id / "metrics.json").read_text())
+            except (OSError, ValueError):
+                metrics = {}
+            # A run the backend lost (its Ray worker killed) started, unlike a `not_run`, and what
+            # its folder holds, if anything, is no measurement.
+            row = _row(spec, r, {} if lost else metrics, wall_s, returncode, where)
+            if lost is not None:
+                row.status = "crashed"
+            elif stopped and row.status not in MEASURED:
+                # However it ended (130 from its own handler, or a fatal error when Ctrl-C reached
+                # it while Python was still starting), the sweep stopped it: --resume runs it again.
+                row.status = "interrupted"
+            if row.status not in MEASURED:
+                tail = " | ".join(log.strip().splitlines()[-3:])
+                row.error = f"{lost} (log {log_file})" if lost else f"exit {returncode} on {where}: {tail} (log {log_file})"
+                bar.write(f"run {r.run_id} {row.status}: {row.error}", file=stream)
+            rows[r.run_id] = row
+            write_results_csv(out / "results.csv", list(rows.values()), varied)
+            bar.update(1)
+
+        interrupted = False
+        t0 = time.perf_counter()
+        try:
+            with interrupts_as_keyboard_interrupt():
+                if session is not None:
+                    run_ray(todo, out, shared, done)
+                elif todo:
+                    run_local(todo, out, budget, done)
+        except KeyboardInterrupt:
+            interrupted = True
+            _label_interrupted(out, spec, todo, rows, earlier)
+        finally:
+            bar.close()
+        wall = time.perf_counter() - t0
+        table = list(rows.values())
+        _write_outputs(out, spec, sweep_file, table, pts, varied)
+        counts = {s: sum(r.status == s for r in table) for s in dict.fromkeys(r.status for r in table)}
+        print(f"{len(table)} runs in {wall:.1f} s: " + ", ".join(f"{n} {s}" for s, n in counts.items())
+              + f"\nresults: {out / 'results.csv'}, {out / 'summary.json'}, {out / 'summary.png'}, {out / 'summary.md'}",
+              file=stream)
+        if interrupted:
+            print("interrupted: finished runs are kept; continue with --resume", file=stream)
+        return exit_codes.of_batch([r.exit_code for r in table], interrupted, expectations_fail=False)
     finally:
-        bar.close()
-    wall = time.perf_counter() - t0
-    table = list(rows.values())
-    _write_outputs(out, spec, sweep_file, table, pts, varied)
-    counts = {s: sum(r.status == s for r in table) for s in dict.fromkeys(r.status for r in table)}
-    print(f"{len(table)} runs in {wall:.1f} s: " + ", ".join(f"{n} {s}" for s, n in counts.items())
-          + f"\nresults: {out / 'results.csv'}, {out / 'summary.json'}, {out / 'summary.png'}, {out / 'summary.md'}",
-          file=stream)
-    if interrupted:
-        print("interrupted: finished runs are kept; continue with --resume", file=stream)
-    return exit_codes.of_batch([r.exit_code for r in table], interrupted, expectations_fail=False)
+        if session is not None:
+            session.close()
 
 
 def _earlier_rows(out: Path) -> dict[str, tuple[str, float | None]]:
@@ -201,9 +222,9 @@ def _row(spec: SweepSpec, r: PlannedRun, metrics: dict, wall_s: float | None, ex
                   choose(metrics, spec.metrics), node=node, exit_code=exit_code)
 
 
-def _prepare(out: Path, sweep_file: Path, resume: bool) -> None:
-    """The output folder: new, empty, or (with --resume) an earlier sweep's. An earlier sweep's
-    folder is never cleared: its finished runs are what --resume keeps."""
+def _check_out(out: Path, resume: bool) -> None:
+    """The output folder must be new, empty, or (with --resume) an earlier sweep's. An earlier
+    sweep's folder is never cleared: its finished runs are what --resume keeps."""
     if out.exists() and not out.is_dir():
         raise SweepError(f"--out {out}: exists and is not a folder")
     if out.is_dir() and any(out.iterdir()):
@@ -212,7 +233,6 @@ def _prepare(out: Path, sweep_file: Path, resume: bool) -> None:
         if not resume:
             raise SweepError(f"--out {out}: holds an earlier sweep; pass --resume to continue it "
                              "(finished runs of the same scenarios are kept), or choose another --out")
-    out.mkdir(parents=True, exist_ok=True)
 
 
 def _write_plan(out: Path, sweep_file: Path, runs: list[PlannedRun]) -> None:

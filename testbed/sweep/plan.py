@@ -97,7 +97,8 @@ def run_id(spec: SweepSpec, point: Point, seed: int, n_points_per_scenario: int)
 def plan(spec: SweepSpec, sweep_file: Path, extra: list[str] = ()) -> list[PlannedRun]:
     """Every run of the sweep, validated; SweepError lists every run that is not a valid
     scenario, with its parameters and the scenario's problems. `extra`: `--set` texts applied
-    to every run after the sweep's own `set` (a shorter duration for a quick look)."""
+    to every run after the sweep's own `set` and `recording`, so they win (a shorter duration
+    for a quick look, a recording the file turned off)."""
     runs, problems = _plan(spec, sweep_file, extra)
     if problems:
         raise problems_error(sweep_file, problems)
@@ -129,10 +130,13 @@ def problems_error(sweep_file: Path, problems: list[str]) -> SweepError:
 def _plan(spec: SweepSpec, sweep_file: Path, extra: list[str]) -> tuple[list[PlannedRun], list[str]]:
     pts = points(spec, sweep_file)
     per_scenario = len(pts) // len(scenario_files(spec, sweep_file))
-    fixed = [override(p, v) for p, v in spec.set.items()] + list(extra)
-    flags = set(extra)
+    # The command line's --set last, so that it wins over the file (`--set outputs.recording=true`
+    # over a shipped sweep's `recording: false`).
+    fixed = [override(p, v) for p, v in spec.set.items()]
     if not spec.recording:
         fixed.append(override("outputs.recording", False))
+    fixed += list(extra)
+    flags = set(extra)
     runs, problems = [], []
     missing: dict[int, str | None] = {}  # metrics[i]: why no point has it so far (None: one has)
     for pt in pts:

@@ -113,6 +113,17 @@ def test_every_shipped_sweep_plans_and_a_command_line_override_reaches_every_run
     assert {r.scenario_hash for r in short}.isdisjoint(r.scenario_hash for r in runs), "--resume must not take one for the other"
 
 
+def test_a_command_line_set_wins_over_the_sweep_files_recording_and_set():
+    # Every shipped sweep turns recordings off; `--set outputs.recording=true` turns them back on.
+    f = ROOT / "sweeps" / "mocap_latency.yaml"
+    spec = load_sweep(f)
+    assert spec.recording is False
+    quiet, recorded = plan(spec, f), plan(spec, f, ["outputs.recording=true", "duration_s=3"])
+    assert not any(yaml.safe_load(r.scenario_text)["outputs"]["recording"] for r in quiet)
+    assert all(yaml.safe_load(r.scenario_text)["outputs"]["recording"] for r in recorded)
+    assert all(yaml.safe_load(r.scenario_text)["duration_s"] == 3 for r in recorded)  # over the file's `set`
+
+
 def test_the_readme_sweep_example_plans(tmp_path):
     text = (ROOT / "README.md").read_text()
     block = text[text.index("## Many runs"):].split("```yaml\n", 1)[1].split("```", 1)[0]
