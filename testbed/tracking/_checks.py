@@ -92,3 +92,28 @@ def per_sensor(owner: str, name: str, value, count: int, positive: bool) -> np.n
             f"{owner}: every {name} must be finite and {rel}, got {arr[bad].tolist()}"
         )
     return arr
+
+
+def team_arrays(owner: str, c, r, rho, weights) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The per-sensor arrays every multi-sensor solver takes, checked: positions c (M, 2), step
+    radii r (M,) clipped to ‖c_i‖ (a step may not pass the target), keep-out radii rho (M,) and
+    weights (M, 2)."""
+    c = points(owner, "c", c)
+    m = c.shape[0]
+    if m == 0:
+        raise TrackingArgumentError(f"{owner}: need at least one sensor, got c of shape {c.shape}")
+    r = per_sensor(owner, "r", r, m, positive=False)
+    rho = per_sensor(owner, "rho", rho, m, positive=True)
+    norms = np.hypot(c[:, 0], c[:, 1])
+    if np.any(r > norms * (1.0 + 1e-12) + 1e-15):
+        raise TrackingArgumentError(
+            f"{owner}: r must not exceed ‖c‖ (use step_radius: r = min(v_max δt, ‖c‖)), "
+            f"got r={r.tolist()} for ‖c‖={norms.tolist()}"
+        )
+    w = np.asarray(weights, dtype=float)
+    if w.shape != (m, 2) or not np.all(np.isfinite(w)) or np.any(w < 0.0):
+        raise TrackingArgumentError(
+            f"{owner}: weights must be a finite, non-negative ({m}, 2) array of "
+            f"(κ_d/σ_d², κ_θ/σ_θ²), got shape {w.shape}"
+        )
+    return c, np.minimum(r, norms), rho, w

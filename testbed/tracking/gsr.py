@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _kernels
-from ._checks import per_sensor, points, spd2
+from ._checks import spd2, team_arrays
 from .errors import TrackingArgumentError
 
 __all__ = ["GSRResult", "gauss_seidel", "sensor_info_2x2"]
@@ -61,26 +61,7 @@ def sensor_info_2x2(x: float, y: float, a: float, b: float) -> np.ndarray:
 def check_team(owner: str, prior_info, c, r, rho, weights):
     """Validate the arrays shared by the multi-sensor optimisers; returns them as floats."""
     A = spd2(owner, "prior_info", prior_info)
-    c = points(owner, "c", c)
-    m = c.shape[0]
-    if m == 0:
-        raise TrackingArgumentError(f"{owner}: need at least one sensor, got c of shape {c.shape}")
-    r = per_sensor(owner, "r", r, m, positive=False)
-    rho = per_sensor(owner, "rho", rho, m, positive=True)
-    norms = np.hypot(c[:, 0], c[:, 1])
-    if np.any(r > norms * (1.0 + 1e-12) + 1e-15):
-        raise TrackingArgumentError(
-            f"{owner}: r must not exceed ‖c‖ (use step_radius: r = min(v_max δt, ‖c‖)), "
-            f"got r={r.tolist()} for ‖c‖={norms.tolist()}"
-        )
-    r = np.minimum(r, norms)
-    w = np.asarray(weights, dtype=float)
-    if w.shape != (m, 2) or not np.all(np.isfinite(w)) or np.any(w < 0.0):
-        raise TrackingArgumentError(
-            f"{owner}: weights must be a finite, non-negative ({m}, 2) array of "
-            f"(κ_d/σ_d², κ_θ/σ_θ²), got shape {w.shape}"
-        )
-    return A, c, r, rho, w
+    return (A, *team_arrays(owner, c, r, rho, weights))
 
 
 def gauss_seidel(

@@ -48,7 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _kernels
-from ._checks import finite_nonnegative, finite_positive, per_sensor, points, spd2, vector
+from ._checks import finite_nonnegative, finite_positive, spd2, team_arrays, vector
 from .errors import TrackingArgumentError
 from .geometry import FeasibleCase, closest_point_to_target, step_radius
 from .models import SensorModel
@@ -164,10 +164,8 @@ def solve_single_sensors(prior_info, c, r, rho, weights) -> SingleSensorSolution
         Each sensor's optimum, objective and case, as :func:`solve_single_sensor` gives them.
     """
     owner = "solve_single_sensors"
-    c = points(owner, "c", c)
+    c, r, rho, w = team_arrays(owner, c, r, rho, weights)
     m = c.shape[0]
-    if m == 0:
-        raise TrackingArgumentError(f"{owner}: need at least one sensor, got c of shape {c.shape}")
     prior = np.asarray(prior_info, dtype=float)
     if prior.shape == (2, 2):
         A = spd2(owner, "prior_info", prior)
@@ -181,21 +179,7 @@ def solve_single_sensors(prior_info, c, r, rho, weights) -> SingleSensorSolution
         raise TrackingArgumentError(
             f"{owner}: prior_info must have shape (2, 2) or ({m}, 2, 2), got shape {prior.shape}"
         )
-    r = per_sensor(owner, "r", r, m, positive=False)
-    rho = per_sensor(owner, "rho", rho, m, positive=True)
-    norms = np.hypot(c[:, 0], c[:, 1])
-    if np.any(r > norms * (1.0 + 1e-12) + 1e-15):
-        raise TrackingArgumentError(
-            f"{owner}: r must not exceed ‖c‖ (use step_radius: r = min(v_max δt, ‖c‖)), "
-            f"got r={r.tolist()} for ‖c‖={norms.tolist()}"
-        )
-    w = np.asarray(weights, dtype=float)
-    if w.shape != (m, 2) or not np.all(np.isfinite(w)) or np.any(w < 0.0):
-        raise TrackingArgumentError(
-            f"{owner}: weights must be a finite, non-negative ({m}, 2) array of "
-            f"(κ_d/σ_d², κ_θ/σ_θ²), got shape {w.shape}"
-        )
-    s, f, case, k = _solve_arrays(A3, c, np.minimum(r, norms), rho, w)
+    s, f, case, k = _solve_arrays(A3, c, r, rho, w)
     return SingleSensorSolutions(s=s, objective=f, case=case, candidates=k)
 
 
