@@ -134,7 +134,6 @@ class AgentCore:
         self.unused = 0
         self.fault: Fault | None = None
         self._fault_sent = False
-        self.values_refused = 0     # recorded items the protocol cannot carry (4.17's limits)
         self.estimate: Estimate | None = None
         self.peers: dict[int, Pose] = {}
         self.halt_reason = HaltReason.NONE
@@ -263,7 +262,8 @@ class AgentCore:
             self._fault_sent = True
         items = self.outputs.clear()
         if items and self.recorder is not None:
-            out += [self._out(m, self.recorder) for m in self._values(k, t, items)]
+            # Outputs refused at the controller's own call what VALUES cannot carry (test_outputs.py)
+            out += [self._out(m, self.recorder) for m in values_messages(self.index, k, t, items)]
         if est is not None:
             pose = est.pose.wrapped()
             cov = covariance_upper(est.covariance)
@@ -309,20 +309,6 @@ class AgentCore:
             self._mocap_pose = own
             return own
         return None
-
-    def _values(self, k: int, t: float, items: list) -> list[Message]:
-        """VALUES for the tick's items; an item beyond the protocol's limits is left out (counted)."""
-        try:
-            return values_messages(self.index, k, t, items)
-        except ProtocolError:
-            fit = []
-            for item in items:
-                try:
-                    values_messages(self.index, k, t, [item])
-                    fit.append(item)
-                except ProtocolError:
-                    self.values_refused += 1
-            return values_messages(self.index, k, t, fit)
 
     def _telemetry(self, k: int, t: float, pose: Pose, cov: Sequence[float], v: float, w: float, reason: HaltReason,
                    calibrating: bool) -> TelemetryMsg:

@@ -19,7 +19,6 @@ from ..mocap.packet import MocapPacket
 from ..plugin.loading import construct
 from ..plugin.wire import values_messages
 from ..protocol.acceptance import Peer
-from ..protocol.errors import ProtocolError
 from ..protocol.codec import (BeaconsMsg, CommandMsg, FaultMsg, GoalMsg, HaltReason, HelloMsg, MeasurementMsg, Role,
                               SensorMsg, ShutdownMsg, StartMsg, StateMsg)
 from ..scenario.plugins import setup_for
@@ -71,7 +70,6 @@ class AgentService:
                                   fusion_centre=fc, mocap_latency_frames=scn.mocap.latency_frames,
                                   counts_per_m=counts_per_m)
         self.fault_sent = False
-        self.values_dropped = 0  # ticks whose values the codec refused (Outputs refuses the same items first, so 0)
         hz = scn.physics.control_hz
         self.share_every = max(1, round(hz / robot.agent.share_hz))
         self.telemetry_every = max(1, round(hz / scn.outputs.record_hz))
@@ -116,14 +114,9 @@ class AgentService:
                 f = core.fault
                 ep.send(FaultMsg(index, f.tick, f.t_s, f.part, f.text), self.sim)
                 self.fault_sent = True
-            if core.values:
-                try:
-                    batch = values_messages(index, msg.tick, msg.time_s, core.values)
-                except ProtocolError:  # Outputs checks each item; a tick's values are a report, never a crash
-                    batch = []
-                    self.values_dropped += 1
-                for values in batch:
-                    ep.send(values, self.recorder)
+            # Outputs refused at the controller's own call what VALUES cannot carry (test_outputs.py).
+            for values in values_messages(index, msg.tick, msg.time_s, core.values):
+                ep.send(values, self.recorder)
             for out in core.outbox:
                 if isinstance(out, GoalMsg) and out.robot_index != index and out.robot_index in self.agents:
                     ep.send(out, self.agents[out.robot_index])

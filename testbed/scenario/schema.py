@@ -12,9 +12,7 @@ import math
 import re
 from typing import Annotated, Literal
 
-import numpy as np
-from pydantic import (AfterValidator, BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, field_validator,
-                      model_validator)
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, PrivateAttr, field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
 from ..protocol.signing import DEFAULT_WINDOW_S

@@ -265,7 +265,7 @@ def test_recorded_shapes_become_values_items():
     values, command = (m for m, _ in decoded(c.on_datagram(*sim(sensor(0)))))
     assert values.items == ((ValueKind.LINE_STRIP, "path", ((0.0, 0.0), (1.0, 0.5))),
                             (ValueKind.GRID, "cost", (2, 3, (0.0, 3.0, 0.0, 2.0), (0.0, 1.0, 2.0, 3.0, 4.0, 5.0))))
-    assert c.values_refused == 0 and command.halt_reason == HaltReason.NONE
+    assert command.halt_reason == HaltReason.NONE
 
 
 def test_a_value_the_protocol_cannot_carry_is_refused_in_the_controllers_own_call():
