@@ -39,7 +39,9 @@ def test_each_excerpt_is_the_files_own_text(path, code):
 
 
 def test_every_path_it_names_exists():
-    for path in set(re.findall(r"`((?:examples|tools|docs)/[\w/.]+?)`", DOC)):
+    paths = set(re.findall(r"`((?:examples|tools|docs)/[\w/.]+?)`", DOC))
+    assert len(paths) >= 8, paths  # the page points at every example and the benchmark
+    for path in paths:
         assert (ROOT / path.rstrip("/")).exists(), path
 
 
