@@ -4,12 +4,12 @@ Each results table in README.md sits between ``<!-- table: NAME -->`` and ``<!--
 and NAME is an entry of TABLES: the command that measures it at full length (minutes to hours),
 the file that command writes and how it becomes Markdown, and a short version of the same
 command (seconds). The short version's Markdown, made by the same code as the table, is kept in
-tests/readme_tables/NAME.md, so a change that alters what the command prints shows as a short
+tests/doc_tables/NAME.md, so a change that alters what the command prints shows as a short
 version that no longer matches: the table is stale, and is measured and written again. A table
 of timings has no short version (a busy machine moves them): it is only written.
 
-    python tools/readme_tables.py write NAME --from DIR [DIR ...]   # the full commands' output folders (or files)
-    python tools/readme_tables.py check [NAME ...]        # exit 1 if a short version or a README block differs
+    python tools/doc_tables.py write NAME --from DIR [DIR ...]   # the full commands' output folders (or files)
+    python tools/doc_tables.py check [NAME ...]        # exit 1 if a short version or a README block differs
 
 Runs are lockstep, so a short version prints the same figures on every run of the same code on
 one machine (the sweeps' short versions run in-process: bit-identical to UDP, and immune to a
@@ -35,7 +35,7 @@ from testbed.sweep.tables import MEASURED, RunRow, choose, markdown_table, summa
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
-SNAPSHOTS = ROOT / "tests" / "readme_tables"
+SNAPSHOTS = ROOT / "tests" / "doc_tables"
 
 
 @dataclass(frozen=True)
@@ -439,14 +439,14 @@ def check(names: list[str]) -> list[str]:
             continue
         snap = SNAPSHOTS / f"{name}.md"
         if not snap.exists():
-            problems.append(f"{name}: no short version kept ({snap}): run `python tools/readme_tables.py write {name} --from DIR`")
+            problems.append(f"{name}: no short version kept ({snap}): run `python tools/doc_tables.py write {name} --from DIR`")
             continue
         with tempfile.TemporaryDirectory() as d:
             now = t.short(Path(d))
         if not same_table(now, snap.read_text()):
             problems.append(f"{name}: the short version now prints\n{now}instead of\n{snap.read_text()}"
                             f"the README table is stale: run " + ", ".join(f"`{c}`" for c in t.commands)
-                            + f", then `python tools/readme_tables.py write {name} --from DIR ...`")
+                            + f", then `python tools/doc_tables.py write {name} --from DIR ...`")
         header = lambda md: md.splitlines()[0] if md.strip() else ""  # noqa: E731
         if header(blocks[name]) != header(now):
             problems.append(f"{name}: the README table's columns are not the command's:\n{header(blocks[name])}\n{header(now)}")

@@ -1,5 +1,5 @@
 """The README's images are what their commands show today: each command, run again, gives the
-digest kept beside its image (tools/readme_images.py); no display is needed to tell."""
+digest kept beside its image (tools/doc_images.py); no display is needed to tell."""
 
 import importlib.util
 import json
@@ -14,36 +14,36 @@ from testbed.recording import recorder as R
 from testbed.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
-spec = importlib.util.spec_from_file_location("readme_images", ROOT / "tools" / "readme_images.py")
-readme_images = sys.modules["readme_images"] = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(readme_images)
+spec = importlib.util.spec_from_file_location("doc_images", ROOT / "tools" / "doc_images.py")
+doc_images = sys.modules["doc_images"] = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(doc_images)
 
 
 def test_every_image_is_made_by_a_command_printed_beside_it():
-    assert readme_images.readme_problems(readme_images.README.read_text()) == []
-    for name, image in readme_images.IMAGES.items():
-        assert (readme_images.IMAGES_DIR / f"{name}.png").stat().st_size > 50_000, name
-        kept = json.loads(readme_images.manifest_path(name).read_text())
+    assert doc_images.readme_problems(doc_images.README.read_text()) == []
+    for name, image in doc_images.IMAGES.items():
+        assert (doc_images.IMAGES_DIR / f"{name}.png").stat().st_size > 50_000, name
+        kept = json.loads(doc_images.manifest_path(name).read_text())
         assert kept["command"] == image.command
         assert set(kept["digest"]) == {"sim_time_s", "final_poses", "metrics", "drawing", "viewer"}
 
 
 def test_an_image_without_its_command_or_without_an_entry_is_caught(tmp_path, monkeypatch):
-    text = readme_images.README.read_text()
-    thesis = readme_images.IMAGES["thesis_exp1_end"]
-    problems = readme_images.readme_problems(text.replace(f"`{thesis.command}`", "`testbed run elsewhere.yaml`"))
+    text = doc_images.README.read_text()
+    thesis = doc_images.IMAGES["thesis_exp1_end"]
+    problems = doc_images.readme_problems(text.replace(f"`{thesis.command}`", "`testbed run elsewhere.yaml`"))
     assert problems == [f"thesis_exp1_end: README.md does not print `{thesis.command}` right below the image"]
-    problems = readme_images.readme_problems(text + "\n![old](docs/images/old_run.png)\n")
+    problems = doc_images.readme_problems(text + "\n![old](docs/images/old_run.png)\n")
     assert problems == ["old_run: README.md shows docs/images/old_run.png, which no command makes (add it to IMAGES)"]
-    monkeypatch.setattr(readme_images, "IMAGES_DIR", tmp_path)
+    monkeypatch.setattr(doc_images, "IMAGES_DIR", tmp_path)
     (tmp_path / "stray.png").write_bytes(b"")
-    assert any("stray.png: an image no command makes" in p for p in readme_images.readme_problems(text))
+    assert any("stray.png: an image no command makes" in p for p in doc_images.readme_problems(text))
 
 
 def test_digests_compare_numbers_within_the_tolerance_and_the_drawing_exactly():
     kept = {"sim_time_s": 30.0, "final_poses": {"s1": [2.821, 2.135, 3.14]}, "metrics": {"tracking.final_error_m": 0.0591},
             "drawing": "sha256:a", "viewer": "rerun-sdk 0.41.0"}
-    diff = readme_images.differences
+    diff = doc_images.differences
     assert diff(kept, kept) == []
     near = {**kept, "final_poses": {"s1": [2.83, 2.13, -3.14]}, "metrics": {"tracking.final_error_m": 0.0595}}
     assert diff(kept, near) == []                                 # 1 cm, the same heading across pi, 0.7 %
@@ -76,9 +76,9 @@ def test_the_drawing_hash_is_the_layout_and_styling_not_the_recordings_ids(tmp_p
     # Two recordings of the same run differ in every view's and container's random id and in
     # their start time: the same drawing. A colour changed is another drawing.
     scn = load_scenario(ROOT / "scenarios/tracking/two_sensors.yaml", ["duration_s=2"])
-    a = readme_images.drawing_hash(_recording(tmp_path / "a.rrd", scn))
-    b = readme_images.drawing_hash(_recording(tmp_path / "b.rrd", scn))
-    c = readme_images.drawing_hash(_recording(tmp_path / "c.rrd", scn, OBSTACLE_COLOR=[10, 20, 30],
+    a = doc_images.drawing_hash(_recording(tmp_path / "a.rrd", scn))
+    b = doc_images.drawing_hash(_recording(tmp_path / "b.rrd", scn))
+    c = doc_images.drawing_hash(_recording(tmp_path / "c.rrd", scn, OBSTACLE_COLOR=[10, 20, 30],
                                               ESTIMATE_COLOR=[0, 255, 0]))
     assert a == b != c
 
@@ -86,17 +86,17 @@ def test_the_drawing_hash_is_the_layout_and_styling_not_the_recordings_ids(tmp_p
 def test_a_stale_image_is_caught(tmp_path, monkeypatch):
     # The check reruns the command and compares with the kept digest: a run that now ends
     # elsewhere is a stale image, named with what moved and how to make it again.
-    image = readme_images.IMAGES["tracking_two_sensors"]
-    kept = json.loads(readme_images.manifest_path(image.name).read_text())["digest"]
+    image = doc_images.IMAGES["tracking_two_sensors"]
+    kept = json.loads(doc_images.manifest_path(image.name).read_text())["digest"]
     now = {**kept, "final_poses": {**kept["final_poses"], "s1": [0.0, 0.0, 0.0]}}
-    monkeypatch.setattr(readme_images, "run", lambda image, out, check=False: out)
-    monkeypatch.setattr(readme_images, "digest", lambda image, out: now)
-    problems = readme_images.check([image.name])
+    monkeypatch.setattr(doc_images, "run", lambda image, out, check=False: out)
+    monkeypatch.setattr(doc_images, "digest", lambda image, out: now)
+    problems = doc_images.check([image.name])
     assert len(problems) == 1 and problems[0].startswith("tracking_two_sensors: the image is stale")
-    assert "final pose of s1:" in problems[0] and "python tools/readme_images.py write tracking_two_sensors" in problems[0]
+    assert "final pose of s1:" in problems[0] and "python tools/doc_images.py write tracking_two_sensors" in problems[0]
 
 
 @pytest.mark.long
-@pytest.mark.parametrize("name", sorted(readme_images.IMAGES))
+@pytest.mark.parametrize("name", sorted(doc_images.IMAGES))
 def test_an_image_is_what_its_command_shows_today(name):
-    assert readme_images.check([name]) == []
+    assert doc_images.check([name]) == []

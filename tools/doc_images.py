@@ -15,8 +15,8 @@ drawing's hash exactly. A digest that moved means the picture would not be the s
 again with `write` (on a machine with a display or Xvfb, and a Vulkan driver; software
 rendering works).
 
-    python tools/readme_images.py write [NAME ...]   # run, screenshot, digest (default: every image)
-    python tools/readme_images.py check [NAME ...]   # exit 1 if an image is stale or unmanaged
+    python tools/doc_images.py write [NAME ...]   # run, screenshot, digest (default: every image)
+    python tools/doc_images.py check [NAME ...]   # exit 1 if an image is stale or unmanaged
 """
 
 from __future__ import annotations
@@ -74,7 +74,7 @@ def _argv(command: str, out: Path, check: bool) -> list[str]:
     """The command as a process: `testbed ...` through this interpreter, into `out`."""
     words = shlex.split(command)
     if words[0] != "testbed":
-        raise ValueError(f"readme_images: a command must be a `testbed ...` command, got {command!r}")
+        raise ValueError(f"doc_images: a command must be a `testbed ...` command, got {command!r}")
     extra = ["--out", str(out), "--overwrite", "--no-progress"]
     if check:
         # In-process runs are bit-identical to UDP (lockstep), in half the time: what the
@@ -103,7 +103,7 @@ def _pick(metrics: dict, path: str) -> dict[str, object]:
             nxt.update({f"{prefix}.{k}".lstrip("."): node[k] for k in keys})
         found = nxt
     if not found:
-        raise KeyError(f"readme_images: metrics.json has no {path}")
+        raise KeyError(f"doc_images: metrics.json has no {path}")
     return found
 
 
@@ -204,7 +204,7 @@ def write(names: list[str], keep: Path | None = None) -> None:
     IMAGES_DIR.mkdir(parents=True, exist_ok=True)
     for name in names:
         image = IMAGES[name]
-        with tempfile.TemporaryDirectory(prefix="readme_images_") as d:
+        with tempfile.TemporaryDirectory(prefix="doc_images_") as d:
             work = Path(d) if keep is None else keep / name
             out = run(image, work / "run")
             size = tuple(int(v) for v in image.size.split("x"))
@@ -244,18 +244,18 @@ def check(names: list[str]) -> list[str]:
         image = IMAGES[name]
         png, mf = IMAGES_DIR / f"{name}.png", manifest_path(name)
         if not png.exists() or not mf.exists():
-            problems.append(f"{name}: no {png.name} or {mf.name}: run `python tools/readme_images.py write {name}`")
+            problems.append(f"{name}: no {png.name} or {mf.name}: run `python tools/doc_images.py write {name}`")
             continue
         kept = json.loads(mf.read_text())
         if kept.get("command") != image.command:
             problems.append(f"{name}: made by `{kept.get('command')}`, its entry says `{image.command}`")
             continue
-        with tempfile.TemporaryDirectory(prefix="readme_images_") as d:
+        with tempfile.TemporaryDirectory(prefix="doc_images_") as d:
             now = digest(image, run(image, Path(d) / "run", check=True))
         moved = differences(kept["digest"], now)
         if moved:
             problems.append(f"{name}: the image is stale, `{image.command}` now shows\n  " + "\n  ".join(moved)
-                            + f"\n  make it again: `python tools/readme_images.py write {name}`")
+                            + f"\n  make it again: `python tools/doc_images.py write {name}`")
     return problems
 
 

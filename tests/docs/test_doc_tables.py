@@ -1,5 +1,5 @@
 """The README's results tables are what their commands print: each table's short version, run
-now, prints what it printed when the table was made (tools/readme_tables.py)."""
+now, prints what it printed when the table was made (tools/doc_tables.py)."""
 
 import importlib.util
 import json
@@ -9,42 +9,42 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-spec = importlib.util.spec_from_file_location("readme_tables", ROOT / "tools" / "readme_tables.py")
-readme_tables = sys.modules["readme_tables"] = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(readme_tables)
+spec = importlib.util.spec_from_file_location("doc_tables", ROOT / "tools" / "doc_tables.py")
+doc_tables = sys.modules["doc_tables"] = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(doc_tables)
 
 
 def test_every_results_table_has_its_block_and_prints_its_command():
-    text = readme_tables.README.read_text()
-    blocks = readme_tables.readme_blocks(text)
-    assert set(blocks) == set(readme_tables.TABLES)
-    for name, t in readme_tables.TABLES.items():
+    text = doc_tables.README.read_text()
+    blocks = doc_tables.readme_blocks(text)
+    assert set(blocks) == set(doc_tables.TABLES)
+    for name, t in doc_tables.TABLES.items():
         for c in t.commands:
             assert c in text, name
         assert blocks[name].startswith("| "), f"{name}: the block holds no table"
 
 
 @pytest.mark.long
-@pytest.mark.parametrize("name", sorted(readme_tables.TABLES))
+@pytest.mark.parametrize("name", sorted(doc_tables.TABLES))
 def test_a_table_is_what_its_command_prints_on_a_short_run(name):
-    assert readme_tables.check([name]) == []
+    assert doc_tables.check([name]) == []
 
 
 def test_a_stale_table_is_caught(tmp_path, monkeypatch):
     # The check compares against the kept short version: one that differs is a problem, named.
-    t = readme_tables.TABLES["tracking_closing"]
-    monkeypatch.setattr(readme_tables, "SNAPSHOTS", tmp_path)
+    t = doc_tables.TABLES["tracking_closing"]
+    monkeypatch.setattr(doc_tables, "SNAPSHOTS", tmp_path)
     (tmp_path / "tracking_closing.md").write_text("| sensor | 0 s |\n| --- | --- |\n| bearing only | 99 m |\n")
-    monkeypatch.setitem(readme_tables.TABLES, "tracking_closing",
-                        readme_tables.Table(t.name, t.commands, lambda d: "| sensor | 0 s |\n| --- | --- |\n| bearing only | 20 m |\n",
+    monkeypatch.setitem(doc_tables.TABLES, "tracking_closing",
+                        doc_tables.Table(t.name, t.commands, lambda d: "| sensor | 0 s |\n| --- | --- |\n| bearing only | 20 m |\n",
                                             t.render))
-    problems = readme_tables.check(["tracking_closing"])
+    problems = doc_tables.check(["tracking_closing"])
     assert any("the README table is stale" in p and "99 m" in p and "20 m" in p for p in problems), problems
     assert any("columns are not the command's" in p for p in problems), problems
 
 
 def test_tables_compare_their_text_exactly_and_their_figures_within_the_tolerance():
-    same = readme_tables.same_table
+    same = doc_tables.same_table
     a = "| gsr | 20/20 | 0.0299 ± 0.0053 (0.0223–0.0413) |\n"
     assert same(a, a)
     assert same(a, a.replace("0.0299", "0.0300"))           # 0.3 %: another CPU's last bits
@@ -78,7 +78,7 @@ def test_two_sweeps_stand_in_one_table_a_row_per_scenario_and_law(tmp_path):
     # The escape's table: each sweep's runs, read from their metrics.json, side by side per scenario.
     a = _sweep_folder(tmp_path / "a", [("exp1", 1, _err(0.2), None), ("exp1", 2, _err(0.4), None), ("exp2", 1, _err(0.3), None)])
     b = _sweep_folder(tmp_path / "b", [("exp1", 1, _err(0.01), None), ("exp1", 2, None, None)])
-    md = readme_tables._laws_md([("A", a), ("B", b)], ["coverage.final_coverage_error", "contact_events"], ["exp1", "exp2"])
+    md = doc_tables._laws_md([("A", a), ("B", b)], ["coverage.final_coverage_error", "contact_events"], ["exp1", "exp2"])
     lines = md.splitlines()
     assert lines[0] == "| `scenario` | `law` | runs | `coverage.final_coverage_error` | `contact_events` |"
     assert lines[2].startswith("| exp1 | A | 2/2 | 0.3 ± 0.14 (0.2–0.4) | 0 ± 0")
@@ -93,7 +93,7 @@ def test_a_paired_table_compares_the_seeds_both_sweeps_measured(tmp_path):
         return _sweep_folder(tmp_path / name, [("exp1", seed, _err(e), None) for seed, e in errs.items()])
     base = sweep("base", {1: 0.30, 2: 0.20, 3: 0.40, 4: 0.25})
     other = sweep("other", {1: 0.10, 2: 0.25, 3: 0.38, 4: None, 5: 0.01})
-    md = readme_tables._paired_md(("thesis", base), ("escape", other), "coverage.final_coverage_error", ["exp1", "exp2"])
+    md = doc_tables._paired_md(("thesis", base), ("escape", other), "coverage.final_coverage_error", ["exp1", "exp2"])
     lines = md.splitlines()
     assert lines[0].startswith("| `scenario` | seeds in both | escape lower | mean escape - thesis |")
     # seeds 1-3: -0.2, +0.05, -0.02 -> lower on 2, mean -0.0567, drop -0.2 (1), rise 0.05 (2)
@@ -121,7 +121,7 @@ def test_the_performance_table_is_the_benchmarks_figures(tmp_path):
                                 "startup_s": 0.38, "deadline_misses": 0, "error": None}]}
     (tmp_path / "p.json").write_text(json.dumps(physics))
     (tmp_path / "r.json").write_text(json.dumps(runtime))
-    lines = readme_tables._performance_md(tmp_path / "p.json", tmp_path / "r.json").splitlines()
+    lines = doc_tables._performance_md(tmp_path / "p.json", tmp_path / "r.json").splitlines()
     assert lines[0] == "| measure | 3 robots | 40 robots |"
     assert lines[2] == "| simulator / PyBullet stepping alone, 1 kHz (simulator speed) | 0.52 (4.70x real time) |  |"
     assert lines[3] == "| full stack (UDP, lockstep, recording on) / simulator | 0.42 (1.50x vs 3.58x) | did not start (r7 did not say HELLO) |"
@@ -140,5 +140,5 @@ def test_first_contacts_are_told_before_and_after_the_link_cut(tmp_path):
         ("exp5", 3, {"contact_events": [{"t_s": 413.8}]}, cut % 400.0),
         ("exp5", 4, {"contact_events": [{"t_s": 420.0}]}, cut % 450.0),  # before its own, later cut
         ("exp5", 5, None, None)])                                          # failed: not counted
-    md = readme_tables._first_contacts_md([("thesis", out)], "exp5").splitlines()
+    md = doc_tables._first_contacts_md([("thesis", out)], "exp5").splitlines()
     assert md[2] == "| thesis | 4 | 2 | 1: –, 2: 35.7, 3: 413.8, 4: 420.0 (400, 450) |"
