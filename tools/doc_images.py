@@ -1,7 +1,7 @@
-"""The README's images, made by the commands printed beside them, and their check.
+"""The documentation's images, made by the commands printed beside them, and their check.
 
-Each image in README.md is docs/images/NAME.png and an entry of IMAGES: the run it shows (a
-`testbed run` command, printed in the README right below the image) and where the viewer stands
+Each image a page shows (README.md or a page under docs/) is docs/images/NAME.png and an entry of
+IMAGES: the run it shows (a `testbed run` command, printed right below the image) and where the viewer stands
 (its window, the time cursor at the end of the run, the first tab). `write` runs the command,
 takes the screenshot in the real Rerun viewer (tools/view_screenshots.py; the viewer's top bar
 cut off) and keeps beside the image docs/images/NAME.json: the command and a digest of what the
@@ -35,14 +35,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-README = ROOT / "README.md"
 IMAGES_DIR = ROOT / "docs" / "images"
 
 
 @dataclass(frozen=True)
 class Image:
     name: str
-    command: str                 # as the README prints it
+    command: str                 # as the page prints it
     metrics: tuple[str, ...]     # dotted paths into metrics.json ("*" for every key) of what the views plot
     size: str = "1400x875"       # the viewer's window: labels keep their size, so a smaller window shows them larger
 
@@ -216,30 +215,50 @@ def write(names: list[str], keep: Path | None = None) -> None:
         print(f"{IMAGES_DIR / (name + '.png')}: `{image.command}`, digest in {manifest_path(name)}")
 
 
-def readme_problems(text: str) -> list[str]:
-    """Images the README shows without their command beside them, or that no entry makes."""
+#: Images drawn by a tool of their own, which checks them itself (NAME -> the command, printed
+#: right below the image as for a run's screenshot).
+DRAWN = {"architecture": "python tools/architecture_diagram.py write"}
+
+_SHOWN = re.compile(r"!\[[^\]]*\]\((?:docs/)?images/([\w-]+)\.(?:png|svg)\)")
+
+
+def pages() -> list[Path]:
+    """Every page that may show an image: the README and the docs site's pages."""
+    return [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
+
+
+def page_problems(texts: dict[str, str]) -> list[str]:
+    """Images a page shows without their command right below, or that no entry makes
+    (`texts`: page name -> its text)."""
     problems = []
-    lines = text.splitlines()
-    shown = {}
-    for k, line in enumerate(lines):
-        for m in re.finditer(r"!\[[^\]]*\]\(docs/images/([\w-]+)\.png\)", line):
-            shown[m.group(1)] = k
-    for name, image in IMAGES.items():
+    shown: dict[str, list[str]] = {}
+    for page, text in texts.items():
+        lines = text.splitlines()
+        for k, line in enumerate(lines):
+            for m in _SHOWN.finditer(line):
+                name = m.group(1)
+                shown.setdefault(name, []).append(page)
+                command = IMAGES[name].command if name in IMAGES else DRAWN.get(name)
+                if command is None:
+                    problems.append(f"{name}: {page} shows docs/images/{name}, which no command makes (add it to IMAGES)")
+                elif not any(f"`{command}`" in ln for ln in lines[k:k + 4]):
+                    problems.append(f"{name}: {page} does not print `{command}` right below the image")
+    for name in IMAGES:
         if name not in shown:
-            problems.append(f"{name}: README.md does not show docs/images/{name}.png")
-        elif not any(f"`{image.command}`" in ln for ln in lines[shown[name]:shown[name] + 4]):
-            problems.append(f"{name}: README.md does not print `{image.command}` right below the image")
-    for name in sorted(set(shown) - set(IMAGES)):
-        problems.append(f"{name}: README.md shows docs/images/{name}.png, which no command makes (add it to IMAGES)")
+            problems.append(f"{name}: no page shows docs/images/{name}.png")
     for png in sorted(IMAGES_DIR.glob("*.png")):
         if png.stem not in IMAGES:
             problems.append(f"docs/images/{png.name}: an image no command makes (add it to IMAGES, or remove it)")
     return problems
 
 
+def docs_texts() -> dict[str, str]:
+    return {str(p.relative_to(ROOT)): p.read_text() for p in pages()}
+
+
 def check(names: list[str]) -> list[str]:
     """Problems found (empty: every image is what its command shows today)."""
-    problems = readme_problems(README.read_text()) if not names else []
+    problems = page_problems(docs_texts()) if not names else []
     for name in names or sorted(IMAGES):
         image = IMAGES[name]
         png, mf = IMAGES_DIR / f"{name}.png", manifest_path(name)
@@ -266,7 +285,7 @@ def main(argv=None) -> int:
     w.add_argument("names", nargs="*", default=[], help=f"images (default: all of {sorted(IMAGES)})")
     w.add_argument("--keep", type=Path, default=None, help="keep the runs and raw screenshots in this folder")
     c = sub.add_parser("check", help="run each image's command again; fail if what it shows moved")
-    c.add_argument("names", nargs="*", default=[], help=f"images (default: all of {sorted(IMAGES)}, and the README's references)")
+    c.add_argument("names", nargs="*", default=[], help=f"images (default: all of {sorted(IMAGES)}, and the pages' references)")
     args = ap.parse_args(argv)
     unknown = set(args.names) - set(IMAGES)
     if unknown:
@@ -275,7 +294,7 @@ def main(argv=None) -> int:
         write(args.names or sorted(IMAGES), args.keep)
         return 0
     problems = check(args.names)
-    print("\n".join(problems) if problems else f"{len(args.names or IMAGES)} README images match their commands")
+    print("\n".join(problems) if problems else f"{len(args.names or IMAGES)} images match their commands")
     return 1 if problems else 0
 
 

@@ -1,6 +1,6 @@
-"""The README's results tables, generated from the commands that measure them, and their check.
+"""The documentation's results tables, generated from the commands that measure them, and their check.
 
-Each results table in README.md sits between ``<!-- table: NAME -->`` and ``<!-- /table -->``,
+Each results table (in README.md or a page under docs/) sits between ``<!-- table: NAME -->`` and ``<!-- /table -->``,
 and NAME is an entry of TABLES: the command that measures it at full length (minutes to hours),
 the file that command writes and how it becomes Markdown, and a short version of the same
 command (seconds). The short version's Markdown, made by the same code as the table, is kept in
@@ -9,7 +9,7 @@ version that no longer matches: the table is stale, and is measured and written 
 of timings has no short version (a busy machine moves them): it is only written.
 
     python tools/doc_tables.py write NAME --from DIR [DIR ...]   # the full commands' output folders (or files)
-    python tools/doc_tables.py check [NAME ...]        # exit 1 if a short version or a README block differs
+    python tools/doc_tables.py check [NAME ...]        # exit 1 if a short version or a page's block differs
 
 Runs are lockstep, so a short version prints the same figures on every run of the same code on
 one machine (the sweeps' short versions run in-process: bit-identical to UDP, and immune to a
@@ -34,14 +34,13 @@ import yaml
 from testbed.sweep.tables import MEASURED, RunRow, choose, markdown_table, summarise
 
 ROOT = Path(__file__).resolve().parents[1]
-README = ROOT / "README.md"
 SNAPSHOTS = ROOT / "tests" / "doc_tables"
 
 
 @dataclass(frozen=True)
 class Table:
     name: str
-    commands: tuple[str, ...]                 # the full measurement, as the README prints it (one output folder each)
+    commands: tuple[str, ...]                 # the full measurement, as its page prints it (one output folder each)
     short: Callable[[Path], str] | None       # run the short version into a folder, return its Markdown (None: timings, no short version)
     render: Callable[..., str]                # Markdown from the full commands' output folders, in `commands`' order
 
@@ -283,7 +282,7 @@ def _x(v: float | None) -> str:
 
 
 def _performance_md(physics: Path, runtime: Path) -> str:
-    """The README's performance table from the two benchmarks' JSON (bench_physics.py at 1 kHz,
+    """The performance table from the two benchmarks' JSON (bench_physics.py at 1 kHz,
     bench_runtime.py): every cell a ratio or a time one of them printed, the machine they ran on
     under it."""
     ph, rt = json.loads(physics.read_text()), json.loads(runtime.read_text())
@@ -380,9 +379,25 @@ TABLES = {t.name: t for t in (
 _BLOCK = re.compile(r"<!-- table: (?P<name>[\w-]+) -->\n(?P<body>.*?)<!-- /table -->", re.S)
 
 
-def readme_blocks(text: str) -> dict[str, str]:
-    """NAME -> the Markdown between its markers in the README."""
+def pages() -> list[Path]:
+    """Every page a table may sit on: the README and the docs site's pages."""
+    return [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
+
+
+def text_blocks(text: str) -> dict[str, str]:
+    """NAME -> the Markdown between its markers in one page's text."""
     return {m["name"]: m["body"] for m in _BLOCK.finditer(text)}
+
+
+def page_blocks() -> dict[str, tuple[Path, str]]:
+    """NAME -> (the page holding its block, the block's Markdown)."""
+    found: dict[str, tuple[Path, str]] = {}
+    for page in pages():
+        for name, body in text_blocks(page.read_text()).items():
+            if name in found:
+                raise SystemExit(f"table {name} has a block on {found[name][0].relative_to(ROOT)} and on {page.relative_to(ROOT)}")
+            found[name] = (page, body)
+    return found
 
 
 _NUMBER = re.compile(r"-?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
@@ -405,36 +420,40 @@ def same_table(a: str, b: str, rel: float = REL_TOL) -> bool:
 
 def write(name: str, srcs: list[Path]) -> None:
     t = TABLES[name]
-    text = README.read_text()
-    if name not in readme_blocks(text):
-        raise SystemExit(f"README.md has no block <!-- table: {name} --> ... <!-- /table -->")
+    blocks = page_blocks()
+    if name not in blocks:
+        raise SystemExit(f"no page has a block <!-- table: {name} --> ... <!-- /table -->")
+    page = blocks[name][0]
+    text = page.read_text()
     if len(srcs) != len(t.commands):
         raise SystemExit(f"table {name}: --from takes {len(t.commands)} folder(s), the outputs of "
                          + ", then ".join(f"`{c}`" for c in t.commands))
     body = t.render(*srcs)
     text = _BLOCK.sub(lambda m: m.group(0) if m["name"] != name else f"<!-- table: {name} -->\n{body}<!-- /table -->", text)
-    README.write_text(text)
+    page.write_text(text)
+    where = page.relative_to(ROOT)
     if t.short is None:
-        print(f"README.md: table {name} from {', '.join(map(str, srcs))} (timings: no short version)")
+        print(f"{where}: table {name} from {', '.join(map(str, srcs))} (timings: no short version)")
         return
     with tempfile.TemporaryDirectory() as d:
         SNAPSHOTS.mkdir(parents=True, exist_ok=True)
         (SNAPSHOTS / f"{name}.md").write_text(t.short(Path(d)))
-    print(f"README.md: table {name} from {', '.join(map(str, srcs))}; short version kept in {SNAPSHOTS / (name + '.md')}")
+    print(f"{where}: table {name} from {', '.join(map(str, srcs))}; short version kept in {SNAPSHOTS / (name + '.md')}")
 
 
 def check(names: list[str]) -> list[str]:
     """Problems found (empty: every table is what its command prints)."""
     problems = []
-    blocks = readme_blocks(README.read_text())
+    blocks = page_blocks()
     for name in names or sorted(TABLES):
         t = TABLES[name]
         if name not in blocks:
-            problems.append(f"{name}: README.md has no <!-- table: {name} --> block")
+            problems.append(f"{name}: no page has a <!-- table: {name} --> block")
             continue
+        page, block = blocks[name]
         for c in t.commands:
-            if c not in README.read_text():
-                problems.append(f"{name}: README.md does not print its command `{c}`")
+            if c not in page.read_text():
+                problems.append(f"{name}: {page.relative_to(ROOT)} does not print its command `{c}`")
         if t.short is None:
             continue
         snap = SNAPSHOTS / f"{name}.md"
@@ -445,11 +464,11 @@ def check(names: list[str]) -> list[str]:
             now = t.short(Path(d))
         if not same_table(now, snap.read_text()):
             problems.append(f"{name}: the short version now prints\n{now}instead of\n{snap.read_text()}"
-                            f"the README table is stale: run " + ", ".join(f"`{c}`" for c in t.commands)
+                            f"the table is stale: run " + ", ".join(f"`{c}`" for c in t.commands)
                             + f", then `python tools/doc_tables.py write {name} --from DIR ...`")
         header = lambda md: md.splitlines()[0] if md.strip() else ""  # noqa: E731
-        if header(blocks[name]) != header(now):
-            problems.append(f"{name}: the README table's columns are not the command's:\n{header(blocks[name])}\n{header(now)}")
+        if header(block) != header(now):
+            problems.append(f"{name}: the table's columns are not the command's:\n{header(block)}\n{header(now)}")
     return problems
 
 
@@ -469,7 +488,7 @@ def main(argv=None) -> int:
         write(args.name, args.src)
         return 0
     problems = check(args.names)
-    print("\n".join(problems) if problems else f"{len(args.names or TABLES)} README tables match their commands")
+    print("\n".join(problems) if problems else f"{len(args.names or TABLES)} tables match their commands")
     return 1 if problems else 0
 
 

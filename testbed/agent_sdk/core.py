@@ -41,13 +41,13 @@ _HALTS = {"mocap_stale": HaltReason.MOCAP_STALE, "mocap_lost": HaltReason.MOCAP_
 class CoreConfig:
     """What the agent of robot ``index`` needs to know of the run besides endpoints.json.
 
-    n_robots: the run's robot count (indices and mocap packets are checked against it).
-    counts_per_m: the encoder scale (``Setup.robot.limits.counts_per_m``).
-    mocap_latency_frames: the scenario's ``mocap.latency_frames`` L (frames < k - L are due at SENSOR(k)).
-    share_to: the robots whose agents take this one's STATE, every ``share_every`` ticks.
-    telemetry_every: TELEMETRY every that many ticks and on the run's last tick (0: none).
-    run_ticks: the run's length in ticks (its last tick is first_tick + run_ticks - 1), if known.
-    fusion_index: a tracking run's fusion centre (GOALs come only from it), else None.
+    - n_robots: the run's robot count (indices and mocap packets are checked against it).
+    - counts_per_m: the encoder scale (``Setup.robot.limits.counts_per_m``).
+    - mocap_latency_frames: the scenario's ``mocap.latency_frames`` L (frames < k - L are due at SENSOR(k)).
+    - share_to: the robots whose agents take this one's STATE, every ``share_every`` ticks.
+    - telemetry_every: TELEMETRY every that many ticks and on the run's last tick (0: none).
+    - run_ticks: the run's length in ticks (its last tick is first_tick + run_ticks - 1), if known.
+    - fusion_index: a tracking run's fusion centre (GOALs come only from it), else None.
     """
 
     index: int

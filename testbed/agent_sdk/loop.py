@@ -33,17 +33,17 @@ def run(run_dir: str | Path, robot: int | str, controller: Controller | type[Con
     """Drive ``robot`` (its id or index; its scenario entry says ``drive: external``) of the run
     writing to ``run_dir`` with ``controller`` until the run's SHUTDOWN.
 
-    controller: a ``testbed.plugin.Controller`` subclass, built with ``params`` (validated
-        against its ``Params``, as a scenario's ``agent.params`` are) and the robot's Setup; or an
-        instance, used as it is.
-    params: None: the robot's ``agent.params`` in the scenario (so that the scenario says what
-        the outside program runs with, as for a spawned agent).
-    estimator: an Estimator subclass (no parameters) or instance; None: ``thesis_kalman``, tuned
-        by the robot's agent block (``settle_s``, ``kalman``, ``mocap_gate``, ...).
-    seed: the plug-ins' Generator (``Setup.rng``); None: the stream the run's own agent of that
-        robot would give them (the scenario's seed and the robot's index).
-    scenario: the run's scenario file; None: ``run_dir/scenario.resolved.yaml``.
-    timeout_s: how long to wait for endpoints.json and then for START (TimeoutError after).
+    - controller: a ``testbed.plugin.Controller`` subclass, built with ``params`` (validated
+      against its ``Params``, as a scenario's ``agent.params`` are) and the robot's Setup; or an
+      instance, used as it is.
+    - params: None: the robot's ``agent.params`` in the scenario (so that the scenario says what
+      the outside program runs with, as for a spawned agent).
+    - estimator: an Estimator subclass (no parameters) or instance; None: ``thesis_kalman``, tuned
+      by the robot's agent block (``settle_s``, ``kalman``, ``mocap_gate``, ...).
+    - seed: the plug-ins' Generator (``Setup.rng``); None: the stream the run's own agent of that
+      robot would give them (the scenario's seed and the robot's index).
+    - scenario: the run's scenario file; None: ``run_dir/scenario.resolved.yaml``.
+    - timeout_s: how long to wait for endpoints.json and then for START (TimeoutError after).
     """
     run_dir = Path(run_dir)
     info = wait_for_run_info(run_dir / "endpoints.json", timeout_s)

@@ -25,11 +25,11 @@ HaltCause = Literal["mocap_stale", "mocap_lost"]
 class Estimate:
     """What an estimator believes about its robot.
 
-    pose: the estimate (arena frame; yaw may be unwrapped, i.e. outside (-pi, pi]).
-    covariance: 3 x 3 covariance of [x_m, y_m, yaw_rad] [m^2, m rad, rad^2].
-    valid: False until the estimate is a pose at all (before the first mocap fix).
-    calibrating: the robot must stand still (e.g. while the gyro zero is calibrated).
-    halt: the estimate is not good enough to move on (``"mocap_stale"``, ``"mocap_lost"``), or None.
+    - pose: the estimate (arena frame; yaw may be unwrapped, i.e. outside (-pi, pi]).
+    - covariance: 3 x 3 covariance of [x_m, y_m, yaw_rad] [m^2, m rad, rad^2].
+    - valid: False until the estimate is a pose at all (before the first mocap fix).
+    - calibrating: the robot must stand still (e.g. while the gyro zero is calibrated).
+    - halt: the estimate is not good enough to move on (``"mocap_stale"``, ``"mocap_lost"``), or None.
     """
 
     pose: Pose
@@ -55,11 +55,11 @@ class Estimate:
 class Odometry:
     """The robot's own sensors at one control tick (the SENSOR datagram).
 
-    left_counts, right_counts: cumulative encoder counts per side since the start.
-    left_mps, right_mps: wheel speeds from the counts since the previous tick [m/s] (0 at the first);
-        quantised in steps of 1 / (counts_per_m * dt), 0.16 m/s with the thesis's 193 counts per
-        foot at 100 Hz: average them over ticks, or use the counts, for a speed.
-    gyro_radps: the z-gyro samples since the previous tick [rad/s], oldest first (biased, noisy).
+    - left_counts, right_counts: cumulative encoder counts per side since the start.
+    - left_mps, right_mps: wheel speeds from the counts since the previous tick [m/s] (0 at the first);
+      quantised in steps of 1 / (counts_per_m * dt), 0.16 m/s with the thesis's 193 counts per
+      foot at 100 Hz: average them over ticks, or use the counts, for a speed.
+    - gyro_radps: the z-gyro samples since the previous tick [rad/s], oldest first (biased, noisy).
     """
 
     left_counts: int
@@ -73,16 +73,16 @@ class Odometry:
 class Observation:
     """Everything a controller gets at one control tick.
 
-    t_s: sim time [s] of the tick; step: the control tick k, counted from 0 at the run's start
-        (t_s = k / control_hz). Ticks on which the robot is held still (see ``Controller``)
-        reach no ``step`` call, so k can jump: a controller that integrates uses t_s, not a
-        count of its calls.
-    estimate: the robot's own estimate (from its estimator).
-    mocap: its own mocap pose accepted this tick (arena frame), None when no new one was.
-    odometry: this tick's encoders and gyro.
-    peers: robot index -> latest known pose of the other robots (``Setup.world.robots[j].id``
-        names robot j): their entries of the mocap frames, and, for a controller whose class
-        sets ``uses_peers = True``, the estimates the other agents share (STATE).
+    - t_s: sim time [s] of the tick; step: the control tick k, counted from 0 at the run's start
+      (t_s = k / control_hz). Ticks on which the robot is held still (see ``Controller``)
+      reach no ``step`` call, so k can jump: a controller that integrates uses t_s, not a
+      count of its calls.
+    - estimate: the robot's own estimate (from its estimator).
+    - mocap: its own mocap pose accepted this tick (arena frame), None when no new one was.
+    - odometry: this tick's encoders and gyro.
+    - peers: robot index -> latest known pose of the other robots (``Setup.world.robots[j].id``
+      names robot j): their entries of the mocap frames, and, for a controller whose class
+      sets ``uses_peers = True``, the estimates the other agents share (STATE).
     """
 
     t_s: float
@@ -105,8 +105,8 @@ class Obstacle:
 
 @dataclass(frozen=True, slots=True)
 class RobotLimits:
-    """A robot's firmware limits: the command is saturated to |v| <= v_max_mps [m/s] and
-    |omega| <= omega_max_radps [rad/s]; track_width_eff_m [m] converts omega into a wheel-speed
+    """A robot's firmware limits: the command is saturated to ``|v| <= v_max_mps`` [m/s] and
+    ``|omega| <= omega_max_radps`` [rad/s]; track_width_eff_m [m] converts omega into a wheel-speed
     difference; counts_per_m: encoder counts per metre of wheel travel."""
 
     v_max_mps: float
@@ -155,12 +155,12 @@ class World:
 class Setup:
     """What a plug-in's constructor gets besides its parameters.
 
-    robot: its own robot (also ``world.robots[robot.index]``).
-    world: the arena, the obstacles, every robot.
-    rng: its own numpy Generator, seeded from the scenario (the only randomness a plug-in should use).
-    scenario: the resolved scenario (``testbed.scenario.Scenario``) for what the typed fields do
-        not carry, or None where it is not known (a unit test). Its layout is the scenario
-        schema's, which is not versioned with this API: prefer the typed fields.
+    - robot: its own robot (also ``world.robots[robot.index]``).
+    - world: the arena, the obstacles, every robot.
+    - rng: its own numpy Generator, seeded from the scenario (the only randomness a plug-in should use).
+    - scenario: the resolved scenario (``testbed.scenario.Scenario``) for what the typed fields do
+      not carry, or None where it is not known (a unit test). Its layout is the scenario
+      schema's, which is not versioned with this API: prefer the typed fields.
     """
 
     robot: RobotInfo

@@ -225,7 +225,7 @@ class Agent(_Frozen):
     estimator_params: dict = Field(default_factory=dict, description="The estimator's parameters, validated against its class's Params (thesis_kalman takes none: its parameters are the fields of this block).")
     host: str = Field("127.0.0.1", description="Address the agent listens on (for external: where the outside program listens).")
     port: int = Field(0, ge=0, le=65535, description="UDP port the agent listens on; 0 picks a free one (an external agent needs a fixed one, unless the run starts its program: agent.command).")
-    command: tuple[str, ...] = Field((), description="drive: external only: the outside program the run starts once endpoints.json is written (argv; `{python}` stands for the Python running the testbed), with TESTBED_RUN_DIR, TESTBED_ROBOT_ID and TESTBED_ROBOT_INDEX in its environment and python_path in front of its PYTHONPATH; output to DIR/external-<id>.log, stopped when the run ends. Empty: the program is started by someone else.")
+    command: tuple[str, ...] = Field((), description="drive: external only: the outside program the run starts once endpoints.json is written (argv; `{python}` stands for the Python running the testbed), with TESTBED_RUN_DIR, TESTBED_ROBOT_ID and TESTBED_ROBOT_INDEX in its environment and python_path in front of its PYTHONPATH; output to `DIR/external-<id>.log`, stopped when the run ends. Empty: the program is started by someone else.")
     command_dir: str | None = Field(None, description="Working directory of `command`; in a scenario file relative to its folder, default that folder (the resolved scenario holds it absolute).")
     settle_s: float = Field(2.0, gt=0, le=60, allow_inf_nan=False, description="Gyro-zero calibration at the start [s]: the robot stands still and the estimate follows the mocap (thesis: 6 s).")
     halt_after_s: PositiveFloat = Field(0.5, le=10, description="Halt when the newest accepted mocap pose is older than this [s] (thesis: 500 ms after the last packet; here a stream of rejected or untracked poses counts as stale too).")
@@ -630,7 +630,7 @@ class Expectation(_Frozen):
 class Scenario(_Frozen):
     """A complete, validated scenario: everything needed to rerun it exactly."""
 
-    name: SafeName = Field("scenario", description="Scenario name, used as the recording's application id and the default output folder runs/<name> (letters, digits, '_', '-', '.').")
+    name: SafeName = Field("scenario", description="Scenario name, used as the recording's application id and the default output folder `runs/<name>` (letters, digits, '_', '-', '.').")
     description: str = Field("", description="Free text.")
     seed: int = Field(0, ge=0, le=2**63 - 1, description="Seed of every random source (sensor noise, faults); same seed, same run.")
     duration_s: PositiveFloat = Field(20.0, le=1e6, description="Simulated time to run [s].")

@@ -1,4 +1,4 @@
-"""The README's images are what their commands show today: each command, run again, gives the
+"""The documentation's images are what their commands show today: each command, run again, gives the
 digest kept beside its image (tools/doc_images.py); no display is needed to tell."""
 
 import importlib.util
@@ -20,7 +20,7 @@ spec.loader.exec_module(doc_images)
 
 
 def test_every_image_is_made_by_a_command_printed_beside_it():
-    assert doc_images.readme_problems(doc_images.README.read_text()) == []
+    assert doc_images.page_problems(doc_images.docs_texts()) == []
     for name, image in doc_images.IMAGES.items():
         assert (doc_images.IMAGES_DIR / f"{name}.png").stat().st_size > 50_000, name
         kept = json.loads(doc_images.manifest_path(name).read_text())
@@ -29,15 +29,21 @@ def test_every_image_is_made_by_a_command_printed_beside_it():
 
 
 def test_an_image_without_its_command_or_without_an_entry_is_caught(tmp_path, monkeypatch):
-    text = doc_images.README.read_text()
+    texts = doc_images.docs_texts()
     thesis = doc_images.IMAGES["thesis_exp1_end"]
-    problems = doc_images.readme_problems(text.replace(f"`{thesis.command}`", "`testbed run elsewhere.yaml`"))
-    assert problems == [f"thesis_exp1_end: README.md does not print `{thesis.command}` right below the image"]
-    problems = doc_images.readme_problems(text + "\n![old](docs/images/old_run.png)\n")
-    assert problems == ["old_run: README.md shows docs/images/old_run.png, which no command makes (add it to IMAGES)"]
+    where = [page for page, text in texts.items() if "images/thesis_exp1_end.png" in text]
+    assert where
+    moved = {page: text.replace(f"`{thesis.command}`", "`testbed run elsewhere.yaml`") for page, text in texts.items()}
+    problems = doc_images.page_problems(moved)
+    assert problems == [f"thesis_exp1_end: {page} does not print `{thesis.command}` right below the image" for page in where]
+    problems = doc_images.page_problems({**texts, "docs/x.md": "![old](images/old_run.png)\n"})
+    assert problems == ["old_run: docs/x.md shows docs/images/old_run, which no command makes (add it to IMAGES)"]
+    problems = doc_images.page_problems({page: text.replace("images/tracking_two_sensors.png", "images/x.png")
+                                         for page, text in texts.items()})
+    assert "tracking_two_sensors: no page shows docs/images/tracking_two_sensors.png" in problems
     monkeypatch.setattr(doc_images, "IMAGES_DIR", tmp_path)
     (tmp_path / "stray.png").write_bytes(b"")
-    assert any("stray.png: an image no command makes" in p for p in doc_images.readme_problems(text))
+    assert any("stray.png: an image no command makes" in p for p in doc_images.page_problems(texts))
 
 
 def test_digests_compare_numbers_within_the_tolerance_and_the_drawing_exactly():

@@ -1,4 +1,4 @@
-"""The README's results tables are what their commands print: each table's short version, run
+"""The documentation's results tables are what their commands print: each table's short version, run
 now, prints what it printed when the table was made (tools/doc_tables.py)."""
 
 import importlib.util
@@ -15,13 +15,13 @@ spec.loader.exec_module(doc_tables)
 
 
 def test_every_results_table_has_its_block_and_prints_its_command():
-    text = doc_tables.README.read_text()
-    blocks = doc_tables.readme_blocks(text)
+    blocks = doc_tables.page_blocks()
     assert set(blocks) == set(doc_tables.TABLES)
     for name, t in doc_tables.TABLES.items():
+        page, block = blocks[name]
         for c in t.commands:
-            assert c in text, name
-        assert blocks[name].startswith("| "), f"{name}: the block holds no table"
+            assert c in page.read_text(), name
+        assert block.startswith("| "), f"{name}: the block holds no table"
 
 
 @pytest.mark.long
@@ -39,7 +39,7 @@ def test_a_stale_table_is_caught(tmp_path, monkeypatch):
                         doc_tables.Table(t.name, t.commands, lambda d: "| sensor | 0 s |\n| --- | --- |\n| bearing only | 20 m |\n",
                                             t.render))
     problems = doc_tables.check(["tracking_closing"])
-    assert any("the README table is stale" in p and "99 m" in p and "20 m" in p for p in problems), problems
+    assert any("the table is stale" in p and "99 m" in p and "20 m" in p for p in problems), problems
     assert any("columns are not the command's" in p for p in problems), problems
 
 

@@ -124,10 +124,10 @@ def test_a_command_line_set_wins_over_the_sweep_files_recording_and_set():
     assert all(yaml.safe_load(r.scenario_text)["duration_s"] == 3 for r in recorded)  # over the file's `set`
 
 
-def test_the_readme_sweep_example_plans(tmp_path):
-    text = (ROOT / "README.md").read_text()
-    block = text[text.index("## Many runs"):].split("```yaml\n", 1)[1].split("```", 1)[0]
-    f = ROOT / "sweeps" / "readme_example.yaml"  # where its relative scenario path points from
+def test_the_docs_sweep_example_plans(tmp_path):
+    text = (ROOT / "docs" / "sweeps.md").read_text()
+    block = text[text.index("# Many runs"):].split("```yaml\n", 1)[1].split("```", 1)[0]
+    f = ROOT / "sweeps" / "docs_example.yaml"  # where its relative scenario path points from
     spec = SweepSpec.model_validate(yaml.safe_load(block))
     assert spec.seed_list() == [1, 2, 3]
     runs = plan(spec.model_copy(update={"seeds": [1]}), f)  # every point is valid; its seeds change nothing of that
