@@ -11,6 +11,7 @@ noise except the toctrees of index.md and the API pages under api/.
 
 from __future__ import annotations
 
+import inspect
 import sys
 from pathlib import Path
 
@@ -88,15 +89,28 @@ class HexBytesLexer(RegexLexer):
 
 def public_bases(app, name, obj, options, bases):
     """A private base class (``_Plugin``) is no page's and no import's: show the public ones it
-    stands on instead (its documented members are shown on the subclass, :inherited-members:)."""
+    stands on instead (its documented members are shown on the subclass, :inherited-members:).
+    "Bases: object" says nothing, so a class with no other base shows none."""
     i = 0
     while i < len(bases):
         if bases[i].__name__.startswith("_"):
             bases[i:i + 1] = list(bases[i].__bases__)
         else:
             i += 1
+    if bases == [object]:
+        bases.clear()
+
+
+def no_type_docstring(app, what, name, obj, options, lines):
+    """A constant re-exported by a package (``testbed.plugin.API_VERSION``, ``STOP``) has no
+    ``#:`` comment there, and autodoc then shows its type's docstring (int's, Command's): drop
+    that; the page's directive says what the constant is."""
+    doc = getattr(type(obj), "__doc__", None)
+    if what in ("data", "attribute") and doc and "\n".join(lines).strip() == inspect.cleandoc(doc).strip():
+        lines.clear()
 
 
 def setup(app):
     app.add_lexer("hex", HexBytesLexer)
     app.connect("autodoc-process-bases", public_bases)
+    app.connect("autodoc-process-docstring", no_type_docstring)

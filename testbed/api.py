@@ -1,4 +1,4 @@
-"""Run a scenario from Python and look at the outcome: what a user's own test needs.
+"""Run a scenario from Python and look at the outcome: what a user's own test needs::
 
     from testbed.api import run
     result = run("scenarios/thesis/exp4.yaml", out="runs/exp4", duration_s=60)

@@ -1,4 +1,4 @@
-"""The `testbed_run` pytest fixture (registered by the package's pytest11 entry point).
+"""The `testbed_run` pytest fixture (registered by the package's pytest11 entry point)::
 
     def test_exp4_converges(testbed_run):
         result = testbed_run("scenarios/thesis/exp4.yaml", duration_s=60)

@@ -95,7 +95,6 @@ def _check_bridge_config(b, tmp_path):
 def _check_expect(b, tmp_path):
     # An expect: block as a user adds it to a shipped scenario: it must validate there (its
     # metric paths are checked against what such a run produces).
-    data = yaml.safe_load((ROOT / "scenarios" / "thesis" / "exp5.yaml").read_text())
     from testbed.scenario.loader import load_scenario
     f = ROOT / "scenarios" / "thesis" / f".docs_block_{os.getpid()}.yaml"
     try:
@@ -103,7 +102,6 @@ def _check_expect(b, tmp_path):
         assert load_scenario(f).expect
     finally:
         f.unlink(missing_ok=True)
-    del data
 
 
 def _check_pyproject(b, tmp_path):
@@ -116,11 +114,12 @@ def _check_pyproject(b, tmp_path):
 
 
 def _check_endpoints(b, tmp_path):
-    from testbed.transport import read_run_info
+    from testbed.transport.endpoints import read_run_info
     f = tmp_path / "endpoints.json"
     f.write_text(b.code)
-    info = read_run_info(f)
-    assert len(info.endpoints) == len(json.loads(b.code)["endpoints"])
+    info, doc = read_run_info(f), json.loads(b.code)
+    assert [(e.host, e.port) for e in info.endpoints] == [(e["host"], e["port"]) for e in doc["endpoints"]]
+    assert (info.run_id, info.signing, info.mocap_to_arena) == (doc["run_id"], doc["signing"], doc["mocap_to_arena"])
 
 
 @pytest.mark.parametrize("b", _of(lambda b: b.marker == "checked as"), ids=_where)
@@ -170,9 +169,7 @@ def test_a_commands_options_exist(b, cmd):
         if not re.search(rf"[{{,]{prog[2]}[,}}]", _help(*prog[:2])):
             prog, args = prog[:2], [prog[2], *args]
     text = _help(*prog)
-    for a in args:
-        if a.startswith("--"):
-            opt = a.split("=")[0]
+    for opt in (o for a in args for o in re.findall(r"(?:^|[\[(|])(--[a-z][a-z-]*)", a)):
             assert re.search(rf"(^|[\s\[,]){re.escape(opt)}\b", text), f"{b.where}: `{' '.join(cmd)}`: {opt} is not an option of {' '.join(prog[1:])}"
 
 
