@@ -1,4 +1,4 @@
-"""Exit codes of the `testbed` command (documented in the README; tests hold each)."""
+"""Exit codes of the `testbed` command (documented in docs/getting-started.md; tests hold each)."""
 
 OK = 0
 CRASH = 1          # an unexpected error: a bug, reported with its traceback

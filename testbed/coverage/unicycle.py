@@ -34,7 +34,7 @@ The reference heading ``φ``:
   (the speed is still ``w · h``: slower, never against ``w``). No reading of the listing's frame
   or turn sign changes that: the angle enters with coefficient −1, so the line steered along is
   a mirror image of the gradient's. Run on the thesis's Experiment 4 it keeps the wide-sensing
-  robot in its corner (README, "The heading law"), which the thesis's result rules out.
+  robot in its corner (docs/coverage.md, "The heading law"), which the thesis's result rules out.
 """
 
 from __future__ import annotations

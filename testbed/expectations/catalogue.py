@@ -33,7 +33,7 @@ _SLAM = ("planner", "beacons", "beacon_datagrams_sent", "steps", "reports", "rep
          "dead_reckoning_final_error_m", "nees_mean", "nees_per_state_mean", "nees_inside_99_fraction",
          "plan_time_per_step_s.mean", "plan_time_per_step_s.max", "plan_time_per_step_s.steps_planned")
 
-# Time series: name -> what it is (the README lists these).
+# Time series: name -> what it is (docs/ci.md lists these).
 SERIES_DOC = {
     "series.robots.<id>.x_m": "true x [m], every control tick",
     "series.robots.<id>.y_m": "true y [m], every control tick",

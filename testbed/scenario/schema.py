@@ -2,8 +2,7 @@
 
 A scenario file is plain YAML data validated into frozen pydantic models. Field names carry
 their unit (`_m`, `_s`, `_hz`, `_rad`, `_mps`, `_radps`, `_nm`); each field's description is
-the reference text shown in the README's scenario reference (generated from this module by
-`testbed schema`), so documentation and validation cannot drift apart.
+the reference text of docs/scenarios.md (generated from this module by `testbed schema`), so documentation and validation cannot drift apart.
 """
 
 from __future__ import annotations
@@ -444,7 +443,7 @@ class Runtime(_Frozen):
     recorder_port: int = Field(0, ge=0, le=65535, description="UDP port of the recorder; 0 picks a free one.")
     tick_timeout_s: PositiveFloat = Field(5.0, le=60, description="Lockstep: longest wall-clock wait for a tick's mocap frame and commands [s]; a missing command is a deadline miss, and the run is then no longer reproducible. Generous on purpose: a loaded machine can leave a process unscheduled for a second or more, and a dead process is detected at once anyway.")
     silent_after_misses: int = Field(4, ge=1, le=100000, description="Lockstep: after this many consecutive deadline misses a process is treated as silent and no longer waited for (it is waited for again once it answers); with tick_timeout_s, how long a hung process stalls the run (20 s by default).")
-    child_nice: int = Field(19, ge=0, le=19, description="Lockstep over UDP: once set up, each spawned agent and the mocap lower their own scheduling priority by this much (nice), so that an agent woken by its SENSOR runs beside the simulator instead of preempting it: the simulator's tick is the run's critical path (README, Performance: what it buys). On a machine busy with other work the agents then get the CPU last and the run goes slower (the results do not change); 0 keeps every process equal. Realtime runs keep it 0: each process meets its own deadlines.")
+    child_nice: int = Field(19, ge=0, le=19, description="Lockstep over UDP: once set up, each spawned agent and the mocap lower their own scheduling priority by this much (nice), so that an agent woken by its SENSOR runs beside the simulator instead of preempting it: the simulator's tick is the run's critical path (docs/performance.md: what it buys). On a machine busy with other work the agents then get the CPU last and the run goes slower (the results do not change); 0 keeps every process equal. Realtime runs keep it 0: each process meets its own deadlines.")
     startup_timeout_s: PositiveFloat = Field(30.0, le=600, description="Longest wait for a spawned process to say HELLO, from its own spawn [s]. A large run spawns its processes in waves of at most twice the CPU count, as earlier ones say HELLO (forty importing at once on two cores would all be late).")
     external_wait_s: PositiveFloat = Field(60.0, le=3600, description="Longest wait for external agents to say HELLO [s].")
     sim_silent_s: PositiveFloat = Field(30.0, le=3600, description="A spawned agent or mocap that hears nothing from the simulator for this long [s] of wall time (after START; before it, this plus both start-up waits) stops its robot and exits.")
@@ -602,7 +601,7 @@ class Outputs(_Frozen):
 class Expectation(_Frozen):
     """One check on the run's outcome (`testbed run` evaluates it at the end; `testbed test` runs every scenario that has some)."""
 
-    metric: str = Field(description="Path of a metric in metrics.json (`coverage.final_coverage_error`), `*` matching one segment (`robots.*.contacts`: every robot; a list compares by its length), or a time series (`series.coverage.error`, `series.robots.*.speed_mps`; the list is in the README).")
+    metric: str = Field(description="Path of a metric in metrics.json (`coverage.final_coverage_error`), `*` matching one segment (`robots.*.contacts`: every robot; a list compares by its length), or a time series (`series.coverage.error`, `series.robots.*.speed_mps`; the list is in docs/ci.md).")
     op: Literal["<", "<=", ">", ">=", "==", "!="] = Field(description="Comparison of the measured value with `value`.")
     value: float | bool | str | None = Field(description="The bound (a number, true/false, a string, or null: a metric that can be absent, e.g. `time_to_satisfactory_s == null`).")
     after_s: NonNegFloat | None = Field(None, description="Time series only: the window starts here [s sim time].")

@@ -199,17 +199,23 @@ def _shortened(cmd: list[str]) -> list[str]:
     return cmd
 
 
+_RUN_PAGES = sorted({b.page for b in BLOCKS if b.lang == "bash" and b.marker is None})
+
+
 @pytest.mark.long
-@pytest.mark.parametrize("b", _of(lambda b: b.lang == "bash" and b.marker is None), ids=_where)
-def test_a_shell_block_runs(b, tmp_path):
+@pytest.mark.parametrize("page", _RUN_PAGES)
+def test_a_pages_shell_blocks_run(page, tmp_path):
+    # A page's blocks run in its order in one folder, as a reader types them: a later block
+    # may open what an earlier one wrote (`rerun runs/demo/recording.rrd`).
     work = _workdir(tmp_path)
     env = {**os.environ, "RERUN_ANALYTICS": "0", "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
-    for cmd in D.commands(b.code):
-        if D.is_install(cmd):
-            continue
-        run = _shortened(cmd)
-        p = subprocess.run(run, cwd=work, capture_output=True, text=True, timeout=600, env=env)
-        assert p.returncode == 0, f"{b.where}: `{' '.join(run)}` exited {p.returncode}\n{p.stdout[-2000:]}\n{p.stderr[-3000:]}"
+    for b in (b for b in BLOCKS if b.page == page and b.lang == "bash" and b.marker is None):
+        for cmd in D.commands(b.code):
+            if D.is_install(cmd):
+                continue
+            run = _shortened(cmd)
+            p = subprocess.run(run, cwd=work, capture_output=True, text=True, timeout=600, env=env)
+            assert p.returncode == 0, f"{b.where}: `{' '.join(run)}` exited {p.returncode}\n{p.stdout[-2000:]}\n{p.stderr[-3000:]}"
 
 
 @pytest.mark.long
