@@ -34,44 +34,48 @@ extensions = [
 
 source_suffix = {".md": "markdown"}
 root_doc = "index"
-# images/*.json are the digests tools/doc_images.py checks the PNGs against, not pages; conf.py's
-# own folder holds nothing else that is not a page.
-exclude_patterns = ["_build", "images/*.json", "**/.ipynb_checkpoints"]
+# Only .md files are pages (images/*.json are the PNGs' digests, never read as pages); the build
+# output goes outside docs/ (runs/docs), but a local `-b html docs docs/_build` must not be read back.
+exclude_patterns = ["_build"]
 
 # Links between pages are written as GitHub renders them (`getting-started.md#running-scenarios`):
 # MyST makes the same slugs for headings down to ###.
 myst_heading_anchors = 3
-# colon_fence: ```{eval-rst} is all the API pages need, but ::: fences read better inside lists.
-myst_enable_extensions = ["colon_fence"]
+# No MyST syntax extensions: the pages are CommonMark + tables as GitHub shows them (no $ maths,
+# no ::: fences), and the API pages need only ```{eval-rst} and ```{toctree}, which are core.
+myst_enable_extensions: list[str] = []
 
-# Every cross-reference must resolve (-n); those below are third-party or standard-library names
-# that only intersphinx could link, and the build makes no network calls.
+# Every cross-reference must resolve (-n). Those below are the standard library's and numpy's
+# types in signatures: only intersphinx could link them, and the build makes no network calls.
 nitpicky = True
+nitpick_ignore = [
+    # The standard library: Path in the run functions, Mapping / Sequence in signatures, ABC
+    # as the plug-in base classes' base.
+    ("py:class", "pathlib.Path"),
+    ("py:class", "collections.abc.Mapping"),
+    ("py:class", "collections.abc.Sequence"),
+    ("py:class", "abc.ABC"),
+]
 nitpick_ignore_regex = [
-    # numpy's types in signatures and dataclass fields (np.ndarray, np.random.Generator).
-    ("py:class", r"(numpy|np)(\..+)?"),
-    # pydantic: Params may be a BaseModel.
-    ("py:class", r"pydantic(\..+)?"),
-    # Standard-library types in signatures (Path, Mapping, Sequence, socket, ...): Python's own
-    # documentation is not linked without intersphinx.
-    ("py:class", r"(pathlib|collections\.abc|typing|abc|socket|selectors|enum|dataclasses)\..+"),
-    ("py:class", r"(Path|Mapping|Sequence|Iterator|Any|ClassVar|Literal|ABC)"),
-    ("py:class", r"(int|float|str|bytes|bool|dict|list|tuple|type|object|None|NoneType)"),
-    ("py:obj", r"(typing\.)?(Any|ClassVar|Literal|None)"),
+    # numpy: Estimate.covariance (ndarray), Setup.rng (numpy.random.Generator, which autodoc
+    # names by its private module numpy.random._generator).
+    ("py:class", r"numpy\..+"),
 ]
 
-# The protocol page's byte examples are fenced as ```hex example=NAME (tests/protocol parses that
-# form): "hex" is no Pygments lexer, so it gets the small one registered in setup() below.
+# A fence without a language is shown as it is, as GitHub shows it (most are command output and
+# layouts, not Python). The protocol page's byte examples are fenced as ```hex example=NAME
+# (tests/protocol parses that form): "hex" is no Pygments lexer, so setup() registers a small one.
 highlight_language = "text"
 
 html_theme = "furo"
 html_title = "testbed"
 html_static_path: list[str] = []
 
-# Each page names the members it shows (:members: on the directive, a list where only some are
-# the API), and undoc-members stays off: an undocumented member is not part of what a page
-# promises. No "members" default here: a default of True would override a directive's own list.
-autodoc_default_options = {"show-inheritance": True}
+# No defaults: each directive names what it shows (:members:, a list where only some are the API;
+# :show-inheritance: where the base says something), and undoc-members stays off (an
+# undocumented member is not part of what a page promises). A default "members: True" would
+# even override a directive's own list.
+autodoc_default_options: dict[str, str | bool] = {}
 autodoc_member_order = "bysource"
 # Signatures keep their annotations; the description repeats none of them.
 autodoc_typehints = "signature"
@@ -89,16 +93,13 @@ class HexBytesLexer(RegexLexer):
 
 def public_bases(app, name, obj, options, bases):
     """A private base class (``_Plugin``) is no page's and no import's: show the public ones it
-    stands on instead (its documented members are shown on the subclass, :inherited-members:).
-    "Bases: object" says nothing, so a class with no other base shows none."""
+    stands on instead (its documented members are shown on the subclass, :inherited-members:)."""
     i = 0
     while i < len(bases):
         if bases[i].__name__.startswith("_"):
             bases[i:i + 1] = list(bases[i].__bases__)
         else:
             i += 1
-    if bases == [object]:
-        bases.clear()
 
 
 def no_type_docstring(app, what, name, obj, options, lines):
@@ -110,7 +111,16 @@ def no_type_docstring(app, what, name, obj, options, lines):
         lines.clear()
 
 
+def factory_defaults(app, what, name, obj, options, signature, return_annotation):
+    """A dataclass field's default_factory shows as ``<factory>``, which is no Python expression:
+    the signature parser then gives up on the whole signature (no type links, a stray ``~``)."""
+    if signature and "<factory>" in signature:
+        return signature.replace("<factory>", "..."), return_annotation
+    return None
+
+
 def setup(app):
     app.add_lexer("hex", HexBytesLexer)
     app.connect("autodoc-process-bases", public_bases)
     app.connect("autodoc-process-docstring", no_type_docstring)
+    app.connect("autodoc-process-signature", factory_defaults)
