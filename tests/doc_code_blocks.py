@@ -4,11 +4,12 @@ Every block says what it is, so that the documentation cannot go stale unnoticed
 (docs/development.md, "Code blocks in the docs"). A block is one of:
 
 - a shell command (`bash`, no marker before it): run by tests/docs/test_code_blocks.py
-  (`pytest -m long`), a page's blocks in its order in one folder, each `testbed run` / `testbed test` with its `--duration` cut to
-  RUN_SECONDS, in a scratch folder where `scenarios/`, `examples/`, `sweeps/`, `assets/` and
-  `tools/` are the project's; a `rerun FILE.rrd` (the viewer, which needs a display) checks that
-  file with `rerun rrd verify`; the install (`python3 -m venv`, `. .venv/bin/activate`,
-  `pip install`) is what `.ci/run` does on a fresh machine, and is skipped;
+  (`pytest -m long`), a page's blocks in its order in one folder where `scenarios/`,
+  `examples/`, `sweeps/`, `assets/` and `tools/` are the project's; each `testbed run` /
+  `testbed test` for RUN_SECONDS of sim time (its own `--duration`, where it gives one, up to
+  MAX_SECONDS); a `rerun FILE.rrd` (the viewer, which needs a display) checks that file with
+  `rerun rrd verify`; the install (`python3 -m venv`, `. .venv/bin/activate`, `pip install`) is
+  what `.ci/run` does on a fresh machine, and is skipped;
 - Python (`python`, no marker): run as a script, or with pytest when it defines `test_`
   functions (its fixtures are the installed package's);
 - a scenario (`yaml`, no marker): validated as a scenario file;
@@ -31,6 +32,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 RUN_SECONDS = 6.0   # the shortest that every shipped scenario's whole-run claims hold in (.ci/run)
+MAX_SECONDS = 20.0  # a command's own --duration is kept up to this
 KINDS = ("sweep", "bridge-config", "expect", "pyproject", "endpoints")
 MARKERS = ("excerpt", "checked as", "run by .ci/run", "not run")
 #: The first commands of the README's quick start: what .ci/run does on a fresh machine.

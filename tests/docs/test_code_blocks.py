@@ -186,7 +186,7 @@ def _shortened(cmd: list[str]) -> list[str]:
         out, k = [], 0
         while k < len(cmd):
             if cmd[k] == "--duration":
-                out += ["--duration", str(min(float(cmd[k + 1]), D.RUN_SECONDS))]
+                out += ["--duration", str(min(float(cmd[k + 1]), D.MAX_SECONDS))]
                 k += 2
                 continue
             out.append(cmd[k])
