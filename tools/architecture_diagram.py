@@ -9,13 +9,14 @@ module calls that function itself at import, as ``testbed/sim/world.py`` imports
 
 Layers come from the graph: a node sits one layer above the highest node it imports at module
 level (lazy imports may point up: that is how the code keeps its import-time graph acyclic).
-A node's band is the most a node reaches at module level (itself and what it imports, and so on)
-is allowed to touch: nothing of MARKS ("pure"), sockets ("protocol and transport"), PyBullet,
-Rerun or child processes ("processes and simulator"); the nodes that run whole runs, and that no
-other part imports at module level, are the front ends. The marks (which parts import
-pybullet, socket, rerun or subprocess themselves) are drawn on the nodes: the maths knows
-nothing of sockets or PyBullet. Import cycles between the parts are listed in the caption
-and in the JSON; they are not an error.
+Bands come from the marks (MARKS: which modules import pybullet, socket, rerun or subprocess
+themselves): a part is in the band of what importing it loads, module by module (sockets: the
+protocol and transport band), or, for PyBullet, Rerun and child processes, of what its own
+functions import too (the processes and simulator band); with none of them it is pure. The
+front ends are the parts that only front ends import (starting from those nothing imports).
+The marks are drawn on the nodes: the maths knows nothing of sockets or PyBullet, and
+``maths_problems`` (and its test) holds that rule for MATHS. Import cycles between the parts
+are listed in the caption and in the JSON; they are not an error.
 
 docs/images/architecture.json keeps what the picture shows (nodes, layers, bands, edges, marks,
 cycles) and the command that made it; ``check`` computes the graph again and compares.
@@ -40,7 +41,6 @@ IMAGES_DIR = ROOT / "docs" / "images"
 SVG = IMAGES_DIR / "architecture.svg"
 JSON = IMAGES_DIR / "architecture.json"
 COMMAND = "python tools/architecture_diagram.py write"
-CHECK_COMMAND = "python tools/architecture_diagram.py check"
 
 #: Modules drawn as a node of their own, not as part of their package: the value types that
 #: the plug-in API, the codec and the estimators share with the built-in controllers.
@@ -54,7 +54,7 @@ BANDS = (
     "pure maths and types (no sockets, no PyBullet)",
     "protocol and transport (sockets)",
     "processes and simulator (PyBullet, Rerun, child processes)",
-    "front ends (CLI, API, sweeps, tests)",
+    "front ends (CLI, API, sweeps, tests, the outside agent)",
 )
 PURE, SOCKETS, PROCESSES, FRONT = range(len(BANDS))
 #: The marks that put a node (and whatever imports it at module level) into a band.
@@ -127,15 +127,21 @@ def imports_of(module: str, source: str, known: set[str], is_package: bool) -> l
     return sorted(set(found))
 
 
+def _is_main_guard(node) -> bool:
+    """``if __name__ == "__main__":`` (not run on import)."""
+    return (isinstance(node, ast.If) and isinstance(node.test, ast.Compare)
+            and isinstance(node.test.left, ast.Name) and node.test.left.id == "__name__")
+
+
 def _called_at_import(tree: ast.Module) -> set[str]:
-    """The module-level functions the module itself calls at module level (``p = import_pybullet()``):
-    what they import is imported at import, not lazily."""
+    """The module-level functions the module itself calls at module level (``p = import_pybullet()``;
+    not under ``if __name__ == "__main__":``): what they import is imported at import, not lazily."""
     defined = {n.name for n in tree.body if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef))}
     called = set()
 
     def visit(node):
         for child in ast.iter_child_nodes(node):
-            if isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)):
+            if isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)) or _is_main_guard(child):
                 continue
             if isinstance(child, ast.Call) and isinstance(child.func, ast.Name) and child.func.id in defined:
                 called.add(child.func.id)
@@ -463,7 +469,7 @@ def positions(g: dict) -> dict[str, float]:
             x[v] = SPAN * (i + 0.5) / len(r)
 
     def place(r: list[str]) -> None:
-        want = {v: sum(x[u] for u in neighbours[v]) / len(neighbours[v]) if neighbours[v] else x[v] for v in r}
+        want = {v: sum(x[u] for u in sorted(neighbours[v])) / len(neighbours[v]) if neighbours[v] else x[v] for v in r}
         r.sort(key=lambda v: (round(want[v], 6), v))
         at = [want[v] for v in r]
         for i in range(len(r)):              # left to right: no overlap, not past the left edge
@@ -551,12 +557,12 @@ def figure(g: dict):
                 fontweight="bold" if label(v).endswith("/") else "normal")
         if ms:   # each mark in its own colour, side by side
             words = [m.split()[0] + ("*" if " " in m else "") for m in ms]
-            total = CHAR_W * 0.8 * len("  ".join(words))
-            xm = x - total / 2
+            step = CHAR_W * 0.72
+            xm = x - step * (len(" ".join(words)) - 0.5) / 2
             for word, m in zip(words, ms):
                 ax.text(xm, y - 0.13, word, fontsize=7.5, ha="left", va="center", zorder=4,
                         color=MARK_COLOURS[m.split()[0]], fontweight="bold")
-                xm += CHAR_W * 0.8 * (len(word) + 2)
+                xm += step * (len(word) + 1.5)
 
     # The caption: how to read it, and the cycles.
     yc = caption_h - 0.25
@@ -632,6 +638,9 @@ def differences(kept: dict, now: dict) -> list[str]:
     kc, nc = {tuple(c) for c in kept.get("cycles", [])}, {tuple(c) for c in now.get("cycles", [])}
     out += [f"cycle added: {' -> '.join(c)}" for c in sorted(nc - kc)]
     out += [f"cycle gone: {' -> '.join(c)}" for c in sorted(kc - nc)]
+    km, nm = kept.get("module_level_cycles", []), now.get("module_level_cycles", [])
+    if km != nm:
+        out.append(f"cycles among module-level imports (the parts that share a layer): {km} -> {nm}")
     if not out and dumps(kept) != dumps(now):
         out.append("the kept JSON differs from the graph in another way (its command, bands or format)")
     return out
