@@ -90,6 +90,17 @@ def main(argv: list[str] | None = None) -> int:
                      help="override a value in every run, over the sweep file's own `set` and `recording` (e.g. --set duration_s=60)")
     swp.add_argument("--no-progress", action="store_true", help="no progress bar")
 
+    rob = sub.add_parser("robotarium", help="run a Robotarium script, unchanged, on the testbed's physics, mocap and recording")
+    rob.add_argument("script", type=Path, help="the script (its rps.robotarium is the testbed's)")
+    rob.add_argument("--out", type=Path, default=None, help="output directory (default: runs/robotarium/<script name>)")
+    rob.add_argument("--seed", type=int, default=None, metavar="N", help="seed of the testbed's noise and the initial poses it draws")
+    rob.add_argument("--realtime", action="store_true",
+                     help="step at the Robotarium's pace on the wall clock (default: as fast as the physics goes, "
+                          "whatever the script's sim_in_real_time)")
+    rob.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
+                     help="override a value of the run's scenario, e.g. --set mocap.latency_frames=3")
+    rob.add_argument("--overwrite", action="store_true", help="replace an earlier run in --out")
+
     rcv = sub.add_parser("recover", help="rewrite the recording of a run that was killed outright so that every Rerun tool reads it")
     rcv.add_argument("run", type=Path, help="the run folder (or its recording.rrd)")
 
@@ -106,6 +117,9 @@ def main(argv: list[str] | None = None) -> int:
         return exit_codes.OK
     if args.cmd == "mocap-bridge":
         return _mocap_bridge(args)
+    if args.cmd == "robotarium":
+        from .robotarium.script import run_script
+        return run_script(args.script, args.out, args.seed, args.realtime, _set_flags(args.overrides), args.overwrite)
     if args.cmd == "sweep":
         from .sweep.command import run_sweep
         out = args.out or Path("runs") / "sweeps" / args.sweep.stem

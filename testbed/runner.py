@@ -33,42 +33,63 @@ def run_scenario(scn: Scenario, out_dir: str | Path, progress: bool = True, view
     if scn.distributed:
         from .runtime.sim_node import run_distributed
         return run_distributed(scn, out_dir, progress, viewer)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "scenario.resolved.yaml").write_text(dump_scenario(scn))
-    seeds = np.random.SeedSequence(scn.seed)
-    from .sim.simulator import Simulator  # not at the top: the full stack's launcher imports this module before its spawn
-    sim = Simulator(scn, rng=np.random.default_rng(seeds.spawn(1)[0]))
-    recorder = None
-    if scn.outputs.recording:
-        from .recording.recorder import Recorder  # rerun is only imported when recording
-        recorder = Recorder(out / "recording.rrd", scn, sim.world.geometry, recording_id=f"{scn.name}-seed{scn.seed}",
-                            viewer=viewer)
-    metrics = RunMetrics([r.id for r in scn.robots], [o.id for o in scn.obstacles],
-                         np.array([o.position_m for o in scn.obstacles]), scn.arena.size_m,
-                         1.0 / scn.physics.control_hz)
-    series = RunSeries(wanted_series(scn))
-    participants = [ScriptedDrives(sim, {i: make_drive(r) for i, r in enumerate(scn.robots)}), SafetyMonitor(metrics),
-                    SeriesMonitor(series, [r.id for r in scn.robots], [o.position_m for o in scn.obstacles])]
-    if recorder:
-        participants.append(RecordingMonitor(recorder))
+    run = InProcessRun(scn, out_dir, viewer)
+    run.participants.insert(0, ScriptedDrives(run.sim, {i: make_drive(r) for i, r in enumerate(scn.robots)}))
     n_ticks = int(round(scn.duration_s * scn.physics.control_hz))
     bar = _progress(scn.duration_s, progress)
     interrupted = False
-    wall0 = time.perf_counter()
     try:
         with interrupts_as_keyboard_interrupt():
-            run_ticks(sim, n_ticks, InProcessClock(), participants, bar)
+            run_ticks(run.sim, n_ticks, InProcessClock(), run.participants, bar)
     except KeyboardInterrupt:
         interrupted = True
     finally:
-        wall = time.perf_counter() - wall0
-        sim_t = sim.t_s
         if bar is not None:
-            bar.n = round(sim_t, 2)
+            bar.n = round(run.sim.t_s, 2)
             bar.close()
-        if recorder:
-            recorder.close(sim_t)
+        result = run.finish(interrupted)
+    return result
+
+
+class InProcessRun:
+    """A run in this process, its outputs and its monitors, stepped by its owner: the
+    in-process runner's tick loop, or a front end that is handed the control (the Robotarium
+    API steps one tick per ``step()`` of the user's script). ``participants`` holds the
+    monitors (safety, series, recording); the owner adds the sources that command the robots."""
+
+    def __init__(self, scn: Scenario, out_dir: str | Path, viewer: str | None = None):
+        self.scn = scn
+        self.out = out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "scenario.resolved.yaml").write_text(dump_scenario(scn))
+        seeds = np.random.SeedSequence(scn.seed)
+        from .sim.simulator import Simulator  # not at the top: the full stack's launcher imports this module before its spawn
+        self.sim = Simulator(scn, rng=np.random.default_rng(seeds.spawn(1)[0]))
+        self.recorder = None
+        if scn.outputs.recording:
+            from .recording.recorder import Recorder  # rerun is only imported when recording
+            self.recorder = Recorder(out / "recording.rrd", scn, self.sim.world.geometry,
+                                     recording_id=f"{scn.name}-seed{scn.seed}", viewer=viewer)
+        self.metrics = RunMetrics([r.id for r in scn.robots], [o.id for o in scn.obstacles],
+                                  np.array([o.position_m for o in scn.obstacles]), scn.arena.size_m,
+                                  1.0 / scn.physics.control_hz)
+        self.series = RunSeries(wanted_series(scn))
+        self.participants = [SafetyMonitor(self.metrics),
+                             SeriesMonitor(self.series, [r.id for r in scn.robots], [o.position_m for o in scn.obstacles])]
+        if self.recorder:
+            self.participants.append(RecordingMonitor(self.recorder))
+        self.wall0 = time.perf_counter()
+        self.finished = False
+
+    def finish(self, interrupted: bool, extra: dict | None = None) -> dict:
+        """Close the recording, write metrics.json (``extra`` merged in) and close the world;
+        returns the metrics. Safe to call once only."""
+        scn, sim = self.scn, self.sim
+        self.finished = True
+        wall = time.perf_counter() - self.wall0
+        sim_t = sim.t_s
+        if self.recorder:
+            self.recorder.close(sim_t)
         result = {
             "scenario": scn.name,
             "seed": scn.seed,
@@ -80,13 +101,14 @@ def run_scenario(scn: Scenario, out_dir: str | Path, progress: bool = True, view
             "physics_hz": scn.physics.hz,
             "control_hz": scn.physics.control_hz,
         }
-        for p in participants:
+        for p in self.participants:
             p.finish(result)
         if sim_t > 0:
             result["final_poses"] = {r.id: [float(v) for v in pose] for r, pose in zip(scn.robots, sim.poses())}
-        write_metrics(out, result, scn, series)
+        result.update(extra or {})
+        write_metrics(self.out, result, scn, self.series)
         sim.close()
-    return result
+        return result
 
 
 def write_metrics(out: Path, result: dict, scn: Scenario, series: RunSeries | None = None) -> None:
