@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import atexit
 import sys
-import weakref
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +23,9 @@ from .session import ROBOTARIUM_VERSION, Options, Session
 #: itself gets the defaults.
 OPTIONS = Options()
 
-_LIVE: "weakref.WeakSet[Robotarium]" = weakref.WeakSet()
+# Strong references: a script's Robotarium must outlive the script's own namespace (runpy drops
+# it when the script ends), so that one that never called debug() still gets its outputs.
+_LIVE: list["Robotarium"] = []
 _LAST: list[dict] = []   # the metrics of the Robotarium that ended last
 
 _KEYWORDS = ("number_of_robots", "show_figure", "sim_in_real_time", "initial_conditions", "use_distance_sensors",
@@ -110,7 +111,7 @@ class Robotarium:
             self._session = Session(self.number_of_robots, self.initial_conditions, opts, realtime, limits)
         except ValueError as exc:  # a bad --set, a scenario that does not validate (e.g. robots overlapping)
             raise ValueError(f"Robotarium: {exc}") from None
-        _LIVE.add(self)
+        _LIVE.append(self)
         self._velocities = np.zeros((2, self.number_of_robots))
         self._called_step_already = True
         self._checked_poses_already = False
@@ -254,7 +255,7 @@ class Robotarium:
     def _finish(self, error: str | None, interrupted: bool) -> dict:
         s = self._session
         self._finished = True
-        _LIVE.discard(self)
+        _LIVE.remove(self)
         if self._figure is not None:
             self._figure[0].savefig(s.out / "figure.png", dpi=100)
         s.error = error

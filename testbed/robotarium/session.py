@@ -49,7 +49,9 @@ def build_scenario(n: int, poses: np.ndarray, opts: Options) -> Scenario:
     (scenarios/robotarium/base.yaml), ``n`` robots at ``poses`` (3, n) in the Robotarium's
     frame (centred on the arena), commanded by the script."""
     data = yaml.safe_load(BASE.read_text())
-    data.pop("include", None)
+    # The session's checks are the Robotarium's and the testbed's (Session.report), not the
+    # file's own expectations, which are about a run of the file.
+    data.pop("expect", None)
     w, h = data["arena"]["size_m"]
     data.update(name=opts.name, seed=opts.seed, description="Robots commanded by a Robotarium script.",
                 # The script decides when the run ends; this is only the longest it may go.

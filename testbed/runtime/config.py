@@ -46,14 +46,15 @@ def mocap_system(scn, rng: np.random.Generator):
     """The mocap process's MocapSystem (camera, faults, transform) for the scenario."""
     # Imported here: the camera model pulls in OpenCV (0.1-0.2 s of start-up) that only the
     # mocap process needs; every agent reads this module too.
-    from ..mocap.camera import CameraConfig, OverheadCamera
+    from ..mocap.camera import CameraConfig, FiducialPlate, OverheadCamera
     from ..mocap.faults import Corruption, FaultConfig, LinkFault, StallWindow
     from ..mocap.system import MocapSystem
     m = scn.mocap
     cam = m.camera
     camera = OverheadCamera(CameraConfig(width_px=cam.resolution_px, height_px=cam.resolution_px, hfov_deg=cam.hfov_deg,
                                          height_m=cam.height_m, pixel_noise_px=cam.pixel_noise_px,
-                                         quantisation_px=cam.quantisation_px))
+                                         quantisation_px=cam.quantisation_px),
+                           FiducialPlate(cam.plate_side_m, cam.plate_height_m))
     index = {r.id: i for i, r in enumerate(scn.robots)}
     faults = FaultConfig(
         latency_frames=m.latency_frames, frame_dropout_prob=m.frame_dropout_prob,

@@ -49,7 +49,8 @@ class Parts:
 
 def problems(p: Parts) -> list[Problem]:
     out: list[Problem] = []
-    for check in (_ids, _timing, _per_robot, _placement, _mocap, _coverage_pairs, _tracking, _slam, _exposure, _inprocess):
+    for check in (_ids, _timing, _per_robot, _drive_trains, _placement, _mocap, _coverage_pairs, _tracking, _slam,
+                  _exposure, _inprocess):
         out.extend(check(p))
     return out
 
@@ -141,6 +142,22 @@ def _per_robot(p: Parts):
             yield f"robots[{k}].agent.command", f"a command starts an outside program for drive: external, this robot has drive: {r.drive}"
         if r.script and r.drive != "script":
             yield f"robots[{k}].script", f"a script only drives a robot with drive: script, this one has drive: {r.drive}"
+
+
+#: The drive train of each robot model: the simulator builds one per world (its firmware, torque
+#: layout and geometry are read once, from the first robot).
+DRIVE_TRAINS = {"robot": "four-wheel skid-steer", "target": "four-wheel skid-steer", "gritsbot": "two-wheel differential"}
+
+
+def _drive_trains(p: Parts):
+    first = None
+    for k, r in sorted(p.robots.items()):
+        if first is None:
+            first = k
+        elif DRIVE_TRAINS[r.urdf] != DRIVE_TRAINS[p.robots[first].urdf]:
+            yield (f"robots[{k}].urdf", f"{r.urdf!r} ({DRIVE_TRAINS[r.urdf]}) cannot share a scenario with "
+                   f"robots[{first}].urdf {p.robots[first].urdf!r} ({DRIVE_TRAINS[p.robots[first].urdf]}): "
+                   f"every robot of a run has one drive train and geometry; gritsbot does not mix with robot or target")
 
 
 def _placement(p: Parts):

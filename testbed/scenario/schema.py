@@ -116,14 +116,15 @@ class Obstacle(_Frozen):
 
 
 class Motor(_Frozen):
-    """One DC motor per side, driving the side's two wheels through a 1:1 chain.
+    """One DC motor per side, driving the side's two wheels through a 1:1 chain (a two-wheel
+    robot, gritsbot: its one wheel).
 
     Torque falls linearly with speed: tau = stall_torque * (duty - wheel_speed / no_load_speed),
     duty in [-1, 1]. The limit is real: PyBullet's velocity motors are disabled and the wheels
     are driven in torque mode with exactly this torque.
     """
 
-    stall_torque_nm: PositiveFloat = Field(0.25, le=20.0, description="Motor torque at full duty and zero speed [N m], shared equally by the side's two wheels. 0.25 N m makes the motor, not traction, the limit for a 2 kg robot.")
+    stall_torque_nm: PositiveFloat = Field(0.25, le=20.0, description="Motor torque at full duty and zero speed [N m], shared equally by the side's two wheels (a two-wheel robot's wheel gets all of it). 0.25 N m makes the motor, not traction, the limit for a 2 kg robot.")
     no_load_speed_radps: PositiveFloat = Field(15.0, le=500.0, description="Wheel speed at full duty and zero load [rad/s] (15 rad/s = 0.75 m/s at the 0.05 m wheel radius).")
 
 
@@ -355,6 +356,8 @@ class Camera(_Frozen):
     resolution_px: int = Field(2048, ge=64, le=16384, description="Image width and height [px].")
     pixel_noise_px: NonNegFloat = Field(0.3, le=50, description="Gaussian corner-detection noise [px].")
     quantisation_px: NonNegFloat = Field(1.0, le=50, description="Corner positions are rounded to this grid [px]; 0 disables.")
+    plate_side_m: PositiveFloat = Field(0.2, le=5, description="Side of the square fiducial plate the camera tracks on each robot [m] (the thesis robot's: 0.2 m; scenarios/robotarium/base.yaml sets the GRITSbot's 0.08 m).")
+    plate_height_m: NonNegFloat = Field(0.15, le=50, description="Height of that plate above the floor [m], below the camera.")
 
 
 class NatNet(_Frozen):
@@ -558,7 +561,7 @@ class Robot(_Frozen):
     """One robot in the world."""
 
     id: SafeName = Field(description="Unique robot name (e.g. r0), used in recordings, metrics and --set paths (letters, digits, '_', '-', '.').")
-    urdf: Literal["robot", "target"] = Field("robot", description="Which model from assets/urdf: 'robot' or 'target' (same dynamics, looks different).")
+    urdf: Literal["robot", "target", "gritsbot"] = Field("robot", description="Which model from assets/urdf: 'robot' or 'target' (the four-wheel skid-steer thesis robot; same dynamics, looks different), or 'gritsbot' (a Robotarium-class two-wheel differential-drive robot, 0.11 m across, 0.3 kg; scenarios/robotarium/base.yaml holds its robot_model). A scenario's robots share one drive train: gritsbot does not mix with robot or target.")
     role: Literal["robot", "target", "sensor"] = Field("robot", description="What the robot is for: a plain robot, a tracked target, or a sensor robot.")
     pose: tuple[float, float, float] = Field(description="Initial pose [x, y, yaw] in the arena frame [m, m, rad].")
     drive: Literal["script", "idle", "agent", "external"] = Field("script", description="What commands the robot: 'script' (open-loop (duration, v, omega) segments inside the simulator, e.g. for calibration runs; zero command after the last), 'idle' (zero command), 'agent' (a spawned agent process: Kalman fusion + controller over UDP) or 'external' (an outside program speaking docs/protocol.md).")

@@ -41,6 +41,11 @@ def _side_shafts(fl, rl, fr, rr) -> tuple:
     return (fl[0] + rl[0]) / 2, (fr[0] + rr[0]) / 2, (fl[1] + rl[1]) / 2, (fr[1] + rr[1]) / 2
 
 
+def _wheel_shafts(left, right) -> tuple:
+    """The same from a two-wheel robot's joint states: each motor turns its own wheel."""
+    return left[0], right[0], left[1], right[1]
+
+
 class Simulator:
     """The PyBullet world with the robots' firmware. Deterministic given the scenario and seed."""
 
@@ -62,6 +67,9 @@ class Simulator:
             self.dt, rng,
         )
         self.contacts = ContactTracker(self.world)
+        # One drive train per world (build_world refuses a mix): four chained wheels or two.
+        self._chained = len(self.world.wheel_joints[0]) == 4
+        self._shafts = _side_shafts if self._chained else _wheel_shafts
         self.step_count = 0
         self.tick = 0
         self._read_wheels()
@@ -78,19 +86,36 @@ class Simulator:
         """Advance one control tick (physics.hz / control_hz physics steps).
 
         Per physics step the loop makes the fewest PyBullet calls the API allows (it has no
-        call that reads or drives several bodies: one per robot to drive its four wheels, one
+        call that reads or drives several bodies: one per robot to drive its wheels, one
         to read them, one for the gyro's rate) and one compiled call for every robot's
         encoders, firmware and motors; the gyro noise and the tick's bookkeeping are done once
-        per tick, for all its steps at once."""
+        per tick, for all its steps at once. The loop is written once per drive train, so that
+        neither pays a per-step test for the other's torque layout."""
+        fw, substeps = self.fw, self.substeps
+        fw.plan(np.arange(self.step_count, self.step_count + substeps) * self.dt)
+        rates = self._chained_steps() if self._chained else self._two_wheel_steps()
+        self.step_count += substeps
+        gyro = np.ascontiguousarray(self.gyro.sample_block(np.array(rates).reshape(substeps, self.n)).T)  # (N, S), summed as before
+        self.tick += 1
+        pose, vel = self._poses()
+        return TickState(
+            tick=self.tick, t_s=self.t_s, pose=pose, velocity=vel,
+            wheel_speed_radps=self._speeds.copy(), torque_nm=fw.torque_nm.copy(), duty=fw.duty.copy(),
+            at_limit_frac=fw.at_limit_steps.any(axis=2).sum(axis=0) / self.substeps,
+            counts=self.counts(),
+            gyro_radps=gyro.mean(axis=1), gyro_samples=gyro, ref=fw.ref_mps[-1], watchdog_tripped=fw.tripped[-1],
+            contacts=self.contacts.update(self.t_s),
+        )
+
+    def _chained_steps(self) -> list:
+        """The tick's physics steps for four-wheel robots; returns every step's yaw rates."""
         cid, robots, joints = self.cid, self.world.robots, self.world.wheel_joints
-        fw, n, substeps = self.fw, self.n, self.substeps
         set_torques, step, joint_states, base_velocity = (p.setJointMotorControlArray, p.stepSimulation,
                                                           p.getJointStates, p.getBaseVelocity)
-        torque_mode, control, array = p.TORQUE_CONTROL, fw.control, np.array
-        fw.plan(np.arange(self.step_count, self.step_count + substeps) * self.dt)
+        torque_mode, control, array = p.TORQUE_CONTROL, self.fw.control, np.array
         rates = []
         angles, speeds = self._angles, self._speeds
-        for k_step in range(substeps):
+        for k_step in range(self.substeps):
             half = (control(k_step, angles, speeds) / 2.0).tolist()  # the side's torque is shared by its two wheels
             for k, body in enumerate(robots):
                 hl, hr = half[k]
@@ -103,23 +128,34 @@ class Simulator:
             w = array(wheels)
             angles, speeds = w[:, :2], w[:, 2:]
         self._angles, self._speeds = angles, speeds
-        self.step_count += substeps
-        gyro = np.ascontiguousarray(self.gyro.sample_block(array(rates).reshape(substeps, n)).T)  # (N, S), summed as before
-        self.tick += 1
-        pose, vel = self._poses()
-        return TickState(
-            tick=self.tick, t_s=self.t_s, pose=pose, velocity=vel,
-            wheel_speed_radps=self._speeds.copy(), torque_nm=fw.torque_nm.copy(), duty=fw.duty.copy(),
-            at_limit_frac=fw.at_limit_steps.any(axis=2).sum(axis=0) / self.substeps,
-            counts=self.counts(),
-            gyro_radps=gyro.mean(axis=1), gyro_samples=gyro, ref=fw.ref_mps[-1], watchdog_tripped=fw.tripped[-1],
-            contacts=self.contacts.update(self.t_s),
-        )
+        return rates
+
+    def _two_wheel_steps(self) -> list:
+        """The same for two-wheel robots: each motor's whole torque drives its one wheel."""
+        cid, robots, joints = self.cid, self.world.robots, self.world.wheel_joints
+        set_torques, step, joint_states, base_velocity = (p.setJointMotorControlArray, p.stepSimulation,
+                                                          p.getJointStates, p.getBaseVelocity)
+        torque_mode, control, array = p.TORQUE_CONTROL, self.fw.control, np.array
+        rates = []
+        angles, speeds = self._angles, self._speeds
+        for k_step in range(self.substeps):
+            torque = control(k_step, angles, speeds).tolist()
+            for k, body in enumerate(robots):
+                set_torques(body, joints[k], torque_mode, forces=torque[k], physicsClientId=cid)
+            step(physicsClientId=cid)
+            wheels = []
+            for k, body in enumerate(robots):
+                wheels.append(_wheel_shafts(*joint_states(body, joints[k], physicsClientId=cid)))
+                rates.append(base_velocity(body, physicsClientId=cid)[1][2])
+            w = array(wheels)
+            angles, speeds = w[:, :2], w[:, 2:]
+        self._angles, self._speeds = angles, speeds
+        return rates
 
     def _read_wheels(self) -> None:
-        cid, wheels = self.cid, []
+        cid, wheels, shafts = self.cid, [], self._shafts
         for k, body in enumerate(self.world.robots):
-            wheels.append(_side_shafts(*p.getJointStates(body, self.world.wheel_joints[k], physicsClientId=cid)))
+            wheels.append(shafts(*p.getJointStates(body, self.world.wheel_joints[k], physicsClientId=cid)))
         w = np.array(wheels)
         self._angles, self._speeds = w[:, :2], w[:, 2:]  # views, as step_tick keeps them
 

@@ -18,12 +18,18 @@ import numpy as np
 from ..scenario.schema import Scenario
 
 ASSETS = Path(__file__).resolve().parents[2] / "assets" / "urdf"
-URDF_FILES = {"robot": ASSETS / "robot.urdf", "target": ASSETS / "target.urdf"}
+URDF_FILES = {"robot": ASSETS / "robot.urdf", "target": ASSETS / "target.urdf", "gritsbot": ASSETS / "gritsbot.urdf"}
 OBSTACLE_URDF = ASSETS / "obstacle_cylinder.urdf"
 OBSTACLE_URDF_RADIUS_M = 0.10
 BEACON_POST_RADIUS_M = 0.02   # a SLAM beacon's post: thin and 0.4 m tall
 BEACON_POST_HEIGHT_M = 0.4
 WHEEL_JOINTS = ("wheel_front_left_joint", "wheel_rear_left_joint", "wheel_front_right_joint", "wheel_rear_right_joint")
+# A differential-drive robot (gritsbot.urdf): one wheel per motor, and ball casters.
+DIFF_DRIVE_JOINTS = ("wheel_left_joint", "wheel_right_joint")
+CASTER_PREFIX = "caster_"
+# A ball caster rolls freely in any direction: modelled as a frictionless contact, it carries its
+# share of the weight and neither steers nor brakes the robot.
+CASTER_FRICTION = 0.0
 
 
 def import_pybullet():
@@ -66,7 +72,7 @@ class World:
     ground: int
     robots: list[int]
     obstacles: list[int]
-    wheel_joints: list[list[int]]  # per robot: joint indices in WHEEL_JOINTS order
+    wheel_joints: list[list[int]]  # per robot: joint indices in WHEEL_JOINTS (or DIFF_DRIVE_JOINTS) order
     geometry: RobotGeometry
     body_names: dict[int, str]   # body id -> robot or obstacle id
     beacons: list[int] = field(default_factory=list)  # SLAM beacon posts (visual only)
@@ -106,9 +112,13 @@ def build_world(scn: Scenario) -> World:
     for r in scn.robots:
         x, y, yaw = r.pose
         orn = p.getQuaternionFromEuler([0, 0, yaw])
-        bid = p.loadURDF(str(URDF_FILES[r.urdf]), [x, y, 0.0], orn, flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=cid)
+        # Implicit cylinders: without the flag PyBullet turns a collision cylinder (gritsbot's
+        # chassis) into a convex mesh, whose extent read_geometry cannot read.
+        bid = p.loadURDF(str(URDF_FILES[r.urdf]), [x, y, 0.0], orn,
+                         flags=p.URDF_USE_INERTIA_FROM_FILE | p.URDF_USE_IMPLICIT_CYLINDER, physicsClientId=cid)
         joints = _joint_indices(bid, cid)
-        wj = [joints[n] for n in WHEEL_JOINTS]
+        chained = WHEEL_JOINTS[0] in joints
+        wj = [joints[n] for n in (WHEEL_JOINTS if chained else DIFF_DRIVE_JOINTS)]
         wheel_joints.append(wj)
         tr = r.model.traction
         for j in wj:
@@ -120,15 +130,23 @@ def build_world(scn: Scenario) -> World:
                              frictionAnchor=1, physicsClientId=cid)
         # Disable PyBullet's default velocity motors: otherwise they hold the wheels with a
         # large force and the motor's torque limit would be fiction.
-        p.setJointMotorControlArray(bid, wj, p.VELOCITY_CONTROL, forces=[0.0] * 4, physicsClientId=cid)
-        for a, b in ((wj[0], wj[1]), (wj[2], wj[3])):
-            c = p.createConstraint(bid, a, bid, b, p.JOINT_GEAR, [0, 1, 0], [0, 0, 0], [0, 0, 0], physicsClientId=cid)
-            # gearRatio -1 makes the two wheels turn the same way: the side's chain.
-            p.changeConstraint(c, gearRatio=-1, maxForce=100, erp=0.2, physicsClientId=cid)
+        p.setJointMotorControlArray(bid, wj, p.VELOCITY_CONTROL, forces=[0.0] * len(wj), physicsClientId=cid)
+        if chained:
+            for a, b in ((wj[0], wj[1]), (wj[2], wj[3])):
+                c = p.createConstraint(bid, a, bid, b, p.JOINT_GEAR, [0, 1, 0], [0, 0, 0], [0, 0, 0], physicsClientId=cid)
+                # gearRatio -1 makes the two wheels turn the same way: the side's chain.
+                p.changeConstraint(c, gearRatio=-1, maxForce=100, erp=0.2, physicsClientId=cid)
+        for name, j in joints.items():
+            if name.startswith(CASTER_PREFIX):
+                p.changeDynamics(bid, j, lateralFriction=CASTER_FRICTION, rollingFriction=0.0, spinningFriction=0.0,
+                                 physicsClientId=cid)
         robots.append(bid)
         names[bid] = r.id
 
-    # Both URDFs share one drive train and chassis; the geometry is read from the first robot.
+    # The scenario checks allow only one drive train and chassis per world (robot and target
+    # share theirs); the geometry is read from the first robot.
+    if len({len(wj) for wj in wheel_joints}) > 1:
+        raise ValueError("a world holds robots of one drive train: four-wheel (robot, target) or two-wheel (gritsbot)")
     geometry = read_geometry(robots[0], wheel_joints[0], cid)
     return World(cid, ground, robots, obstacles, wheel_joints, geometry, names, _beacon_posts(scn, cid), walls)
 
@@ -168,15 +186,26 @@ def _joint_indices(body: int, cid: int) -> dict[str, int]:
 
 
 def read_geometry(body: int, wheel_joints: list[int], cid: int) -> RobotGeometry:
-    """Read wheel radius, track, wheelbase, mass, footprint and plate corners from the loaded URDF."""
+    """Read wheel radius, track, wheelbase, mass, footprint and plate corners from the loaded URDF.
+
+    wheel_joints: four (WHEEL_JOINTS order) or two (DIFF_DRIVE_JOINTS order); a two-wheel robot's
+    wheelbase is 0, its axle being one line."""
     radius = p.getCollisionShapeData(body, wheel_joints[0], physicsClientId=cid)[0][3][0]
     centres = np.array([p.getJointInfo(body, j, physicsClientId=cid)[14] for j in wheel_joints])
-    track = float(centres[0, 1] - centres[2, 1])
-    wheelbase = float(centres[0, 0] - centres[1, 0])
+    if len(wheel_joints) == 4:
+        track = float(centres[0, 1] - centres[2, 1])
+        wheelbase = float(centres[0, 0] - centres[1, 0])
+    else:
+        track = float(centres[0, 1] - centres[1, 1])
+        wheelbase = 0.0
     mass = sum(p.getDynamicsInfo(body, link, physicsClientId=cid)[0] for link in range(-1, p.getNumJoints(body, physicsClientId=cid)))
-    chassis = p.getCollisionShapeData(body, -1, physicsClientId=cid)[0][3]
-    length = max(chassis[0], wheelbase + 2 * radius)
-    width = track + 2 * radius * 0.4  # the tyre is 0.04 m wide: 0.4 of its radius
+    shape = p.getCollisionShapeData(body, -1, physicsClientId=cid)[0]
+    tyres = abs(track) + 2 * radius * 0.4  # a tyre is 0.8 of its radius wide (robot.urdf's 0.04 m)
+    if shape[2] == p.GEOM_CYLINDER:  # dimensions (height, radius): a round chassis is as wide as long
+        diameter = 2 * shape[3][1]
+        length, width = max(diameter, abs(wheelbase) + 2 * radius), max(diameter, tyres)
+    else:
+        length, width = max(shape[3][0], wheelbase + 2 * radius), tyres
     joints = _joint_indices(body, cid)
     plate_link = joints["fiducial_joint"]
     info = p.getJointInfo(body, plate_link, physicsClientId=cid)

@@ -32,9 +32,10 @@ def _robotarium(n=2, **kw):
 
 def test_a_script_loop_drives_the_physics_to_its_goals_and_writes_the_run(options):
     r = _robotarium()
-    goals = np.array([[0.3, -0.3], [0.2, -0.2]])
+    goals = np.array([[-0.3, 0.3], [-0.4, 0.4]])
     x = r.get_poses()
-    assert x.shape == (2 + 1, 2) and np.allclose(x, r.initial_conditions, atol=0.02)   # the camera's noise, mm
+    assert x.shape == (3, 2) and np.allclose(x[:2], r.initial_conditions[:2], atol=0.005)   # the camera's noise, mm
+    assert np.allclose(np.cos(x[2] - r.initial_conditions[2]), 1.0, atol=1e-3)
     r.step()
     for _ in range(900):
         x = r.get_poses()
@@ -159,7 +160,7 @@ def test_a_script_that_raises_still_leaves_its_run_marked_failed(tmp_path):
     assert p.returncode == 1
     assert "RuntimeError: the script's own bug" in p.stderr
     m = json.loads((tmp_path / "x" / "metrics.json").read_text())
-    assert "RuntimeError" in m["script_error"] and "raises.py:12" in m["script_error"]
+    assert "RuntimeError" in m["script_error"] and "raises.py:11" in m["script_error"]
     assert m["robotarium"]["passed"] is False and m["robotarium"]["iterations"] == 40
     verify = subprocess.run([str(Path(sys.executable).parent / "rerun"), "rrd", "verify", str(tmp_path / "x" / "recording.rrd")],
                             capture_output=True, text=True, timeout=300)
@@ -181,7 +182,7 @@ def test_a_script_needing_the_robotariums_own_package_says_how_to_install_it(tmp
     except ImportError:
         pass
     assert p.returncode == 2
-    assert "rps.utilities.misc is part of the Robotarium's own package" in p.stderr and "pip install" in p.stderr
+    assert "rps.utilities is part of the Robotarium's own package" in p.stderr and "pip install" in p.stderr
     assert len([ln for ln in p.stderr.splitlines() if ln.strip()]) == 1
 
 

@@ -22,7 +22,7 @@ BAD = [
     (GOOD_ROBOT + "obstacles: [{id: o1, position_m: [1, 1], radius_m: 0}]", r"obstacles\[0\]\.radius_m: expected greater than 0"),
     (GOOD_ROBOT + "obstacles: [{id: o1}]", r"obstacles\[0\]\.position_m: required key is missing"),
     ("robots: [{id: r0, pose: [1, 1, 0], model: {motor: {stall_torque_nm: -1}}}]", r"robots\[0\]\.model\.motor\.stall_torque_nm: expected greater than 0"),
-    ("robots: [{id: r0, pose: [1, 1, 0], urdf: tank}]", r"robots\[0\]\.urdf: expected 'robot' or 'target'"),
+    ("robots: [{id: r0, pose: [1, 1, 0], urdf: tank}]", r"robots\[0\]\.urdf: expected 'robot', 'target' or 'gritsbot'"),
     ("robots: [{id: r0, pose: [1, 1, 0], script: [[1, 0.2]]}]", r"robots\[0\]\.script: .*segment 0: expected \[duration_s, v_mps, omega_radps\], got 2 numbers"),
     ("robots: [{id: r0, pose: [1, 1, 0]}, {id: r0, pose: [2, 2, 0]}]", r"robots\[1\]\.id: duplicate id 'r0'"),
     ("robots: []", r"robots: expected at least one robot"),
