@@ -281,6 +281,15 @@ def _x(v: float | None) -> str:
     return "" if v is None else f"{v:.2f}x"
 
 
+def _robotarium_examples_md(out: Path) -> str:
+    """The Robotarium's public examples, kinematic against the testbed, from the tool's folder."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("robotarium_examples", ROOT / "tools" / "robotarium_examples.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    return tool.markdown(json.loads((Path(out) / "examples.json").read_text()))
+
+
 def _performance_md(physics: Path, runtime: Path) -> str:
     """The performance table from the two benchmarks' JSON (bench_physics.py at 1 kHz,
     bench_runtime.py): every cell a ratio or a time one of them printed, the machine they ran on
@@ -367,6 +376,9 @@ TABLES = {t.name: t for t in (
     Table("performance", ("python tools/bench_physics.py --hz 1000 > runs/bench_physics.json",
                           "python tools/bench_runtime.py --repeats 3 > runs/bench_runtime.json"),
           None, _performance_md),
+    # It needs the Robotarium's own package, which CI does not install: no short version.
+    Table("robotarium_examples", ("python tools/robotarium_examples.py --examples robotarium_python_simulator/rps/examples "
+                                  "--out runs/robotarium_examples",), None, _robotarium_examples_md),
     Table("tracking_closing", ("python tools/reproduce_tracking.py --out runs/tracking_paper --skip-mc --skip-timing",),
           _closing_short, _closing_md),
     Table("tracking_mc", ("python tools/reproduce_tracking.py --out runs/tracking_paper --skip-closing --skip-timing",),

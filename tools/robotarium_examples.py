@@ -3,10 +3,11 @@
 Needs the Robotarium's package installed beside the testbed (it is the user's package, never a
 dependency of the project):
 
-    pip install git+https://github.com/robotarium/robotarium_python_simulator
-    python tools/robotarium_examples.py --out runs/robotarium_examples [--only consensus ...]
+    git clone https://github.com/robotarium/robotarium_python_simulator && pip install ./robotarium_python_simulator
+    python tools/robotarium_examples.py --examples robotarium_python_simulator/rps/examples --out runs/robotarium_examples
 
-For each example under the installed ``rps/examples`` it runs the script twice, each in a
+(a pip install of the package leaves most example folders out: they are not Python packages,
+so the examples are taken from the clone). For each example script it runs the script twice, each in a
 process of its own: on ``rps``'s own (kinematic) Robotarium, and with `testbed robotarium`'s.
 Both runs start from the same poses (the ones the kinematic run's drive-on phase ended at are
 given to the testbed's run when the script leaves them to the simulator) and draw the same
@@ -125,6 +126,7 @@ def markdown(rows: list[dict]) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--examples", type=Path, required=True, help="the rps/examples folder of a clone of the Robotarium's simulator")
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--only", nargs="*", default=[], help="examples whose path contains one of these")
     args = ap.parse_args(argv)
@@ -134,9 +136,9 @@ def main(argv=None) -> int:
         print("the Robotarium's package is not installed: pip install git+https://github.com/robotarium/robotarium_python_simulator",
               file=sys.stderr)
         return 2
-    root = Path(rps.__file__).parent / "examples"
+    del rps
     rows = []
-    for script in examples(root, args.only):
+    for script in examples(args.examples, args.only):
         rows.append(run_one(script, args.out / script.stem))
         print(json.dumps(rows[-1]), file=sys.stderr)
     args.out.mkdir(parents=True, exist_ok=True)

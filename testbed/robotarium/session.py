@@ -141,6 +141,8 @@ class Session:
         self.dt = 1.0 / self.scn.physics.control_hz
         self.last_state = None
         self.counts0 = sim.counts().copy()
+        self.err_sq, self.err_max = np.zeros(n), np.zeros(n)
+        self._no_cov = np.zeros((3, 3))   # the tracker's poses are drawn without an ellipse
         self.deadline = time.perf_counter()
 
     @property
@@ -169,6 +171,7 @@ class Session:
         for p in run.participants:
             p.after_physics(st)
         self.last_state = st
+        self._observe(st)
         if self.realtime:
             # Sleep, not spin: the Robotarium's own simulator busy-waits, which takes a core
             # that the physics of a loaded machine needs.
@@ -179,6 +182,18 @@ class Session:
             else:
                 self.counts.late_steps += 1
                 self.deadline = time.perf_counter()
+
+    def _observe(self, st) -> None:
+        """The tracker's error against the truth, and what the script saw and commanded into the
+        recording (its estimate layer: the tracked pose; its command plots)."""
+        seen = self.tracker.system.transform.to_arena(self.tracker.held)
+        err = np.hypot(seen[:, 0] - st.pose[:, 0], seen[:, 1] - st.pose[:, 1])
+        self.err_sq += err ** 2
+        self.err_max = np.maximum(self.err_max, err)
+        rec = self.run.recorder
+        if rec is not None:
+            for i in range(self.n):
+                rec.add_telemetry(i, st.t_s, seen[i], self._no_cov, seen[i], tuple(self.commands.dxu[:, i]), float(err[i]))
 
     def encoders(self) -> np.ndarray:
         """(2, N) encoder counts [left; right] since the start."""
@@ -207,7 +222,8 @@ class Session:
             _check("contacts", contacts, "testbed", "physical contacts between robots (the physics)"),
             _check("watchdog_trips", watchdog, "testbed", "firmware watchdog stops", hard=False),
             _check("time_at_torque_limit_frac", round(at_limit, 4), "testbed",
-                   "the largest fraction of time a robot's motors were at their torque limit", hard=False),
+                   "the largest fraction of time a robot's motors were at their torque limit (every start from rest "
+                   "touches it: a warning above 5 %)", hard=False, bound=0.05),
             _check("mocap_frames_lost", self.tracker.frames_lost, "testbed", "camera frames lost", hard=False),
             _check("mocap_poses_held", self.tracker.poses_held, "testbed",
                    "robot-frames a robot was untracked and its last pose was reported", hard=False),
@@ -218,7 +234,9 @@ class Session:
         failed = [k["name"] for k in checks if k["status"] == "fail"]
         if self.error is not None:
             failed.append("script raised")
+        rms = np.sqrt(self.err_sq / max(c.iterations, 1))
         return {"version": ROBOTARIUM_VERSION, "iterations": c.iterations, "time_step_s": self.dt, "realtime": self.realtime,
+                "tracker_error_m": {"rms": round(float(rms.max()), 5), "max": round(float(self.err_max.max()), 5)},
                 "checks": checks, "passed": not failed, "failed": failed}
 
 
@@ -232,6 +250,8 @@ class _Report(Participant):
         result["robotarium"] = self.session.report(result)
 
 
-def _check(name: str, value, source: str, what: str, hard: bool = True) -> dict:
-    status = ("pass" if value == 0 else "fail") if hard else ("pass" if value == 0 else "warn")
-    return {"name": name, "source": source, "measured": value, "bound": 0 if hard else None, "status": status, "what": what}
+def _check(name: str, value, source: str, what: str, hard: bool = True, bound: float = 0) -> dict:
+    """A check passes at or below ``bound``; above it a hard one fails, the others warn."""
+    status = "pass" if value <= bound else ("fail" if hard else "warn")
+    return {"name": name, "source": source, "measured": value, "bound": bound, "status": status, "hard": hard,
+            "what": what}
