@@ -1,4 +1,4 @@
-# Your first scenario (the README walks it): two robots on the full stack (the simulator, the
+# Your first scenario (the README and getting started walk it): two robots on the full stack (the simulator, the
 # overhead-camera mocap over UDP, one agent process per robot fusing odometry, gyro and mocap)
 # drive to their waypoints past an obstacle; `expect:` says what the run must show.
 name: first

@@ -1,4 +1,4 @@
-# The target-tracking layout of Zhou & Roumeliotis's robot experiment (SPEC section 7), scripted:
+# The target-tracking layout of Zhou & Roumeliotis's robot experiment, scripted:
 # the target robot (red, with a mast) drives a slow arc at about 0.1 m/s; the two sensor robots
 # stand at the paper's start positions. A later issue gives the sensors their planner.
 name: target_and_sensors

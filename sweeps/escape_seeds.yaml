@@ -1,9 +1,9 @@
 # Past the thesis: its experiments 1-3 (three homogeneous robots, M = 12, R = 0.25 m, the
 # obstacles) with every robot's coverage law given the escape from the stuck equilibrium
 # (agent.params.escape, testbed.coverage.escape; its defaults), at full length over 10 seeds:
-# the README table puts these rows beside sweeps/thesis_seeds.yaml's for the same experiments
+# the coverage page's escape table puts these rows beside sweeps/thesis_seeds.yaml's for the same experiments
 # under the thesis's law. No boundary term: with its defaults it keeps the robots out of a strip
-# along the edges and leaves more of the domain uncovered (README).
+# along the edges and leaves more of the domain uncovered (docs/coverage.md).
 # In-process (bit-identical to the UDP lockstep run): one core a run.
 #   testbed sweep sweeps/escape_seeds.yaml --out runs/sweeps/escape_seeds
 scenarios:

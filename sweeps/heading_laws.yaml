@@ -1,12 +1,12 @@
-# Issue 14.2: which heading law reproduces what the thesis describes? Its experiments 1-4 at full
+# Which heading law reproduces what the thesis describes? Its experiments 1-4 at full
 # length under the two laws the coverage controller offers beside its default, the resultant
 # vector: the thesis text's sum of desired angles (eq. 19-20) and its DSP listing's heading lines
 # (testbed.coverage.unicycle.dsp_heading_control). The resultant's runs are those of
-# sweeps/thesis_seeds.yaml (the same scenarios and seeds, its default law): the README table puts
+# sweeps/thesis_seeds.yaml (the same scenarios and seeds, its default law): the coverage page's table puts
 # them beside these. Experiment 5 is left out: its robot 1 drives waypoints, and what it shows
 # is the broken mocap link. The seeds draw the sensors' noise.
 #   testbed sweep sweeps/heading_laws.yaml --out runs/sweeps/heading_laws
-scenarios:                         # experiment 4 first: it decides (README)
+scenarios:                         # experiment 4 first: it decides (docs/coverage.md)
   - ../scenarios/thesis/exp4.yaml
   - ../scenarios/thesis/exp1.yaml
   - ../scenarios/thesis/exp2.yaml

@@ -1,7 +1,7 @@
 # What mocap latency does to safe coverage: thesis experiment 1 (three robots, two obstacles)
 # for its first 60 s with the camera's frames published 0, 3, 10 and 30 frames late (0 to
 # 300 ms at 100 Hz), 3 seeds each: the agents' estimation error, the coverage error and the
-# closest approach between robots against the latency (the README has the table).
+# closest approach between robots against the latency (docs/sweeps.md has the table).
 # In-process (bit-identical to the UDP lockstep run, tests/runtime/test_runtime_inprocess.py): one core a run.
 #   testbed sweep sweeps/mocap_latency.yaml --out runs/sweeps/mocap_latency
 scenario: ../scenarios/thesis/exp1.yaml

@@ -5,7 +5,7 @@ Every block says what it is, so that the documentation cannot go stale unnoticed
 
 - a shell command (`bash`, no marker before it): run by tests/docs/test_code_blocks.py
   (`pytest -m long`), a page's blocks in its order in one folder where `scenarios/`,
-  `examples/`, `sweeps/`, `assets/` and `tools/` are the project's; each `testbed run` /
+  `examples/`, `sweeps/`, `assets/`, `tools/` and `tests/` are the project's; each `testbed run` /
   `testbed test` for RUN_SECONDS of sim time (its own `--duration`, where it gives one, up to
   MAX_SECONDS); a `rerun FILE.rrd` (the viewer, which needs a display) checks that file with
   `rerun rrd verify`; the install (`python3 -m venv`, `. .venv/bin/activate`, `pip install`) is

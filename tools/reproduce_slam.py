@@ -1,4 +1,4 @@
-"""Reproduce Table I and Fig. 1 of "multi-step look-ahead planning for EKF SLAM" (SPEC §8) with testbed.slam.
+"""Reproduce Table I and Fig. 1 of "multi-step look-ahead planning for EKF SLAM" with testbed.slam.
 
 Table I's set-ups: 3 and 7 beacons (with 3 and 7 turn rates), 50 and 500 steps, three planners:
 the circle (no planning), greedy (one step) and the multi-step look-ahead (receding horizon N₀,

@@ -1,4 +1,4 @@
-"""Reproduce the simulation study of Zhou & Roumeliotis (SPEC §7, Z §VI) with testbed.tracking.
+"""Reproduce the simulation study of Zhou & Roumeliotis (the paper's section VI) with testbed.tracking.
 
 Three parts:
 

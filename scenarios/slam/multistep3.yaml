@@ -1,4 +1,4 @@
-# Active EKF-SLAM (SPEC section 8, the paper's Table I set-up) on the full stack: 3 beacons, 3 turn
+# Active EKF-SLAM (the paper's Table I set-up) on the full stack: 3 beacons, 3 turn
 # rates, 50 steps of T = 1 s. The paper's world is about 10 m across (beacons in [-5, 5]^2 m, a
 # 4.5 m circle at 0.5 m/s); here lengths are halved: 0.25 m/s, a 2 m circle about the arena
 # centre, range noise 0.25 m, minimum range 0.5 m; the bearing noise (1 degree) and T stay the

@@ -1,4 +1,4 @@
-# The thesis's coverage experiments (SPEC section 6), shared setup; on its own it is Experiment 1.
+# The thesis's coverage experiments, shared setup; on its own it is Experiment 1.
 # Three homogeneous robots cover the 5 m x 5 m square with safe coverage control (avoidance of
 # each other and of the two obstacles, proximity within R-hat), on the full stack: simulator,
 # overhead-camera mocap over UDP, one agent process per robot (Kalman fusion + controller).

@@ -1,4 +1,4 @@
-# Zhou & Roumeliotis's robot experiment (paper section VII, SPEC section 7) on the full stack.
+# Zhou & Roumeliotis's robot experiment (paper section VII) on the full stack.
 # The paper's frame is shifted by (1, 1) m into the arena: the target starts at (0.23, 0.16) and
 # the sensors at (0.20, 1.69) and (2.34, 0.17) in the paper's frame. The simulator measures the
 # target (distance and bearing, sigma 0.05 m / 0.05 rad) from the true poses every 0.5 s and sends

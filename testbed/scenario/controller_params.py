@@ -67,7 +67,7 @@ class Region(_Strict):
 
 
 class Preference(_Strict):
-    """The preference map phi (T 13): `default` everywhere, then each region's weight (later wins)."""
+    """The preference map phi (the thesis's eq. 13): `default` everywhere, then each region's weight (later wins)."""
 
     default: NonNeg = Field(1.0, description="phi everywhere outside the regions [-].")
     regions: tuple[Region, ...] = Field((), description="Rectangles with their own weight; later regions win.")
@@ -102,7 +102,7 @@ class CoverageParams(_Strict):
     k_omega: Positive = Field(1.0, description="Heading gain [1/s].")
     R_m: Positive = Field(1.0, description="Avoidance detection radius R [m].")
     r_m: Positive = Field(0.5, description="Safety radius r [m], smaller than R_m.")
-    inner_factor: InnerFactor = Field(0.2, description="Inside r, r is replaced by inner_factor * r (T 18) [-].")
+    inner_factor: InnerFactor = Field(0.2, description="Inside r, r is replaced by inner_factor * r (the thesis's eq. 18) [-].")
     gamma_a: NonNeg = Field(0.025, description="Weight of avoidance in the delta-norm [-].")
     R_hat_m: Positive = Field(3.0, description="Proximity radius R-hat [m] (DSP code 3.0; the thesis text says 1.5); also the map-merging distance.")
     gamma_p: NonNeg = Field(0.075, description="Weight of proximity in the delta-norm [-].")
@@ -115,7 +115,7 @@ class CoverageParams(_Strict):
     inner_value: Literal["thesis", "modified"] = Field("thesis", description="Avoidance value inside r: 0 (thesis) or k r kept (modified).")
     pairs: dict[str, PairOverride] = Field(default_factory=dict, description="Per other robot, by its id: any of R_m, r_m, inner_factor, gamma_a, R_hat_m, gamma_p, avoid, proximity, inner_value, overriding the values above towards that robot.")
     obstacle_pairs: dict[str, ObstacleOverride] = Field(default_factory=dict, description="Per obstacle, by its id: any of R_m, r_m, inner_factor, gamma_a, avoid, inner_value, overriding the values above towards that obstacle.")
-    preference: Preference | None = Field(None, description="The preference map phi (T 13); default none (phi = 1 everywhere).")
+    preference: Preference | None = Field(None, description="The preference map phi (the thesis's eq. 13); default none (phi = 1 everywhere).")
     boundary: bool = Field(False, description="Avoid the arena's edges as the obstacles are avoided: the nearest point of each edge is an obstacle of the avoidance objective (radii boundary_r_m, boundary_R_m; gamma_a and inner_factor as above). Off by default: the thesis's law has no boundary term.")
     boundary_r_m: Positive = Field(0.25, description="Safety distance r from an arena edge, robot centre to edge [m].")
     boundary_R_m: Positive = Field(0.75, description="Detection distance R from an arena edge [m], larger than boundary_r_m.")

@@ -190,7 +190,7 @@ class RobotModel(_Frozen):
 
 
 class Kalman(_Frozen):
-    """The agent's thesis Kalman filter (SPEC section 5): Q per 1 ms step, R per mocap update."""
+    """The agent's Kalman filter, the thesis's fusion of odometry, gyro and mocap: Q per 1 ms step, R per mocap update."""
 
     q_diag: tuple[float, float, float] = Field((1e-4, 1e-4, 1e-4), description="Process noise diagonal per 1 ms of prediction [m^2, m^2, rad^2] (the thesis's Q, off-diagonals 0.1 of it).")
     r_diag: tuple[float, float, float] = Field((1.0, 1.0, 1.0), description="Mocap measurement noise diagonal [m^2, m^2, rad^2] (the thesis's R, off-diagonals 0.1 of it): dead reckoning is trusted far more than the camera.")
@@ -455,7 +455,7 @@ class Runtime(_Frozen):
 
 
 class TrackingSensor(_Frozen):
-    """A sensor robot's target sensor and motion limits for active tracking (Zhou & Roumeliotis; SPEC section 7)."""
+    """A sensor robot's target sensor and motion limits for active tracking (Zhou & Roumeliotis)."""
 
     measures: Literal["distance_bearing", "distance", "bearing"] = Field("distance_bearing", description="What the sensor measures of the target: distance and bearing, distance only or bearing only.")
     sigma_d_m: PositiveFloat = Field(0.05, le=100, description="Distance noise standard deviation [m] (paper's robot experiment 0.05).")
@@ -503,7 +503,7 @@ class Beacon(_Frozen):
 
 
 class Slam(_Frozen):
-    """Active EKF-SLAM on the full stack (SPEC section 8): every period_s the simulator measures range and bearing to every beacon from the SLAM robot's true pose (BEACONS datagrams); its agent runs EKF-SLAM on its wheel odometry, gyro and those measurements (no mocap) and its planner picks the next turn rate."""
+    """Active EKF-SLAM on the full stack (multi-step look-ahead planning, the third source): every period_s the simulator measures range and bearing to every beacon from the SLAM robot's true pose (BEACONS datagrams); its agent runs EKF-SLAM on its wheel odometry, gyro and those measurements (no mocap) and its planner picks the next turn rate."""
 
     enabled: bool = Field(False, description="Measure the beacons and send them to the SLAM robot's agent (the robot whose agent.controller is slam); score its estimate and write summary.png.")
     beacons: tuple[Beacon, ...] = Field((), description="The beacons (at most 32).")

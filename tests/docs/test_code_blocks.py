@@ -176,7 +176,7 @@ def test_a_commands_options_exist(b, cmd):
 # --- run: every shell and Python block that says nothing else -------------------------------
 
 def _workdir(tmp_path: Path) -> Path:
-    for name in ("scenarios", "examples", "sweeps", "assets", "tools"):
+    for name in ("scenarios", "examples", "sweeps", "assets", "tools", "tests"):
         (tmp_path / name).symlink_to(ROOT / name)
     return tmp_path
 

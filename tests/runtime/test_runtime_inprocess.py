@@ -16,7 +16,7 @@ SHIPPED = sorted(p for p in (ROOT / "scenarios").rglob("*.yaml"))
 # (HELLO until START, SHUTDOWN three times over a lossy wire).
 WALL_CLOCK = {"wall_time_s", "real_time_factor", "startup_s", "transport", "datagram_counters"}
 # Long enough that every kind of node has done its work: gyro calibration (2 s), the first
-# coverage, tracking and SLAM steps (the shorter, the less CI time: 16 scenarios, each run twice).
+# coverage, tracking and SLAM steps (the shorter, the less CI time: every shipped scenario, each run twice).
 DURATION_S = 3.0
 
 
