@@ -60,8 +60,15 @@ TESTBED = textwrap.dedent('''
     import numpy as np
     from testbed.robotarium import api
     from testbed.robotarium.script import run_script
-    out, script, start = sys.argv[1], sys.argv[2], json.loads(sys.argv[3])
-    init0 = api.Robotarium.__init__
+    out, script, start, limit = sys.argv[1], sys.argv[2], json.loads(sys.argv[3]), int(sys.argv[4])
+    init0, step0 = api.Robotarium.__init__, api.Robotarium.step
+    class NotConverged(Exception):
+        pass
+    def step(self):
+        if self._session.counts.iterations >= limit:
+            raise NotConverged(f"still running after {limit} iterations")
+        step0(self)
+    api.Robotarium.step = step
     def init(self, **kw):
         if np.asarray(kw.get("initial_conditions", np.array([]))).size == 0 and start is not None:
             kw["initial_conditions"] = np.array(start)
@@ -85,7 +92,11 @@ def run_one(script: Path, out: Path) -> dict:
     k = subprocess.run([sys.executable, "-c", KINEMATIC, str(out / "kinematic.json"), str(script)], cwd=script.parent,
                        capture_output=True, text=True, timeout=1800, env=env)
     kin = json.loads((out / "kinematic.json").read_text()) if (out / "kinematic.json").exists() else {"error": k.stderr[-500:]}
-    t = subprocess.run([sys.executable, "-c", TESTBED, str(out / "testbed"), str(script), json.dumps(kin.get("start"))],
+    # A script that loops until its robots converge may not converge on the physics: it is
+    # stopped at three times the kinematic run's iterations (and counted as not finishing).
+    limit = 3 * int(kin.get("iterations") or 1000) + 300
+    t = subprocess.run([sys.executable, "-c", TESTBED, str(out / "testbed"), str(script), json.dumps(kin.get("start")),
+                        str(limit)],
                        cwd=script.parent, capture_output=True, text=True, timeout=1800, env=env)
     (out / "testbed.log").write_text(t.stdout + t.stderr)
     row = {"example": f"{script.parent.name}/{script.name}", "kinematic": kin, "testbed_exit": t.returncode}
@@ -114,7 +125,10 @@ def markdown(rows: list[dict]) -> str:
              "kinematic checks tripped | testbed checks tripped |", "| --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         kin, tb = r["kinematic"], r.get("testbed", {})
-        fin = f"{'yes' if kin.get('finished') else 'no'} / {'yes' if r['testbed_exit'] in (0, 5) else 'no (exit ' + str(r['testbed_exit']) + ')'}"
+        err = tb.get("script_error") or r.get("testbed_error") or ""
+        ours = ("yes" if r["testbed_exit"] in (0, 5) else f"no: not converged in {tb.get('iterations')} iterations"
+                if "NotConverged" in err else f"no: {err}")
+        fin = f"{'yes' if kin.get('finished') else 'no: ' + str(kin.get('error'))} / {ours}"
         it = f"{kin.get('iterations', '-')} / {tb.get('iterations', '-')}"
         fd = r.get("final_distance_m")
         far = f"{fd['mean']:.3f} / {fd['max']:.3f} m" if fd else "-"
