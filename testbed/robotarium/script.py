@@ -16,6 +16,8 @@ import traceback
 import types
 from pathlib import Path
 
+import numpy as np
+
 from .. import exit_codes
 from ..scenario.loader import Override
 
@@ -70,6 +72,14 @@ def run_script(script: Path, out: Path | None, seed: int | None, realtime: bool,
         print(f"testbed robotarium: {script}: no such script", file=sys.stderr)
         return exit_codes.BAD_INPUT
     out = out or Path("runs") / "robotarium" / script.stem
+    from ..scenario import ScenarioError
+    from .session import build_scenario
+    try:
+        # The flags checked before the script runs: a bad --set is the command line's fault.
+        build_scenario(1, np.zeros((3, 1)), Options(seed=seed or 0, overrides=overrides, name=script.stem))
+    except ScenarioError as exc:
+        print(exc, file=sys.stderr)
+        return exit_codes.BAD_INPUT
     try:
         prepare_run_folder(out, overwrite=overwrite)
     except RunFolderError as exc:

@@ -197,3 +197,10 @@ def test_the_script_draws_on_its_figure_and_realtime_keeps_the_wall_clock(tmp_pa
     p = _cli("no_debug.py", tmp_path / "rt", "--realtime")
     m = json.loads((tmp_path / "rt" / "metrics.json").read_text())
     assert m["robotarium"]["realtime"] and m["wall_time_s"] >= m["sim_time_s"] * 0.95
+
+
+def test_a_bad_set_flag_is_refused_before_the_script_runs(tmp_path):
+    p = _cli("no_debug.py", tmp_path / "b", "--set", "mocap.latency_framez=3")
+    assert p.returncode == 2
+    assert "--set 'mocap.latency_framez=3': mocap.latency_framez: unknown key" in p.stderr
+    assert not (tmp_path / "b").exists()
