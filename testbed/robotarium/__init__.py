@@ -2,6 +2,7 @@
 or `testbed robotarium SCRIPT.py` for a script written for the Robotarium's own ``rps``
 package, unchanged (docs/robotarium.md)."""
 
-from .api import ROBOTARIUM_VERSION, Robotarium
+from .api import Robotarium
+from .session import ROBOTARIUM_VERSION
 
 __all__ = ["Robotarium", "ROBOTARIUM_VERSION"]

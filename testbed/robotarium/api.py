@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .rules import Limits, random_poses
-from .session import ROBOTARIUM_VERSION, Options, Session
+from .session import Options, Session
 
 #: Set by `testbed robotarium` before it runs a script; a script that imports this module
 #: itself gets the defaults.
@@ -227,9 +227,8 @@ class Robotarium:
 
     def _fig_axes(self):
         if self._figure is None:
-            import matplotlib
+            # A Figure of its own, not pyplot's: no GUI backend, nothing shown, nothing global.
             from matplotlib.figure import Figure
-            del matplotlib
             fig = Figure(figsize=(3.3 * 2.5, 2.1 * 2.5))
             ax = fig.add_subplot()
             b = self.BOUNDARIES

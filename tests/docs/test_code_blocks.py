@@ -16,7 +16,7 @@ import pytest
 import yaml
 
 import doc_code_blocks as D
-from testbed.scenario import ScenarioError, validate_scenario
+from testbed.scenario import validate_scenario
 
 ROOT = D.ROOT
 BLOCKS = D.all_blocks()
