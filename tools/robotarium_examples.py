@@ -120,6 +120,13 @@ def run_one(script: Path, out: Path) -> dict:
     return row
 
 
+def _brief(error: str) -> str:
+    """An error as a table cell: what the testbed refused, or the exception and its start."""
+    if error.startswith("NotImplementedError: "):
+        return f"refuses `{error.split(': ')[1]}`"
+    return error.split(" (")[0][:70]
+
+
 def markdown(rows: list[dict]) -> str:
     lines = ["| example | finishes (kinematic / testbed) | iterations (kinematic / testbed) | final positions apart (mean / max) | "
              "kinematic checks tripped | testbed checks tripped |", "| --- | --- | --- | --- | --- | --- |"]
@@ -127,13 +134,14 @@ def markdown(rows: list[dict]) -> str:
         kin, tb = r["kinematic"], r.get("testbed", {})
         err = tb.get("script_error") or r.get("testbed_error") or ""
         ours = ("yes" if r["testbed_exit"] in (0, 5) else f"no: not converged in {tb.get('iterations')} iterations"
-                if "NotConverged" in err else f"no: {err}")
+                if "NotConverged" in err else f"no: {_brief(err)}")
         fin = f"{'yes' if kin.get('finished') else 'no: ' + str(kin.get('error'))} / {ours}"
         it = f"{kin.get('iterations', '-')} / {tb.get('iterations', '-')}"
-        fd = r.get("final_distance_m")
+        # Final positions compare only runs that both ended as their script meant them to.
+        fd = r.get("final_distance_m") if kin.get("finished") and r["testbed_exit"] in (0, 5) else None
         far = f"{fd['mean']:.3f} / {fd['max']:.3f} m" if fd else "-"
         kt = ", ".join(f"{k} {v}" for k, v in sorted((kin.get("errors") or {}).items())) or "none"
-        tt = ", ".join(tb.get("tripped", [])) or ("none" if tb else r.get("testbed_error", "-"))
+        tt = ", ".join(tb.get("tripped", [])) or ("none" if tb else _brief(r.get("testbed_error", "-")))
         lines.append(f"| `{r['example']}` | {fin} | {it} | {far} | {kt} | {tt} |")
     return "\n".join(lines) + "\n"
 
