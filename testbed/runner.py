@@ -8,7 +8,6 @@ Outputs in the run directory:
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
@@ -19,6 +18,7 @@ from .drive.script import make_drive
 from .expectations.catalogue import wanted_series
 from .expectations.series import RunSeries, SeriesMonitor
 from .metrics import RunMetrics
+from .run_outputs import write_metrics
 from .scenario import Scenario, dump_scenario
 from .tick_loop import InProcessClock, RecordingMonitor, SafetyMonitor, ScriptedDrives, run_ticks
 
@@ -109,21 +109,6 @@ class InProcessRun:
         write_metrics(self.out, result, scn, self.series)
         sim.close()
         return result
-
-
-def write_metrics(out: Path, result: dict, scn: Scenario, series: RunSeries | None = None) -> None:
-    """Add the run's warnings and the outcome of its expectations to its metrics and write
-    metrics.json, and series.npz when expectations kept series (every kind of run, also an
-    interrupted or failed one, ends here)."""
-    from .run_warnings import run_warnings
-    from .scenario.checks import advisories
-    result["warnings"] = run_warnings(result, advisories(scn))
-    if scn.expect:
-        from .expectations.evaluate import evaluate, summary
-        result["expectations"] = summary(evaluate(scn.expect, result, series))
-    if series is not None and series.wanted:
-        series.save(Path(out) / "series.npz")
-    (Path(out) / "metrics.json").write_text(json.dumps(result, indent=2))
 
 
 def _progress(total_s: float, enabled: bool):

@@ -43,7 +43,7 @@ from ..drive.script import make_drive
 from ..expectations.catalogue import wanted_series
 from ..expectations.series import RunSeries, SeriesMonitor
 from ..metrics import RunMetrics
-from ..runner import write_metrics
+from ..run_outputs import write_metrics
 from ..plugin.wire import items_of
 from ..protocol.codec import (PROTOCOL_VERSION, ClockMode, CommandMsg, FaultMsg, FaultPart, HelloMsg, Role, SensorMsg, ShutdownMsg,
                               ShutdownReason, StartMsg, TelemetryMsg, TickDoneMsg, CoverageMapMsg, GoalMsg, SlamEstimateMsg,

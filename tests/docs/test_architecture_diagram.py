@@ -81,8 +81,10 @@ def test_layers_and_cycles_come_from_the_graph():
                           ["testbed.c", "testbed.a", "lazy"]]
     assert g["cycles"] == [["testbed.a", "testbed.b", "testbed.c", "testbed.a"]]
     assert g["module_level_cycles"] == []
-    # The project's own known cycle: the runner starts the full stack, whose simulator writes metrics with it.
-    assert ["testbed.runner", "testbed.runtime", "testbed.runner"] in arch.graph()["cycles"]
+    # The runner starts the full stack, and both write metrics.json with testbed/run_outputs.py,
+    # below them: the circle runner <-> runtime that write_metrics in runner.py made is gone.
+    cycles = arch.graph()["cycles"]
+    assert not any("testbed.runner" in c and "testbed.runtime" in c for c in cycles), cycles
 
 
 def test_imports_are_read_as_python_runs_them():

@@ -140,10 +140,30 @@ def test_a_python_block_compiles(b):
 
 @functools.cache
 def _help(*argv: str) -> str:
-    p = subprocess.run([*argv, "--help"], cwd=ROOT, capture_output=True, text=True, timeout=120,
-                       env={**os.environ, "COLUMNS": "300"})
-    assert p.returncode == 0, f"`{' '.join(argv)} --help` failed:\n{p.stderr}"
-    return p.stdout
+    """The --help text of `python -m testbed SUB` or `python tools/X.py [SUB]`, printed in this
+    process (argparse prints it and exits 0): a subprocess each would cost a second of imports."""
+    import contextlib
+    import io
+    import runpy
+    prog, args = (["testbed"], list(argv[3:])) if argv[1:2] == ("-m",) else ([argv[1]], list(argv[2:]))
+    out, old_argv, old_cols = io.StringIO(), sys.argv, os.environ.get("COLUMNS")
+    os.environ["COLUMNS"] = "300"
+    try:
+        with contextlib.redirect_stdout(out), pytest.raises(SystemExit) as ended:
+            if prog == ["testbed"]:
+                from testbed.cli import main
+                main([*args, "--help"])
+            else:
+                sys.argv = [str(ROOT / prog[0]), *args, "--help"]
+                runpy.run_path(str(ROOT / prog[0]), run_name="__main__")
+    finally:
+        sys.argv = old_argv
+        if old_cols is None:
+            os.environ.pop("COLUMNS", None)
+        else:
+            os.environ["COLUMNS"] = old_cols
+    assert ended.value.code in (0, None), f"`{' '.join(argv)} --help` exited {ended.value.code}"
+    return out.getvalue()
 
 
 def _checkable(cmd: list[str]) -> tuple[tuple[str, ...], list[str]] | None:

@@ -186,6 +186,7 @@ def test_a_script_needing_the_robotariums_own_package_says_how_to_install_it(tmp
     assert len([ln for ln in p.stderr.splitlines() if ln.strip()]) == 1
 
 
+@pytest.mark.long
 def test_the_script_draws_on_its_figure_and_realtime_keeps_the_wall_clock(tmp_path):
     p = _cli("consensus.py", tmp_path / "k")
     assert p.returncode == 0, p.stderr
