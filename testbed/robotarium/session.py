@@ -209,7 +209,9 @@ class Session:
         """The Robotarium's checks and the testbed's own, as metrics.json stores them."""
         c = self.counts
         robots = (result or {}).get("robots", {})
-        contacts = sum(1 for e in (result or {}).get("contact_events", []) if e.get("kind") == "robot-robot")
+        # Robot-wall counts too: with the arena's walls a robot driven out stops at one, its centre
+        # still inside the boundary the Robotarium checks, so the wall is where leaving it shows.
+        contacts = sum(1 for e in (result or {}).get("contact_events", []) if e.get("kind") in ("robot-robot", "robot-wall"))
         watchdog = sum(int(r.get("watchdog_trips", 0)) for r in robots.values())
         at_limit = max((float(r.get("torque_limit_fraction", 0.0)) for r in robots.values()), default=0.0)
         checks = [
@@ -219,7 +221,7 @@ class Session:
                    "robot pairs inside the collision diameter, summed over iterations"),
             _check("exceeded_actuator_limits", c.exceeded_actuator_limits, "robotarium",
                    "iterations whose velocities exceed the wheels' limit (thresholded)", hard=False),
-            _check("contacts", contacts, "testbed", "physical contacts between robots (the physics)"),
+            _check("contacts", contacts, "testbed", "physical contacts between robots, or with the arena's walls (the physics)"),
             _check("watchdog_trips", watchdog, "testbed", "firmware watchdog stops", hard=False),
             _check("time_at_torque_limit_frac", round(at_limit, 4), "testbed",
                    "the largest fraction of time a robot's motors were at their torque limit (every start from rest "

@@ -155,6 +155,15 @@ def test_a_collision_fails_the_checks_with_exit_5(tmp_path):
     assert "will NOT run on the Robotarium" in p.stderr and "FAILED" in p.stderr
 
 
+def test_a_robot_driven_out_of_the_arena_meets_its_wall_and_fails(tmp_path):
+    p = _cli("into_wall.py", tmp_path / "w")
+    assert p.returncode == 5, p.stderr
+    m = json.loads((tmp_path / "w" / "metrics.json").read_text())
+    assert any(e["kind"] == "robot-wall" for e in m["contact_events"])
+    assert {c["name"]: c for c in m["robotarium"]["checks"]}["contacts"]["status"] == "fail"
+    assert m["final_poses"]["r0"][0] - 1.6 < 1.6    # held inside by the wall
+
+
 def test_a_script_that_raises_still_leaves_its_run_marked_failed(tmp_path):
     p = _cli("raises.py", tmp_path / "x")
     assert p.returncode == 1
