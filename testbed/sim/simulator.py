@@ -41,6 +41,17 @@ def _side_shafts(fl, rl, fr, rr) -> tuple:
     return (fl[0] + rl[0]) / 2, (fr[0] + rr[0]) / 2, (fl[1] + rl[1]) / 2, (fr[1] + rr[1]) / 2
 
 
+def _chained_forces(torque: list) -> list:
+    """A side's torque shared by its two chained wheels [fl, rl, fr, rr]."""
+    hl, hr = torque[0] / 2.0, torque[1] / 2.0
+    return [hl, hl, hr, hr]
+
+
+def _wheel_forces(torque: list) -> list:
+    """A two-wheel robot's motors drive their one wheel each, whole."""
+    return torque
+
+
 def _wheel_shafts(left, right) -> tuple:
     """The same from a two-wheel robot's joint states: each motor turns its own wheel."""
     return left[0], right[0], left[1], right[1]
@@ -70,6 +81,7 @@ class Simulator:
         # One drive train per world (build_world refuses a mix): four chained wheels or two.
         self._chained = len(self.world.wheel_joints[0]) == 4
         self._shafts = _side_shafts if self._chained else _wheel_shafts
+        self._forces = _chained_forces if self._chained else _wheel_forces
         self.step_count = 0
         self.tick = 0
         self._read_wheels()
@@ -93,7 +105,7 @@ class Simulator:
         neither pays a per-step test for the other's torque layout."""
         fw, substeps = self.fw, self.substeps
         fw.plan(np.arange(self.step_count, self.step_count + substeps) * self.dt)
-        rates = self._chained_steps() if self._chained else self._two_wheel_steps()
+        rates = self._physics_steps()
         self.step_count += substeps
         gyro = np.ascontiguousarray(self.gyro.sample_block(np.array(rates).reshape(substeps, self.n)).T)  # (N, S), summed as before
         self.tick += 1
@@ -107,45 +119,24 @@ class Simulator:
             contacts=self.contacts.update(self.t_s),
         )
 
-    def _chained_steps(self) -> list:
-        """The tick's physics steps for four-wheel robots; returns every step's yaw rates."""
+    def _physics_steps(self) -> list:
+        """The tick's physics steps; returns every step's yaw rates. The drive train decides two
+        things, chosen once per world: how a motor's torque reaches its wheels (``_forces``) and
+        what its encoder reads (``_shafts``)."""
         cid, robots, joints = self.cid, self.world.robots, self.world.wheel_joints
         set_torques, step, joint_states, base_velocity = (p.setJointMotorControlArray, p.stepSimulation,
                                                           p.getJointStates, p.getBaseVelocity)
-        torque_mode, control, array = p.TORQUE_CONTROL, self.fw.control, np.array
-        rates = []
-        angles, speeds = self._angles, self._speeds
-        for k_step in range(self.substeps):
-            half = (control(k_step, angles, speeds) / 2.0).tolist()  # the side's torque is shared by its two wheels
-            for k, body in enumerate(robots):
-                hl, hr = half[k]
-                set_torques(body, joints[k], torque_mode, forces=[hl, hl, hr, hr], physicsClientId=cid)
-            step(physicsClientId=cid)
-            wheels = []
-            for k, body in enumerate(robots):
-                wheels.append(_side_shafts(*joint_states(body, joints[k], physicsClientId=cid)))
-                rates.append(base_velocity(body, physicsClientId=cid)[1][2])
-            w = array(wheels)
-            angles, speeds = w[:, :2], w[:, 2:]
-        self._angles, self._speeds = angles, speeds
-        return rates
-
-    def _two_wheel_steps(self) -> list:
-        """The same for two-wheel robots: each motor's whole torque drives its one wheel."""
-        cid, robots, joints = self.cid, self.world.robots, self.world.wheel_joints
-        set_torques, step, joint_states, base_velocity = (p.setJointMotorControlArray, p.stepSimulation,
-                                                          p.getJointStates, p.getBaseVelocity)
-        torque_mode, control, array = p.TORQUE_CONTROL, self.fw.control, np.array
+        torque_mode, control, array, forces, shafts = p.TORQUE_CONTROL, self.fw.control, np.array, self._forces, self._shafts
         rates = []
         angles, speeds = self._angles, self._speeds
         for k_step in range(self.substeps):
             torque = control(k_step, angles, speeds).tolist()
             for k, body in enumerate(robots):
-                set_torques(body, joints[k], torque_mode, forces=torque[k], physicsClientId=cid)
+                set_torques(body, joints[k], torque_mode, forces=forces(torque[k]), physicsClientId=cid)
             step(physicsClientId=cid)
             wheels = []
             for k, body in enumerate(robots):
-                wheels.append(_wheel_shafts(*joint_states(body, joints[k], physicsClientId=cid)))
+                wheels.append(shafts(*joint_states(body, joints[k], physicsClientId=cid)))
                 rates.append(base_velocity(body, physicsClientId=cid)[1][2])
             w = array(wheels)
             angles, speeds = w[:, :2], w[:, 2:]
