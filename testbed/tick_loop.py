@@ -91,6 +91,23 @@ class RecordingMonitor(Participant):
         self.recorder.add(st)
 
 
+def run_tick(sim, k: int, clock, participants: list[Participant], state):
+    """Tick k (see the module docstring) from the true poses ``state`` at its start; returns its
+    ``TickState``. ``run_ticks`` runs them in a loop; a front end handed the control (the
+    Robotarium's ``step()``) runs one at a time."""
+    t = sim.t_s
+    clock.begin(k, t, state)
+    for p in participants:
+        p.before_physics(k, t, state)
+    clock.inputs(k, t)
+    st = sim.step_tick()
+    clock.after_physics(k, st)
+    for p in participants:
+        p.after_physics(st)
+    clock.end(k)
+    return st
+
+
 def run_ticks(sim, n_ticks: int, clock, participants: list[Participant], bar=None) -> None:
     """Run ticks 0 … n_ticks − 1 (see the module docstring); ``bar`` a tqdm bar or None.
     Raises whatever a participant or the clock raises (KeyboardInterrupt on Ctrl-C): the caller
@@ -99,17 +116,8 @@ def run_ticks(sim, n_ticks: int, clock, participants: list[Participant], bar=Non
     state = sim.poses()
     clock.start(sim)
     for k in range(n_ticks):
-        t = sim.t_s
-        clock.begin(k, t, state)
-        for p in participants:
-            p.before_physics(k, t, state)
-        clock.inputs(k, t)
-        st = sim.step_tick()
+        st = run_tick(sim, k, clock, participants, state)
         state = st.pose
-        clock.after_physics(k, st)
-        for p in participants:
-            p.after_physics(st)
-        clock.end(k)
         now = time.perf_counter()
         if bar is not None and now - last_bar > 0.25:
             bar.n = round(st.t_s, 2)

@@ -8,7 +8,6 @@ nothing of the Robotarium's argument conventions, only of the testbed's run.
 from __future__ import annotations
 
 import copy
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -19,7 +18,8 @@ from ..runner import InProcessRun
 from ..scenario import Scenario, validate_scenario
 from ..scenario.loader import Override, apply_override
 from ..scenario.seeds import seed_streams
-from ..tick_loop import Participant
+from ..runtime.clock import DeadlineClock
+from ..tick_loop import InProcessClock, Participant, run_tick
 from .rules import IterationErrors, Limits, iteration_errors, threshold
 
 #: The Robotarium Python simulator release this front end follows.
@@ -110,7 +110,6 @@ class Counts:
     robots_outside_boundaries: int = 0
     robots_too_close: int = 0
     exceeded_actuator_limits: int = 0
-    late_steps: int = 0          # realtime: steps that missed their deadline
 
     def add(self, e: IterationErrors) -> None:
         self.iterations += 1
@@ -143,15 +142,17 @@ class Session:
         self.counts0 = sim.counts().copy()
         self.err_sq, self.err_max = np.zeros(n), np.zeros(n)
         self._no_cov = np.zeros((3, 3))   # the tracker's poses are drawn without an ellipse
-        self.deadline = time.perf_counter()
+        self.state = sim.poses()        # the truth now: the last tick's end
+        self.clock = InProcessClock()
+        self.deadlines = DeadlineClock(self.dt) if realtime else None
 
     @property
     def out(self) -> Path:
         return self.run.out
 
     def truth(self) -> np.ndarray:
-        """(3, N) true poses in the Robotarium's frame."""
-        return (self.run.sim.poses() - self.centre).T
+        """(3, N) true poses in the Robotarium's frame, now (the last tick's end)."""
+        return (self.state - self.centre).T
 
     def tracked(self) -> np.ndarray:
         """(3, N) the tracker's poses (the mocap frame, which is the Robotarium's)."""
@@ -162,26 +163,14 @@ class Session:
         the script set, then one control tick of physics with the thresholded velocities."""
         self.counts.add(iteration_errors(self.truth(), dxu, self.limits))
         self.commands.dxu = threshold(dxu, self.limits)
-        run, k = self.run, self.run.sim.tick
-        t = run.sim.t_s
-        state = run.sim.poses()
-        for p in run.participants:
-            p.before_physics(k, t, state)
-        st = run.sim.step_tick()
-        for p in run.participants:
-            p.after_physics(st)
-        self.last_state = st
+        run = self.run
+        st = run_tick(run.sim, run.sim.tick, self.clock, run.participants, self.state)
+        self.state, self.last_state = st.pose, st
         self._observe(st)
-        if self.realtime:
+        if self.deadlines is not None:
             # Sleep, not spin: the Robotarium's own simulator busy-waits, which takes a core
             # that the physics of a loaded machine needs.
-            self.deadline += self.dt
-            lag = self.deadline - time.perf_counter()
-            if lag > 0:
-                time.sleep(lag)
-            else:
-                self.counts.late_steps += 1
-                self.deadline = time.perf_counter()
+            self.deadlines.wait_next()
 
     def _observe(self, st) -> None:
         """The tracker's error against the truth, and what the script saw and commanded into the
@@ -231,8 +220,8 @@ class Session:
                    "robot-frames a robot was untracked and its last pose was reported", hard=False),
         ]
         if self.realtime:
-            checks.append(_check("late_steps", c.late_steps, "testbed", "steps that missed their real-time deadline",
-                                 hard=False))
+            checks.append(_check("late_steps", self.deadlines.late, "testbed",
+                                 "steps that came more than a step late to their real-time deadline", hard=False))
         failed = [k["name"] for k in checks if k["status"] == "fail"]
         if self.error is not None:
             failed.append("script raised")
