@@ -12,7 +12,6 @@ Every block says what it is, so that the documentation cannot go stale unnoticed
   what `.ci/run` does on a fresh machine, and is skipped;
 - Python (`python`, no marker): run as a script, or with pytest when it defines `test_`
   functions (its fixtures are the installed package's);
-- a scenario (`yaml`, no marker): validated as a scenario file;
 - marked by an HTML comment on the line before the fence:
   ``<!-- excerpt: PATH -->`` the block is that file's own text (which its own tests run);
   ``<!-- checked as: KIND -->`` data checked by its parser (KINDS below);
@@ -33,7 +32,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 RUN_SECONDS = 6.0   # the shortest that every shipped scenario's whole-run claims hold in (.ci/run)
 MAX_SECONDS = 20.0  # a command's own --duration is kept up to this
-KINDS = ("sweep", "bridge-config", "expect", "pyproject", "endpoints")
+KINDS = ("scenario", "sweep", "bridge-config", "expect", "pyproject", "endpoints")
 MARKERS = ("excerpt", "checked as", "run by .ci/run", "not run")
 #: The first commands of the README's quick start: what .ci/run does on a fresh machine.
 INSTALL = ("python3 -m venv", ". .venv/bin/activate", "pip install")
@@ -106,10 +105,11 @@ def problem(b: Block) -> str | None:
         return None
     if b.lang == "hex":
         return None if re.fullmatch(r"hex (example|natnet)=\w+", b.info) else f"{b.where}: a hex block names its datagram: ```hex example=NAME"
-    if b.lang in ("bash", "python", "yaml"):
+    if b.lang in ("bash", "python"):
         return None
-    return (f"{b.where}: a ```{b.info} block says what it is: bash / python / yaml (run or checked), text (not a"
-            " program), or a marker before it (<!-- not run: why -->, <!-- excerpt: PATH -->, <!-- checked as: KIND -->)")
+    return (f"{b.where}: a ```{b.info} block says what it is: bash / python (run), text (not a program), or a"
+            " marker before it (<!-- not run: why -->, <!-- excerpt: PATH -->, <!-- checked as: KIND -->, e.g. a"
+            " yaml block: <!-- checked as: scenario -->)")
 
 
 def commands(code: str) -> list[list[str]]:

@@ -44,6 +44,7 @@ def test_a_block_that_says_nothing_is_caught(tmp_path):
     assert [(b.line, b.marker) for b in found] == [(3, None), (8, "not run"), (13, "checked as"), (17, None)]
     problems = [D.problem(b) for b in found]
     assert "says what it is" in problems[0]
+    assert "says what it is" in D.problem(D.Block("p.md", 1, "yaml", None, "", "a: 1\n"))   # a yaml block says which kind
     assert "needs its reason" in problems[1]
     assert "'poem'" in problems[2]
     assert problems[3] is None and found[3].code == "indented\n"
@@ -72,8 +73,7 @@ def test_a_block_run_by_ci_is_what_ci_runs(b):
         assert line.strip() in ci_lines, f"{b.where}: `{line}` is not a line of .ci/run"
 
 
-@pytest.mark.parametrize("b", _of(lambda b: b.lang == "yaml" and b.marker is None), ids=_where)
-def test_a_scenario_block_validates(b):
+def _check_scenario(b, tmp_path):
     validate_scenario(yaml.safe_load(b.code), source=b.where)
 
 
