@@ -89,6 +89,7 @@ def run_script(script: Path, out: Path | None, seed: int | None, realtime: bool,
     api.OPTIONS = Options(out=out, seed=seed or 0, realtime=True if realtime else False, overrides=overrides,
                           name=script.stem, overwrite=True)
     install_shim()
+    before = api.last_result()
     argv, path0 = sys.argv, sys.path[0]
     sys.argv, sys.path[0] = [str(script)], str(script.resolve().parent)
     error = None
@@ -114,13 +115,13 @@ def run_script(script: Path, out: Path | None, seed: int | None, realtime: bool,
         code = exit_codes.OK
     finally:
         sys.argv, sys.path[0] = argv, path0
-    results = api.finish_all(error=error)
-    ended = results or [r for r in [api.last_result()] if r is not None]
-    if not ended:
+    api.finish_all(error=error)
+    result = api.last_result()   # one Robotarium per script: the one this script ended, if any
+    if result is None or result is before:
         if code == exit_codes.OK:
             print(f"testbed robotarium: {script} never built a Robotarium: nothing was run", file=sys.stderr)
             return exit_codes.BAD_INPUT
         return code
-    if code == exit_codes.OK and not all(r["robotarium"]["passed"] for r in ended):
+    if code == exit_codes.OK and not result["robotarium"]["passed"]:
         return exit_codes.EXPECTATIONS_FAILED
     return code
