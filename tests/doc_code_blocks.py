@@ -24,6 +24,7 @@ Every block says what it is, so that the documentation cannot go stale unnoticed
 
 from __future__ import annotations
 
+import importlib.util
 import re
 import shlex
 from dataclasses import dataclass
@@ -60,7 +61,11 @@ class Block:
 
 
 def pages() -> list[Path]:
-    return [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
+    """The pages the tools' tables and images live on (tools/doc_pages.py)."""
+    spec = importlib.util.spec_from_file_location("doc_pages", ROOT / "tools" / "doc_pages.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.pages()
 
 
 def blocks(page: Path, root: Path = ROOT) -> list[Block]:

@@ -34,6 +34,9 @@ import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from doc_pages import pages  # noqa: E402  (a sibling module of these tools)
+
 ROOT = Path(__file__).resolve().parents[1]
 IMAGES_DIR = ROOT / "docs" / "images"
 
@@ -220,11 +223,6 @@ def write(names: list[str], keep: Path | None = None) -> None:
 DRAWN = {"architecture": "python tools/architecture_diagram.py write"}
 
 _SHOWN = re.compile(r"!\[[^\]]*\]\((?:docs/)?images/([\w-]+)\.(?:png|svg)\)")
-
-
-def pages() -> list[Path]:
-    """Every page that may show an image: the README and the docs site's pages."""
-    return [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
 
 
 def page_problems(texts: dict[str, str]) -> list[str]:

@@ -27,6 +27,9 @@ import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from doc_pages import pages  # noqa: E402  (a sibling module of these tools)
 from typing import Callable
 
 import yaml
@@ -389,11 +392,6 @@ TABLES = {t.name: t for t in (
 )}
 
 _BLOCK = re.compile(r"<!-- table: (?P<name>[\w-]+) -->\n(?P<body>.*?)<!-- /table -->", re.S)
-
-
-def pages() -> list[Path]:
-    """Every page a table may sit on: the README and the docs site's pages."""
-    return [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
 
 
 def text_blocks(text: str) -> dict[str, str]:
