@@ -86,10 +86,14 @@ def test_a_run_killed_outright_is_recovered_up_to_its_last_flush(tmp_path):
     t, speed = scalar_series(rrd, "/plots/speed/r0")
     assert t[-1] >= last_flush_s - dt - 1e-9, (t[-1], seen_s)
     assert t[0] <= dt and np.allclose(np.diff(t), dt), "no batch is missing before the last"
-    assert brief["sim_time_s"] == pytest.approx(t[-1], abs=dt)
+    # The recovered file's time is its newest entity's. A kill that falls inside a flush leaves
+    # that flush's first entities written whole and the rest (the speed plot among them) one
+    # flush behind: seen on a loaded machine (4.0 s against 3.0 s with 1 s flushes).
+    assert t[-1] - dt <= brief["sim_time_s"] <= t[-1] + FLUSH_S + dt, (brief["sim_time_s"], t[-1])
     assert speed.max() > 0.3  # r0 drives at 0.4 m/s from the start
     tp, xyz, _ = transforms(rrd, "/world/robots/r0")
-    assert tp[-1] == t[-1] and np.all(np.isfinite(xyz))  # the poses too (and the initial one, at 0)
+    # The poses too (and the initial one, at 0), to the same flush or, for a kill inside one, the one beside it.
+    assert abs(tp[-1] - t[-1]) <= FLUSH_S + dt and np.all(np.isfinite(xyz))
     assert any(v.get("ViewBlueprint:display_name") == "Arena" for v in blueprint(rrd).values()), "the layout is kept"
 
     # Of a message cut short, recovery keeps every whole message before it.
